@@ -1,0 +1,29 @@
+cmake_minimum_required(VERSION 3.18...3.31)
+project(fluidbed LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+option(FLUIDBED_NATIVE "Optimise for the building machine (-march=native)" ON)
+
+find_package(Python 3.11 COMPONENTS Interpreter Development.Module REQUIRED)
+execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
+                OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
+find_package(nanobind CONFIG REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+# The compute core: every .cpp under cpp/ except the bindings.
+file(GLOB_RECURSE FLUIDBED_CORE_SOURCES CONFIGURE_DEPENDS cpp/*.cpp)
+list(FILTER FLUIDBED_CORE_SOURCES EXCLUDE REGEX "cpp/bindings/")
+add_library(fluidbed_core STATIC ${FLUIDBED_CORE_SOURCES})
+target_include_directories(fluidbed_core PUBLIC cpp)
+target_link_libraries(fluidbed_core PUBLIC OpenMP::OpenMP_CXX)
+set_target_properties(fluidbed_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(fluidbed_core PUBLIC -O3 -Wall -Wextra)
+if(FLUIDBED_NATIVE)
+  target_compile_options(fluidbed_core PUBLIC -march=native)
+endif()
+
+file(GLOB FLUIDBED_BINDING_SOURCES CONFIGURE_DEPENDS cpp/bindings/*.cpp)
+nanobind_add_module(_core NB_STATIC ${FLUIDBED_BINDING_SOURCES})
+target_link_libraries(_core PRIVATE fluidbed_core)
+install(TARGETS _core LIBRARY DESTINATION fluidbed)

@@ -1,0 +1,140 @@
+// Python view of the particle solver. Particle arrays are exposed as numpy arrays that alias
+// the core's storage (no copy): (n, 3) for vectors through strides over the component-major
+// buffers, (n,) for scalars.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/array.h>
+
+#include <stdexcept>
+#include <string>
+
+#include "bindings/register.hpp"
+#include "particles/dem_solver.hpp"
+
+namespace nb = nanobind;
+
+namespace fluidbed::bindings {
+
+namespace {
+
+using Vectors = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Scalars = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Ids = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+
+Integrator integrator_from(const std::string& name) {
+  if (name == "rk2") return Integrator::rk2_midpoint;
+  if (name == "verlet") return Integrator::velocity_verlet;
+  throw std::invalid_argument("integrator must be 'rk2' or 'verlet', got '" + name + "'");
+}
+
+ParticleStore store_from(Vectors position, Vectors velocity, Scalars radius,
+                         Scalars inverse_mass, Ids id) {
+  const auto n = static_cast<index_t>(position.shape(0));
+  if (position.shape(1) != 3 || velocity.shape(0) != position.shape(0) || velocity.shape(1) != 3 ||
+      radius.shape(0) != position.shape(0) || inverse_mass.shape(0) != position.shape(0) ||
+      id.shape(0) != position.shape(0))
+    throw std::invalid_argument("particle arrays must be (n, 3) and (n,) with the same n");
+  ParticleStore store;
+  store.resize(n);
+  for (index_t i = 0; i < n; ++i) {
+    for (int d = 0; d < 3; ++d) {
+      store.position[d * n + i] = position(i, d);
+      store.velocity[d * n + i] = velocity(i, d);
+    }
+    store.radius[i] = radius(i);
+    store.inverse_mass[i] = inverse_mass(i);
+    store.id[i] = id(i);
+  }
+  return store;
+}
+
+template <class T>
+nb::ndarray<nb::numpy, T> vector_view(DemSolver& self, std::vector<T>& data) {
+  const auto n = static_cast<std::size_t>(self.particles().count);
+  return nb::ndarray<nb::numpy, T>(data.data(), {n, 3}, nb::find(&self),
+                                   {1, static_cast<std::int64_t>(n)});
+}
+
+template <class T>
+nb::ndarray<nb::numpy, T> scalar_view(DemSolver& self, std::vector<T>& data) {
+  return nb::ndarray<nb::numpy, T>(data.data(), {data.size()}, nb::find(&self));
+}
+
+nb::ndarray<nb::numpy, double> copy_series(const std::vector<double>& series) {
+  auto* data = new double[series.size()];
+  std::copy(series.begin(), series.end(), data);
+  nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+  return nb::ndarray<nb::numpy, double>(data, {series.size()}, owner);
+}
+
+}  // namespace
+
+void bind_particles(nb::module_& m) {
+  nb::class_<DemSolver>(m, "DemSolver", "Soft-sphere particle solver (paper §2.2, §2.4)")
+      .def(
+          "__init__",
+          [](DemSolver* self, std::array<double, 3> lo, std::array<double, 3> length,
+             std::array<bool, 3> periodic, std::array<double, 3> gravity, double stiffness,
+             double restitution, double force_range, double time_step, double skin,
+             const std::string& integrator, std::int64_t sort_interval, Vectors position,
+             Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id) {
+            if (!(restitution > 0.0 && restitution < 1.0))
+              throw std::invalid_argument("restitution must lie in (0, 1)");
+            DemSettings s;
+            s.box = Box{lo, length, periodic};
+            s.gravity = gravity;
+            s.contact = SpringDashpot{stiffness, SpringDashpot::damping_factor_for(restitution),
+                                      force_range};
+            s.time_step = time_step;
+            s.skin = skin;
+            s.integrator = integrator_from(integrator);
+            s.sort_interval = sort_interval;
+            new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id));
+          },
+          nb::arg("lo"), nb::arg("length"), nb::arg("periodic"), nb::arg("gravity"),
+          nb::arg("stiffness"), nb::arg("restitution"), nb::arg("force_range"),
+          nb::arg("time_step"), nb::arg("skin"), nb::arg("integrator"), nb::arg("sort_interval"),
+          nb::arg("position"), nb::arg("velocity"), nb::arg("radius"), nb::arg("inverse_mass"),
+          nb::arg("id"))
+      .def("advance", &DemSolver::advance, nb::arg("steps"),
+           nb::call_guard<nb::gil_scoped_release>(), "Advance by a number of particle steps.")
+      .def("refresh", &DemSolver::refresh,
+           "Rebuild neighbour lists after the particle state was overwritten in place.")
+      .def_rw("time", &DemSolver::time)
+      .def_rw("step", &DemSolver::step)
+      .def_prop_ro("count", [](DemSolver& s) { return s.particles().count; })
+      .def_prop_ro("position", [](DemSolver& s) { return vector_view(s, s.particles().position); })
+      .def_prop_ro("velocity", [](DemSolver& s) { return vector_view(s, s.particles().velocity); })
+      .def_prop_ro("force", [](DemSolver& s) { return vector_view(s, s.particles().force); })
+      .def_prop_ro("radius", [](DemSolver& s) { return scalar_view(s, s.particles().radius); })
+      .def_prop_ro("inverse_mass",
+                   [](DemSolver& s) { return scalar_view(s, s.particles().inverse_mass); })
+      .def_prop_ro("id", [](DemSolver& s) { return scalar_view(s, s.particles().id); })
+      .def_prop_ro("time_step", [](DemSolver& s) { return s.settings().time_step; })
+      .def_prop_ro("stiffness", [](DemSolver& s) { return s.settings().contact.stiffness; })
+      .def_prop_ro("damping_factor",
+                   [](DemSolver& s) { return s.settings().contact.damping_factor; })
+      .def_prop_rw(
+          "displacement_bound", [](DemSolver& s) { return s.schedule().displacement_bound; },
+          [](DemSolver& s, double v) { s.schedule().displacement_bound = v; })
+      .def_prop_rw(
+          "steps_since_sort", [](DemSolver& s) { return s.schedule().steps_since_sort; },
+          [](DemSolver& s, std::int64_t v) { s.schedule().steps_since_sort = v; })
+      .def_prop_ro("list_builds", [](DemSolver& s) { return s.schedule().builds; })
+      .def_prop_ro("sorts", [](DemSolver& s) { return s.schedule().sorts; })
+      .def_prop_ro("neighbor_entries", &DemSolver::neighbor_entries)
+      .def_prop_ro("memory_bytes", &DemSolver::memory_bytes)
+      .def("kinetic_energy", &DemSolver::kinetic_energy)
+      .def("step_diagnostics", [](DemSolver& s) {
+        const auto& d = s.diagnostics();
+        nb::dict out;
+        out["time"] = copy_series(d.time);
+        out["kinetic_energy"] = copy_series(d.kinetic_energy);
+        out["max_overlap_ratio"] = copy_series(d.max_overlap_ratio);
+        out["max_cfl"] = copy_series(d.max_cfl);
+        return out;
+      }, "Per-step records of the last advance() call.");
+}
+
+}  // namespace fluidbed::bindings

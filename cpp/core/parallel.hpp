@@ -1,0 +1,52 @@
+// One loop construct for every kernel (design §3). A kernel is a lambda over an index that
+// touches only plain views; on the CPU it runs as an OpenMP loop, and a GPU build can launch
+// the same body as a device lambda without rewriting it.
+#pragma once
+#include <cstdint>
+#include <limits>
+
+namespace fluidbed {
+
+using index_t = std::int64_t;
+
+// Run body(i) for i in [0, n); each output should be written by exactly one i (gather).
+template <class Body>
+inline void for_each(index_t n, Body&& body) {
+#pragma omp parallel for schedule(static)
+  for (index_t i = 0; i < n; ++i) body(i);
+}
+
+// Run body(i, j, k) over an nx * ny * nz box of cell indices, k fastest.
+template <class Body>
+inline void for_each_cell(index_t nx, index_t ny, index_t nz, Body&& body) {
+#pragma omp parallel for collapse(2) schedule(static)
+  for (index_t i = 0; i < nx; ++i)
+    for (index_t j = 0; j < ny; ++j)
+      for (index_t k = 0; k < nz; ++k) body(i, j, k);
+}
+
+// Sum of body(i) over [0, n).
+template <class Body>
+inline double reduce_sum(index_t n, Body&& body) {
+  double total = 0.0;
+#pragma omp parallel for reduction(+ : total) schedule(static)
+  for (index_t i = 0; i < n; ++i) total += body(i);
+  return total;
+}
+
+// Maximum of body(i) over [0, n); -infinity when n == 0.
+template <class Body>
+inline double reduce_max(index_t n, Body&& body) {
+  double result = -std::numeric_limits<double>::infinity();
+#pragma omp parallel for reduction(max : result) schedule(static)
+  for (index_t i = 0; i < n; ++i) {
+    const double v = body(i);
+    result = v > result ? v : result;
+  }
+  return result;
+}
+
+int max_threads();
+void set_threads(int n);
+
+}  // namespace fluidbed

@@ -1,0 +1,67 @@
+#include "particles/cell_bins.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace fluidbed {
+
+void CellBins::setup(const Box& b, double minimum_bin_size) {
+  box = b;
+  for (int d = 0; d < 3; ++d) {
+    const auto n = static_cast<std::int32_t>(std::floor(b.length[d] / minimum_bin_size));
+    bins[d] = std::max<std::int32_t>(1, n);
+    inverse_bin_size[d] = bins[d] / b.length[d];
+  }
+  bin_start.assign(static_cast<std::size_t>(bin_count() + 1), 0);
+}
+
+std::int32_t CellBins::bin_coordinate(int d, double x) const {
+  auto c = static_cast<std::int32_t>(std::floor((x - box.lo[d]) * inverse_bin_size[d]));
+  if (box.periodic[d]) {
+    c %= bins[d];
+    if (c < 0) c += bins[d];
+    return c;
+  }
+  return std::clamp<std::int32_t>(c, 0, bins[d] - 1);
+}
+
+void CellBins::assign(const double* position, index_t stride, index_t count) {
+  const auto n = static_cast<std::size_t>(count);
+  bin_of.resize(n);
+  members.resize(n);
+  const double* x = position;
+  const double* y = position + stride;
+  const double* z = position + 2 * stride;
+  for_each(count, [&](index_t p) {
+    bin_of[p] = linear(bin_coordinate(0, x[p]), bin_coordinate(1, y[p]), bin_coordinate(2, z[p]));
+  });
+  std::fill(bin_start.begin(), bin_start.end(), 0);
+  for (std::size_t p = 0; p < n; ++p) ++bin_start[static_cast<std::size_t>(bin_of[p]) + 1];
+  for (std::size_t b = 1; b < bin_start.size(); ++b) bin_start[b] += bin_start[b - 1];
+  std::vector<std::int32_t> fill(bin_start.begin(), bin_start.end() - 1);
+  for (std::size_t p = 0; p < n; ++p)
+    members[static_cast<std::size_t>(fill[static_cast<std::size_t>(bin_of[p])]++)] =
+        static_cast<std::int32_t>(p);
+}
+
+int CellBins::stencil(int d, std::int32_t c, std::int32_t out[3]) const {
+  int count = 0;
+  for (int offset = -1; offset <= 1; ++offset) {
+    std::int32_t b = c + offset;
+    if (box.periodic[d]) {
+      b = (b + bins[d]) % bins[d];
+    } else if (b < 0 || b >= bins[d]) {
+      continue;
+    }
+    bool seen = false;
+    for (int q = 0; q < count; ++q) seen = seen || out[q] == b;
+    if (!seen) out[count++] = b;
+  }
+  return count;
+}
+
+std::size_t CellBins::memory_bytes() const {
+  return (bin_start.capacity() + members.capacity() + bin_of.capacity()) * sizeof(std::int32_t);
+}
+
+}  // namespace fluidbed

@@ -1,0 +1,35 @@
+// Uniform bins for the neighbour search: each bin at least as wide as the neighbour-list
+// radius, so every partner of a particle lies in the 27 bins around it (fewer where a periodic
+// direction has fewer than three bins, or at a wall).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/box.hpp"
+#include "particles/particle_store.hpp"
+
+namespace fluidbed {
+
+struct CellBins {
+  Box box;
+  std::array<std::int32_t, 3> bins{1, 1, 1};
+  std::array<double, 3> inverse_bin_size{0, 0, 0};
+  std::vector<std::int32_t> bin_start;  // nbins + 1 offsets into `members`
+  std::vector<std::int32_t> members;    // particle indices, grouped by bin
+  std::vector<std::int32_t> bin_of;     // bin of each particle
+
+  void setup(const Box& b, double minimum_bin_size);
+  std::int64_t bin_count() const { return std::int64_t(bins[0]) * bins[1] * bins[2]; }
+  std::int32_t bin_coordinate(int d, double x) const;
+  std::int32_t linear(std::int32_t i, std::int32_t j, std::int32_t k) const {
+    return (i * bins[1] + j) * bins[2] + k;
+  }
+  // Counting sort of the particles by bin.
+  void assign(const double* position, index_t stride, index_t count);
+  // Distinct neighbouring bin coordinates along d around c (1 to 3 of them); returns how many.
+  int stencil(int d, std::int32_t c, std::int32_t out[3]) const;
+  std::size_t memory_bytes() const;
+};
+
+}  // namespace fluidbed

@@ -1,0 +1,77 @@
+// Collision force on one particle (Eq. 16): sum of the spring-dashpot forces from its listed
+// partners, plus the walls, which act as partners of infinite mass and zero radius (§2.4).
+// A pure function of plain views, callable from any kernel (CPU loop now, device lambda later).
+#pragma once
+#include <cmath>
+#include <cstdint>
+
+#include "core/parallel.hpp"
+#include "particles/contact_law.hpp"
+#include "particles/periodic_box.hpp"
+
+namespace fluidbed {
+
+struct ContactView {
+  const double* position;  // component-major, `stride` apart
+  const double* velocity;
+  index_t stride;
+  const double* radius;
+  const double* inverse_mass;
+  const std::int32_t* row_start;
+  const std::int32_t* partner;
+};
+
+// Writes the force on i into f[3]; returns the largest overlap of i divided by the contact
+// diameter (r_a + r_b for a pair, 2 r for a wall), or 0 without overlap.
+inline double contact_force(index_t i, const ContactView& p, const SpringDashpot& law,
+                            const BoxView& box, double f[3]) {
+  const index_t s = p.stride;
+  const double xi = p.position[i], yi = p.position[s + i], zi = p.position[2 * s + i];
+  const double ui = p.velocity[i], vi = p.velocity[s + i], wi = p.velocity[2 * s + i];
+  const double ri = p.radius[i], inv_mi = p.inverse_mass[i];
+  double fx = 0.0, fy = 0.0, fz = 0.0, max_overlap = 0.0;
+  for (std::int32_t m = p.row_start[i]; m < p.row_start[i + 1]; ++m) {
+    const std::int32_t j = p.partner[m];
+    const double dx = box.separation(0, xi, p.position[j]);
+    const double dy = box.separation(1, yi, p.position[s + j]);
+    const double dz = box.separation(2, zi, p.position[2 * s + j]);
+    const double contact = ri + p.radius[j];
+    const double range = contact + law.force_range;
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    if (d2 >= range * range || d2 == 0.0) continue;
+    const double d = std::sqrt(d2);
+    const double nx = dx / d, ny = dy / d, nz = dz / d;  // from j towards i
+    const double vn = (ui - p.velocity[j]) * nx + (vi - p.velocity[s + j]) * ny +
+                      (wi - p.velocity[2 * s + j]) * nz;
+    const double reduced_mass = 1.0 / (inv_mi + p.inverse_mass[j]);
+    const double magnitude = law.normal_force(range - d, vn, reduced_mass);
+    fx += magnitude * nx;
+    fy += magnitude * ny;
+    fz += magnitude * nz;
+    max_overlap = std::fmax(max_overlap, (contact - d) / contact);
+  }
+  double acc[3] = {fx, fy, fz};
+  const double coord[3] = {xi, yi, zi};
+  const double vel[3] = {ui, vi, wi};
+  const double mass = 1.0 / inv_mi;
+  for (int d = 0; d < 3; ++d) {
+    if (!box.wall[d]) continue;
+    const double range = ri + law.force_range;
+    const double gap_lo = coord[d] - box.lo[d];
+    if (gap_lo < range) {
+      acc[d] += law.normal_force(range - gap_lo, vel[d], mass);
+      max_overlap = std::fmax(max_overlap, (ri - gap_lo) / (2.0 * ri));
+    }
+    const double gap_hi = box.hi[d] - coord[d];
+    if (gap_hi < range) {
+      acc[d] -= law.normal_force(range - gap_hi, -vel[d], mass);
+      max_overlap = std::fmax(max_overlap, (ri - gap_hi) / (2.0 * ri));
+    }
+  }
+  f[0] = acc[0];
+  f[1] = acc[1];
+  f[2] = acc[2];
+  return max_overlap;
+}
+
+}  // namespace fluidbed

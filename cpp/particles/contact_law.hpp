@@ -1,0 +1,28 @@
+// Soft-sphere normal spring-dashpot contact (paper Eqs. 14-15). One small evaluator, so that a
+// tangential (friction) law can later be added beside it without touching the loops.
+#pragma once
+#include <cmath>
+
+namespace fluidbed {
+
+struct SpringDashpot {
+  double stiffness;       // k [N/m]
+  double damping_factor;  // -2 ln e / sqrt(pi^2 + ln^2 e): eta = damping_factor sqrt(m_ab k), Eq. 15
+  double force_range;     // lambda [m]: contact force acts once d_ab < r_a + r_b + lambda
+
+  static double damping_factor_for(double restitution) {
+    const double log_e = std::log(restitution);
+    return -2.0 * log_e / std::sqrt(M_PI * M_PI + log_e * log_e);
+  }
+
+  // Normal force magnitude on a (positive pushes a away from b), Eq. 14, with the effective
+  // overlap delta = r_a + r_b + lambda - d_ab > 0 and the normal approach velocity
+  // vn = (u_a - u_b) . n (negative when approaching). The dashpot may pull at the end of a
+  // contact, as the linear model requires for the restitution of Eq. 15 to hold.
+  double normal_force(double delta, double normal_velocity, double reduced_mass) const {
+    const double eta = damping_factor * std::sqrt(reduced_mass * stiffness);
+    return stiffness * delta - eta * normal_velocity;
+  }
+};
+
+}  // namespace fluidbed

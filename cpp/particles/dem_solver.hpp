@@ -1,0 +1,85 @@
+// The particle (DEM) solver: particles under gravity and soft-sphere collisions (§2.2, §2.4),
+// advanced with the paper's second-order Runge-Kutta scheme or velocity Verlet (§3.1, §3.3).
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/box.hpp"
+#include "particles/cell_bins.hpp"
+#include "particles/contact_law.hpp"
+#include "particles/neighbor_list.hpp"
+#include "particles/particle_store.hpp"
+
+namespace fluidbed {
+
+enum class Integrator { rk2_midpoint, velocity_verlet };
+
+struct DemSettings {
+  Box box;
+  std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2], the paper's x is vertical
+  SpringDashpot contact{1.0, 0.0, 0.0};
+  double time_step = 1e-5;      // Δt_p [s]
+  double skin = 0.0;            // neighbour-list skin [m]
+  Integrator integrator = Integrator::rk2_midpoint;
+  std::int64_t sort_interval = 1000;  // steps between re-sorts by bin (at the next list build)
+};
+
+// One record per step, kept for the last advance() call.
+struct StepDiagnostics {
+  std::vector<double> time, kinetic_energy, max_overlap_ratio, max_cfl;
+  void clear() {
+    time.clear();
+    kinetic_energy.clear();
+    max_overlap_ratio.clear();
+    max_cfl.clear();
+  }
+};
+
+// Neighbour-list bookkeeping that decides when lists are rebuilt and particles re-sorted; part
+// of the state so that a restart rebuilds at the same steps.
+struct ListSchedule {
+  double displacement_bound = 0.0;  // upper bound of any particle's travel since the last build
+  std::int64_t steps_since_sort = 0;
+  std::int64_t builds = 0;
+  std::int64_t sorts = 0;
+};
+
+class DemSolver {
+ public:
+  DemSolver(const DemSettings& settings, ParticleStore particles);
+
+  void advance(std::int64_t steps);
+  // Re-derive lists and start-of-step quantities after the state was overwritten (restart).
+  void refresh();
+
+  ParticleStore& particles() { return particles_; }
+  const DemSettings& settings() const { return settings_; }
+  const StepDiagnostics& diagnostics() const { return diagnostics_; }
+  ListSchedule& schedule() { return schedule_; }
+  double time = 0.0;
+  std::int64_t step = 0;
+
+  double kinetic_energy() const;
+  std::size_t memory_bytes() const;
+  std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }
+
+ private:
+  void build_lists(bool allow_sort);
+  void refresh_start_of_step();
+  void ensure_lists(double lookahead);
+  void step_rk2();
+  void step_verlet();
+  void compute_forces();
+  void record(double kinetic, double overlap, double max_speed_per_diameter);
+
+  DemSettings settings_;
+  ParticleStore particles_;
+  CellBins bins_;
+  NeighborList neighbors_;
+  ListSchedule schedule_;
+  StepDiagnostics diagnostics_;
+  double max_speed_ = 0.0;  // max |v| at the start of the next step
+};
+
+}  // namespace fluidbed

@@ -1,0 +1,39 @@
+// Structure-of-arrays particle data. Vector quantities are stored component-major in one
+// buffer of 3 * capacity doubles (x components, then y, then z), so a kernel reads each
+// component contiguously and Python sees an (n, 3) array through strides, without a copy.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "core/parallel.hpp"
+
+namespace fluidbed {
+
+// Plain pointers into the store: what a kernel is allowed to touch (design §3).
+struct ParticleView {
+  index_t count;
+  index_t stride;  // capacity: offset between components of a vector quantity
+  double* position;
+  double* velocity;
+  double* force;
+  double* position_stage;  // integrator scratch (RK2 midpoint / Verlet half step)
+  double* velocity_stage;
+  const double* radius;
+  const double* inverse_mass;
+};
+
+struct ParticleStore {
+  index_t count = 0;
+  std::vector<double> position, velocity, force, position_stage, velocity_stage;
+  std::vector<double> radius, inverse_mass;
+  std::vector<std::int64_t> id;  // stable identity; storage order changes when sorted
+
+  void resize(index_t n);
+  index_t stride() const { return count; }
+  ParticleView view();
+  // Reorder every array so that new row r holds old row order[r].
+  void permute(const std::vector<std::int32_t>& order);
+  std::size_t memory_bytes() const;
+};
+
+}  // namespace fluidbed
