@@ -1,0 +1,142 @@
+"""Fill in derived values (time step, stiffness, force range, inlet velocity, 2-D thickness)
+and check the constraints that relate several keys."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..analysis.correlations import minimum_fluidization_velocity
+from .errors import CaseError
+
+MAX_SIMPLE_CUBIC_FRACTION = math.pi / 6.0
+
+
+def lattice_spacing(diameter: float, solid_fraction: float) -> float:
+    """Simple-cubic spacing s with (pi/6) d^3 / s^3 = solid fraction."""
+    return diameter * (math.pi / (6.0 * solid_fraction)) ** (1.0 / 3.0)
+
+
+def particle_mass(diameter: float, density: float) -> float:
+    return math.pi / 6.0 * density * diameter**3
+
+
+def default_stiffness(diameter: float, density: float, time_step: float, ratio: float) -> float:
+    """k such that tau_col = 2 sqrt(m_ab / k) (Eq. 21) equals ratio * time_step, m_ab = m_p / 2."""
+    reduced_mass = 0.5 * particle_mass(diameter, density)
+    return 4.0 * reduced_mass / (ratio * time_step) ** 2
+
+
+def _require(ok: bool, key: str, value, allowed: str) -> None:
+    if not ok:
+        raise CaseError(key, value, allowed)
+
+
+def _check_positive(sections: dict) -> None:
+    positive = {
+        "gas": ["density", "viscosity"],
+        "particles": ["diameter", "density"],
+        "time": ["particle_cfl", "velocity_scale", "collision_time_ratio"],
+    }
+    for section, names in positive.items():
+        for name in names:
+            v = sections[section][name]
+            _require(v > 0, f"{section}.{name}", v, "must be > 0")
+    optional_positive = [("particles", "stiffness"), ("time", "time_step"), ("domain", "thickness")]
+    for section, name in optional_positive:
+        v = sections[section][name]
+        _require(v is None or v > 0, f"{section}.{name}", v, "must be > 0")
+    non_negative = [("time", "end_time"), ("physics", "gravity"), ("numerics", "neighbor_skin"),
+                    ("numerics", "threads"), ("output", "snapshot_interval"),
+                    ("output", "checkpoint_interval"), ("output", "progress_interval"),
+                    ("gas", "inlet_velocity"), ("gas", "inlet_velocity_factor"),
+                    ("particles", "force_range")]
+    for section, name in non_negative:
+        v = sections[section][name]
+        _require(v is None or v >= 0, f"{section}.{name}", v, "must be >= 0")
+    for name in ("sort_interval",):
+        v = sections["numerics"][name]
+        _require(v >= 1, f"numerics.{name}", v, "must be >= 1")
+    v = sections["output"]["diagnostics_interval"]
+    _require(v >= 1, "output.diagnostics_interval", v, "must be >= 1")
+
+
+def _resolve_domain(sections: dict, spacing: float, contact_size: float) -> None:
+    dom = sections["domain"]
+    dim = dom["dimension"]
+    _require(dim in (2, 3), "domain.dimension", dim, "must be 2 or 3")
+    _require(len(dom["length"]) == dim, "domain.length", dom["length"], f"must have {dim} values for dimension {dim}")
+    _require(len(dom["cells"]) == dim, "domain.cells", dom["cells"], f"must have {dim} values for dimension {dim}")
+    _require(len(dom["periodic"]) == 3, "domain.periodic", dom["periodic"], "must have 3 values (x, y, z)")
+    for i, L in enumerate(dom["length"]):
+        _require(L > 0, f"domain.length[{i}]", L, "must be > 0")
+    for i, n in enumerate(dom["cells"]):
+        _require(n >= 1, f"domain.cells[{i}]", n, "must be >= 1")
+    _require(not dom["periodic"][0], "domain.periodic[0]", True,
+             "x is the vertical inflow/outflow direction and cannot be periodic")
+    if dim == 2:
+        _require(dom["periodic"][2], "domain.periodic[2]", False, "must be true in 2-D (one periodic particle layer)")
+        if dom["thickness"] is None:
+            dom["thickness"] = spacing
+        _require(dom["thickness"] >= contact_size, "domain.thickness", dom["thickness"],
+                 f"must be >= d_p + force_range = {contact_size:.6g} m so a particle never touches its own periodic image")
+    else:
+        _require(dom["thickness"] is None, "domain.thickness", dom["thickness"], "only allowed in 2-D")
+
+
+def box_length(sections: dict) -> list[float]:
+    dom = sections["domain"]
+    return list(dom["length"]) + ([dom["thickness"]] if dom["dimension"] == 2 else [])
+
+
+def grid_cells(sections: dict) -> list[int]:
+    dom = sections["domain"]
+    return list(dom["cells"]) + ([1] if dom["dimension"] == 2 else [])
+
+
+def resolve(sections: dict, base_dir: Path | None = None) -> dict:
+    """Return the sections with every derived value filled in; raise CaseError on conflicts."""
+    _check_positive(sections)
+    part, init, time, gas = sections["particles"], sections["particles.initial"], sections["time"], sections["gas"]
+    d = part["diameter"]
+    _require(0.0 < part["restitution"] < 1.0, "particles.restitution", part["restitution"], "must lie in (0, 1)")
+    if part["force_range"] is None:
+        part["force_range"] = 0.05 * d
+    phi = init["solid_fraction"]
+    _require(0.0 < phi <= MAX_SIMPLE_CUBIC_FRACTION, "particles.initial.solid_fraction", phi,
+             f"must lie in (0, pi/6 = {MAX_SIMPLE_CUBIC_FRACTION:.4f}] for a simple-cubic lattice")
+    spacing = lattice_spacing(d, phi)
+    contact_size = d + part["force_range"]
+    _resolve_domain(sections, spacing, contact_size)
+
+    lengths, cells = box_length(sections), grid_cells(sections)
+    for i in range(3):
+        dx = lengths[i] / cells[i]
+        _require(dx >= contact_size, "domain.cells", sections["domain"]["cells"],
+                 f"cell size along axis {i} is {dx:.6g} m, smaller than d_p + force_range = {contact_size:.6g} m")
+    _require(init["kind"] in ("lattice", "file"), "particles.initial.kind", init["kind"], "must be 'lattice' or 'file'")
+    if init["kind"] == "lattice":
+        H0 = init["height"]
+        _require(0 < H0 <= lengths[0], "particles.initial.height", H0, f"must lie in (0, Lx = {lengths[0]}] m")
+        for i in (1, 2):
+            _require(lengths[i] + 1e-12 >= spacing, f"domain.length[{i}]" if i < len(sections['domain']['length']) else "domain.thickness",
+                     lengths[i], f"must hold at least one lattice spacing ({spacing:.6g} m)")
+    else:
+        path = Path(init["file"])
+        if base_dir is not None and not path.is_absolute():
+            path = base_dir / path
+        _require(init["file"] != "" and path.is_file(), "particles.initial.file", init["file"], "must name an existing .npz, .csv or .h5 file")
+        init["file"] = str(path.resolve())
+
+    _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
+    if time["time_step"] is None:
+        time["time_step"] = time["particle_cfl"] * d / time["velocity_scale"]
+    if part["stiffness"] is None:
+        part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
+    if gas["inlet_velocity"] is None:
+        umf = minimum_fluidization_velocity(d, part["density"], gas["density"], gas["viscosity"], sections["physics"]["gravity"])
+        gas["inlet_velocity"] = gas["inlet_velocity_factor"] * umf
+    out = sections["output"]
+    if out["directory"] == "":
+        out["directory"] = str(Path("runs") / sections[""]["name"])
+    return sections

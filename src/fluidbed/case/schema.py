@@ -1,0 +1,75 @@
+"""The case schema: every section, key, type and default, in one table.
+
+A case is a TOML document with the sections below. A key that is absent takes its default;
+``None`` means "derived" (see :mod:`fluidbed.case.resolve`). Units are SI; index 0 of every
+vector is the vertical x axis (the paper's streamwise direction).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True)
+class Key:
+    kind: str  # "float", "int", "bool", "str", "floats", "ints", "bools"
+    default: Any
+    doc: str
+
+
+SCHEMA: dict[str, dict[str, Key]] = {
+    "": {
+        "name": Key("str", "case", "short name of the case"),
+        "description": Key("str", "", "one line about the case"),
+    },
+    "domain": {
+        "dimension": Key("int", 2, "2: one particle layer, periodic and one lattice spacing thick in z; 3: full 3-D"),
+        "length": Key("floats", [0.15, 0.15], "box edges [m]: [Lx, Ly] in 2-D, [Lx, Ly, Lz] in 3-D (x vertical)"),
+        "cells": Key("ints", [384, 384], "gas cells per direction: [nx, ny] in 2-D, [nx, ny, nz] in 3-D"),
+        "periodic": Key("bools", [False, True, True], "periodicity per direction; x (inflow/outflow) cannot be periodic"),
+        "thickness": Key("float", None, "2-D only: z thickness [m]; default one lattice spacing of the initial bed"),
+    },
+    "gas": {
+        "density": Key("float", 1.13, "gas density rho_f [kg/m^3] (Table 1)"),
+        "viscosity": Key("float", 1.77e-5, "dynamic viscosity mu [Pa s] (Table 1)"),
+        "inlet_velocity": Key("float", None, "superficial inlet velocity U_in [m/s]; default inlet_velocity_factor * U_mf"),
+        "inlet_velocity_factor": Key("float", 5.0, "U_in / U_mf with U_mf from Eq. 22 (used when inlet_velocity is absent)"),
+    },
+    "particles": {
+        "diameter": Key("float", 2.1e-4, "particle diameter d_p [m] (Table 1)"),
+        "density": Key("float", 3300.0, "particle density rho_p [kg/m^3] (Table 1)"),
+        "restitution": Key("float", 0.9, "normal restitution coefficient e, 0 < e < 1 (not given in the paper)"),
+        "force_range": Key("float", None, "force range lambda of Eq. 14 [m]; default 0.05 d_p (not given in the paper)"),
+        "stiffness": Key("float", None, "spring stiffness k [N/m]; default from time_step <= tau_col / collision_time_ratio (Eq. 21)"),
+    },
+    "particles.initial": {
+        "kind": Key("str", "lattice", "'lattice' (simple cubic from the bottom) or 'file' (explicit particles)"),
+        "solid_fraction": Key("float", 0.4, "solid fraction of the simple-cubic lattice, at most pi/6"),
+        "height": Key("float", 0.075, "initial bed height H0 [m]: lattice rows fill [0, height]"),
+        "file": Key("str", "", "kind = 'file': .npz, .csv or fluidbed snapshot .h5 with position [, velocity, diameter]"),
+    },
+    "time": {
+        "end_time": Key("float", 0.01, "simulated time at which the run stops [s]"),
+        "time_step": Key("float", None, "particle time step [s]; default particle_cfl * d_p / velocity_scale (Eq. 20)"),
+        "particle_cfl": Key("float", 0.1, "limit of CFL_p = dt |u_p| / d_p (Eq. 20); the run warns when exceeded"),
+        "velocity_scale": Key("float", 1.0, "largest particle speed expected [m/s], sets the default time step"),
+        "collision_time_ratio": Key("float", 5.0, "tau_col / dt used to derive the stiffness (Eq. 21: dt <= tau_col / 5)"),
+        "integrator": Key("str", "rk2", "'rk2' (the paper's 2nd-order Runge-Kutta, midpoint) or 'verlet' (velocity Verlet)"),
+    },
+    "physics": {
+        "gravity": Key("float", 9.81, "gravitational acceleration g [m/s^2], acting along -x"),
+    },
+    "numerics": {
+        "neighbor_skin": Key("float", 0.1, "neighbour-list skin as a fraction of d_p"),
+        "sort_interval": Key("int", 1000, "steps between re-sorting particles by bin for memory locality"),
+        "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
+    },
+    "output": {
+        "directory": Key("str", "", "run directory; default runs/<name>"),
+        "snapshot_interval": Key("float", 0.0, "simulated time between snapshots [s]; 0: first and last only"),
+        "checkpoint_interval": Key("float", 0.0, "simulated time between checkpoints [s]; 0: at the end only"),
+        "diagnostics_interval": Key("int", 1, "steps between rows of diagnostics.csv"),
+        "progress_interval": Key("float", 10.0, "wall seconds between progress log lines when not on a terminal"),
+    },
+}

@@ -1,0 +1,126 @@
+"""Command line: fluidbed run | cases | bench | report."""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from pathlib import Path
+
+from .case import BUILTIN, SCHEMA, Case, CaseError
+
+log = logging.getLogger("fluidbed")
+
+
+def _setup_logging() -> None:
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+
+
+def cmd_run(args) -> int:
+    from .simulation import Simulation
+
+    overrides = list(args.set or [])
+    if args.end_time is not None:
+        overrides.append(f"time.end_time={args.end_time!r}")
+    if args.restart:
+        if args.case:
+            raise CaseError("case", args.case, "give either a case or --restart RUN_DIR, not both")
+        sim = Simulation.restart(args.restart, overrides=overrides)
+    else:
+        if not args.case:
+            raise CaseError("case", None, f"give a case file or a built-in case: {', '.join(BUILTIN)}")
+        case = Case.load(args.case, overrides)
+        run_dir = Path(args.out) if args.out else Path(case.output.directory)
+        sim = Simulation(case, run_dir=run_dir, overwrite=args.overwrite)
+    try:
+        sim.run(steps=args.steps) if args.steps is not None else sim.run()
+        print(f"run directory: {sim.run_dir}  (open {sim.run_dir / 'snapshots.xdmf'} in ParaView)")
+    finally:
+        sim.close()
+    return 0
+
+
+def cmd_cases(args) -> int:
+    if args.keys:
+        for section, keys in SCHEMA.items():
+            print(f"[{section}]" if section else "[top level]")
+            for name, key in keys.items():
+                print(f"  {name:24s} {key.kind:7s} default {key.default!r:20s} {key.doc}")
+        return 0
+    if args.show:
+        print(Case.load(args.show).to_toml(), end="")
+        return 0
+    if args.write:
+        out = Path(args.write)
+        out.mkdir(parents=True, exist_ok=True)
+        for name in BUILTIN:
+            (out / f"{name}.toml").write_text(Case.load(name).to_toml())
+        print(f"wrote {len(BUILTIN)} case files to {out}")
+        return 0
+    print(f"{'name':9s} {'dim':>3s} {'box [m]':22s} {'cells':16s} {'particles':>11s} {'U_in [m/s]':>10s}  description")
+    for name in BUILTIN:
+        c = Case.load(name)
+        box = " x ".join(f"{x:.4g}" for x in c.box_length[: c.dimension])
+        cells = " x ".join(str(n) for n in c.cells[: c.dimension])
+        print(f"{name:9s} {c.dimension:3d} {box:22s} {cells:16s} {c.particle_count:11,d} {c.gas.inlet_velocity:10.4g}  {c.description}")
+    return 0
+
+
+def cmd_bench(args) -> int:
+    module = importlib.import_module(f"fluidbed.bench.{args.what}")
+    return module.main(args.rest)
+
+
+def cmd_report(args) -> int:
+    module = importlib.import_module("fluidbed.report")
+    return module.main([args.run_dir, *args.rest])
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fluidbed", description="Euler-Lagrange simulation of fluidized beds")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a case (a TOML file or a built-in name)")
+    run.add_argument("case", nargs="?", help="case file or built-in case name (see `fluidbed cases`)")
+    run.add_argument("--out", help="run directory (default: output.directory of the case)")
+    run.add_argument("--end-time", type=float, help="simulated time to stop at [s]")
+    run.add_argument("--steps", type=int, help="number of particle steps to run instead of --end-time")
+    run.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a case key, e.g. particles.restitution=0.8")
+    run.add_argument("--restart", metavar="RUN_DIR", help="continue the run in RUN_DIR from its latest checkpoint")
+    run.add_argument("--overwrite", action="store_true", help="replace an existing run in the run directory")
+    run.set_defaults(func=cmd_run)
+
+    cases = sub.add_parser("cases", help="list the built-in cases")
+    cases.add_argument("--show", metavar="NAME", help="print a built-in case as a resolved TOML file")
+    cases.add_argument("--write", metavar="DIR", help="write every built-in case as a TOML file into DIR")
+    cases.add_argument("--keys", action="store_true", help="list every case key with its default")
+    cases.set_defaults(func=cmd_cases)
+
+    bench = sub.add_parser("bench", help="measure throughput (dem, gas)")
+    bench.add_argument("what", choices=["dem", "gas"], nargs="?", default="dem")
+    bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark (--help)")
+    bench.set_defaults(func=cmd_bench)
+
+    report = sub.add_parser("report", help="figures and tables of the paper from a run directory")
+    report.add_argument("run_dir")
+    report.add_argument("rest", nargs=argparse.REMAINDER)
+    report.set_defaults(func=cmd_report)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    _setup_logging()
+    try:
+        return args.func(args)
+    except CaseError as err:
+        print(f"fluidbed: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,77 @@
+"""Particle (and, when present, gas field) snapshots: one HDF5 file per output time plus an
+XDMF time series that ParaView opens directly (docs/output-format.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from .atomic import atomic_path, write_text_atomic
+
+FORMAT = "fluidbed-snapshot-1"
+
+
+def snapshot_name(step: int) -> str:
+    return f"snapshot_{step:09d}.h5"
+
+
+def write_snapshot(path: Path, *, time: float, step: int, case_toml: str, particles: dict,
+                   grid: dict, fields: dict | None = None) -> None:
+    """particles: position, velocity (n, 3), diameter, id (n,); grid: lo, length, cells."""
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f.attrs["time"] = time
+            f.attrs["step"] = step
+            f.attrs["format"] = FORMAT
+            f.create_group("case").attrs["toml"] = case_toml
+            g = f.create_group("particles")
+            for name in ("position", "velocity", "diameter", "id"):
+                g.create_dataset(name, data=np.ascontiguousarray(particles[name]))
+            gg = f.create_group("grid")
+            for name in ("lo", "length", "cells"):
+                gg.attrs[name] = np.asarray(grid[name])
+            if fields:
+                fg = f.create_group("fields")
+                for name, value in fields.items():
+                    fg.create_dataset(name, data=np.ascontiguousarray(value))
+
+
+def read_snapshot(path: str | Path) -> dict:
+    with h5py.File(path, "r") as f:
+        out = {"time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
+               "case_toml": f["case"].attrs["toml"],
+               "particles": {k: f["particles"][k][...] for k in f["particles"]},
+               "grid": {k: np.asarray(v) for k, v in f["grid"].attrs.items()},
+               "fields": {k: f["fields"][k][...] for k in f["fields"]} if "fields" in f else {}}
+    return out
+
+
+def _xdmf_grid(name: str, time: float, n: int) -> str:
+    def attr(label: str, dataset: str, kind: str, dims: str) -> str:
+        return (f'        <Attribute Name="{label}" AttributeType="{kind}" Center="Node">\n'
+                f'          <DataItem Dimensions="{dims}" NumberType="Float" Precision="8" Format="HDF">'
+                f"snapshots/{name}:/particles/{dataset}</DataItem>\n        </Attribute>\n")
+    return (f'      <Grid Name="particles" GridType="Uniform">\n'
+            f'        <Time Value="{time:.12g}"/>\n'
+            f'        <Topology TopologyType="Polyvertex" NumberOfElements="{n}"/>\n'
+            f'        <Geometry GeometryType="XYZ">\n'
+            f'          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" Format="HDF">'
+            f"snapshots/{name}:/particles/position</DataItem>\n        </Geometry>\n"
+            + attr("velocity", "velocity", "Vector", f"{n} 3")
+            + attr("diameter", "diameter", "Scalar", f"{n}")
+            + "      </Grid>\n")
+
+
+def write_xdmf(run_dir: Path, entries: list[tuple[str, float, int]]) -> None:
+    """Rewrite snapshots.xdmf listing (file name, time, particle count) for every snapshot."""
+    grids = "".join(_xdmf_grid(name, t, n) for name, t, n in entries)
+    text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+            '    <Grid Name="particles over time" GridType="Collection" CollectionType="Temporal">\n'
+            f"{grids}    </Grid>\n  </Domain>\n</Xdmf>\n")
+    write_text_atomic(run_dir / "snapshots.xdmf", text)
+
+
+def list_snapshots(run_dir: str | Path) -> list[Path]:
+    return sorted((Path(run_dir) / "snapshots").glob("snapshot_*.h5"))

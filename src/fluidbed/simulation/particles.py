@@ -1,0 +1,56 @@
+"""The particle arrays as a user sees them: numpy views of the core's storage (no copies).
+
+Rows are in storage order, which changes when the core re-sorts particles by cell for memory
+locality; ``id`` follows a particle across re-sorts.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+class ParticleArrays:
+    def __init__(self, core):
+        self._core = core
+
+    @property
+    def count(self) -> int:
+        return self._core.count
+
+    def __len__(self) -> int:
+        return self._core.count
+
+    @property
+    def position(self) -> np.ndarray:
+        """(n, 3) centres [m]; column 0 is the vertical x."""
+        return self._core.position
+
+    @property
+    def velocity(self) -> np.ndarray:
+        """(n, 3) velocities [m/s]."""
+        return self._core.velocity
+
+    @property
+    def force(self) -> np.ndarray:
+        """(n, 3) contact force of the last evaluation [N] (gravity excluded)."""
+        return self._core.force
+
+    @property
+    def radius(self) -> np.ndarray:
+        return self._core.radius
+
+    @property
+    def diameter(self) -> np.ndarray:
+        return 2.0 * self._core.radius
+
+    @property
+    def mass(self) -> np.ndarray:
+        return 1.0 / self._core.inverse_mass
+
+    @property
+    def id(self) -> np.ndarray:
+        return self._core.id
+
+    def sorted_by_id(self, name: str) -> np.ndarray:
+        """A copy of an array with rows in id order (stable across re-sorts)."""
+        return np.asarray(getattr(self, name))[np.argsort(self.id, kind="stable")]

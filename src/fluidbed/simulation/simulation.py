@@ -1,0 +1,334 @@
+"""The simulation: builds the core from a case, runs the time loop in chunks, writes the run
+directory and calls hooks. The hot loop stays in C++; Python acts between chunks."""
+
+from __future__ import annotations
+
+import logging
+import math
+import shutil
+import time as wallclock
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from .. import _core
+from ..case import Case, CaseError
+from ..io import DiagnosticsFile, latest_checkpoint, list_snapshots, read_checkpoint, write_checkpoint
+from ..io.checkpoints import checkpoint_name
+from ..io.diagnostics import COLUMNS
+from ..io.snapshots import read_snapshot, snapshot_name, write_snapshot, write_xdmf
+from .initial import initial_particles
+from .particles import ParticleArrays
+from .progress import Progress
+
+log = logging.getLogger("fluidbed")
+
+RUN_FILES = ("case.toml", "diagnostics.csv", "snapshots.xdmf", "log.txt")
+
+
+def _make_core(case: Case, init: dict):
+    p, t, n = case.particles, case.time, case.numerics
+    count = len(init["position"])
+    radius = 0.5 * init["diameter"]
+    mass = np.pi / 6.0 * p.density * init["diameter"] ** 3
+    return _core.DemSolver(
+        lo=[0.0, 0.0, 0.0], length=case.box_length, periodic=case.periodic,
+        gravity=[-case.physics.gravity, 0.0, 0.0], stiffness=p.stiffness, restitution=p.restitution,
+        force_range=p.force_range, time_step=t.time_step, skin=n.neighbor_skin * p.diameter,
+        integrator=t.integrator, sort_interval=n.sort_interval,
+        position=np.ascontiguousarray(init["position"]), velocity=np.ascontiguousarray(init["velocity"]),
+        radius=np.ascontiguousarray(radius), inverse_mass=np.ascontiguousarray(1.0 / mass),
+        id=np.arange(count, dtype=np.int64))
+
+
+def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:
+    """Duration of a linear spring-dashpot contact: pi / sqrt(k/m - (eta / 2m)^2)."""
+    log_e = math.log(restitution)
+    eta = -2.0 * log_e * math.sqrt(reduced_mass * stiffness) / math.sqrt(math.pi**2 + log_e**2)
+    return math.pi / math.sqrt(stiffness / reduced_mass - (eta / (2.0 * reduced_mass)) ** 2)
+
+
+class Simulation:
+    """A particle bed advancing in time.
+
+    >>> sim = Simulation(Case.load("demo-2d"))
+    >>> sim.run(steps=100)
+    >>> sim.particles.position  # (n, 3) numpy view, x vertical
+    """
+
+    def __init__(self, case: Case | str | Path, run_dir: str | Path | None = None,
+                 particles: dict | None = None, hooks=(), overwrite: bool = False):
+        self.case = case if isinstance(case, Case) else Case.load(case)
+        if self.case.numerics.threads > 0:
+            _core.set_threads(self.case.numerics.threads)
+        init = initial_particles(self.case, particles)
+        self.run_dir = Path(run_dir) if run_dir is not None else None
+        if self.run_dir is not None:
+            self._prepare_run_dir(overwrite)
+        self._core = _make_core(self.case, init)
+        self.particles = ParticleArrays(self._core)
+        self.fields = None
+        self.hooks = list(hooks)
+        self.hook_seconds: dict[str, float] = {}
+        self.diagnostics = {c: np.empty(0) for c in COLUMNS}
+        self.cfl_exceeded_steps = 0
+        self._snapshots: list[tuple[str, float, int]] = []
+        self._chunk = 8
+        self._open_outputs()
+        self._log_parameters()
+
+    # state ---------------------------------------------------------------------------------
+    @property
+    def time(self) -> float:
+        return self._core.time
+
+    @property
+    def step(self) -> int:
+        return self._core.step
+
+    @property
+    def time_step(self) -> float:
+        return self._core.time_step
+
+    @property
+    def memory_bytes(self) -> int:
+        return self._core.memory_bytes
+
+    def kinetic_energy(self) -> float:
+        return self._core.kinetic_energy()
+
+    def add_hook(self, hook) -> None:
+        if not (isinstance(getattr(hook, "every_steps", None), int) and hook.every_steps >= 1):
+            raise CaseError("hook.every_steps", getattr(hook, "every_steps", None), "must be an integer >= 1")
+        self.hooks.append(hook)
+
+    # run directory -------------------------------------------------------------------------
+    def _prepare_run_dir(self, overwrite: bool) -> None:
+        d = self.run_dir
+        existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in ("snapshots", "checkpoints") if (d / s).exists()]
+        if existing and not overwrite:
+            raise CaseError("output.directory", str(d),
+                            f"already holds a run ({', '.join(existing)}): continue it with `fluidbed run --restart {d}`, "
+                            "replace it with --overwrite, or choose another with --out")
+        for name in existing:
+            path = d / name
+            shutil.rmtree(path) if path.is_dir() else path.unlink()
+        d.mkdir(parents=True, exist_ok=True)
+        from ..io.atomic import write_text_atomic
+        write_text_atomic(d / "case.toml", self.case.to_toml())
+
+    def _open_outputs(self) -> None:
+        self._diag_file = None
+        if self.run_dir is None:
+            return
+        handler = logging.FileHandler(self.run_dir / "log.txt")
+        handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
+        self._log_handler = handler
+        self._diag_file = DiagnosticsFile(self.run_dir / "diagnostics.csv")
+
+    def _log_parameters(self) -> None:
+        c, p = self.case, self.case.particles
+        m_ab = 0.5 * c.particle_mass
+        tc = contact_duration(p.stiffness, m_ab, p.restitution)
+        log.info("case %s (%s): %d particles, box %s m, %s-D, integrator %s, %d threads",
+                 c.name, c.source, self.particles.count, [f"{x:.6g}" for x in c.box_length], c.dimension,
+                 c.time.integrator, _core.max_threads())
+        log.info("time step %.6g s (CFL_p limit %g at %g m/s); stiffness k = %.6g N/m, tau_col = %.6g s = %.3g dt "
+                 "(Eq. 21); contact lasts %.3g steps; e = %g, force range %.3g d_p",
+                 self.time_step, c.time.particle_cfl, c.time.velocity_scale, p.stiffness, c.collision_time,
+                 c.collision_time / self.time_step, tc / self.time_step, p.restitution, p.force_range / p.diameter)
+        log.info("memory %.1f bytes per particle", self.memory_bytes / max(1, self.particles.count))
+
+    # outputs -------------------------------------------------------------------------------
+    def _particle_record(self) -> dict:
+        P = self.particles
+        return {"position": np.array(P.position), "velocity": np.array(P.velocity),
+                "diameter": P.diameter, "id": np.array(P.id)}
+
+    def grid_info(self) -> dict:
+        return {"lo": [0.0, 0.0, 0.0], "length": self.case.box_length, "cells": self.case.cells}
+
+    def write_snapshot(self) -> Path | None:
+        if self.run_dir is None:
+            return None
+        name = snapshot_name(self.step)
+        write_snapshot(self.run_dir / "snapshots" / name, time=self.time, step=self.step,
+                       case_toml=self.case.to_toml(), particles=self._particle_record(),
+                       grid=self.grid_info(), fields=self.fields)
+        self._snapshots = [e for e in self._snapshots if e[0] != name] + [(name, self.time, self.particles.count)]
+        write_xdmf(self.run_dir, self._snapshots)
+        return self.run_dir / "snapshots" / name
+
+    def state(self) -> dict:
+        core = self._core
+        state = {name: np.array(getattr(core, name)) for name in ("position", "velocity", "force", "radius", "inverse_mass", "id")}
+        state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
+                     steps_since_sort=core.steps_since_sort)
+        return state
+
+    def write_checkpoint(self) -> Path | None:
+        if self.run_dir is None:
+            return None
+        path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
+        write_checkpoint(path, self.state(), self.case.to_toml())
+        log.info("checkpoint %s at t = %.6g s", path.name, self.time)
+        return path
+
+    def _load_state(self, state: dict) -> None:
+        core = self._core
+        if len(state["id"]) != core.count:
+            raise ValueError("checkpoint particle count differs from the case")
+        for name in ("position", "velocity", "force", "radius", "inverse_mass", "id"):
+            getattr(core, name)[...] = state[name]
+        core.step = int(state["step"])
+        core.time = float(state["time"])
+        core.displacement_bound = float(state["displacement_bound"])
+        core.steps_since_sort = int(state["steps_since_sort"])
+        core.refresh()
+
+    @classmethod
+    def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
+        """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
+        run_dir = Path(run_dir)
+        path = latest_checkpoint(run_dir)
+        if path is None:
+            raise CaseError("--restart", str(run_dir), "must be a run directory holding checkpoints/checkpoint_*.h5")
+        state, case_toml = read_checkpoint(path)
+        case = Case.from_dict(tomllib.loads(case_toml), f"checkpoint {path}")
+        case = case.with_overrides(overrides) if overrides else case
+        sim = cls.__new__(cls)
+        sim._init_restart(case, run_dir, state, hooks)
+        log.info("restarted from %s at t = %.6g s (step %d)", path.name, sim.time, sim.step)
+        return sim
+
+    def _init_restart(self, case, run_dir, state, hooks) -> None:
+        self.case = case
+        if case.numerics.threads > 0:
+            _core.set_threads(case.numerics.threads)
+        init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"]}
+        self.run_dir = run_dir
+        self._core = _make_core(case, init)
+        self._load_state(state)
+        self.particles = ParticleArrays(self._core)
+        self.fields = None
+        self.hooks = list(hooks)
+        self.hook_seconds = {}
+        self.diagnostics = {c: np.empty(0) for c in COLUMNS}
+        self.cfl_exceeded_steps = 0
+        self._chunk = 8
+        self._open_outputs()
+        self._diag_file.truncate_after(self.step)
+        self._snapshots = []
+        for snap in list_snapshots(run_dir):
+            info = read_snapshot(snap)
+            if info["step"] > self.step:
+                snap.unlink()
+            else:
+                self._snapshots.append((snap.name, info["time"], len(info["particles"]["id"])))
+        self._log_parameters()
+
+    # time loop -----------------------------------------------------------------------------
+    def _target_step(self, end_time, steps) -> int:
+        if steps is not None and end_time is not None:
+            raise CaseError("run", f"steps={steps}, end_time={end_time}", "give steps or end_time, not both")
+        if steps is not None:
+            if steps < 0:
+                raise CaseError("steps", steps, "must be >= 0")
+            return self.step + int(steps)
+        end_time = self.case.time.end_time if end_time is None else end_time
+        if end_time < 0:
+            raise CaseError("end_time", end_time, "must be >= 0")
+        return max(self.step, math.ceil(end_time / self.time_step - 1e-9))
+
+    def _interval_steps(self, seconds: float) -> int | None:
+        return max(1, round(seconds / self.time_step)) if seconds > 0 else None
+
+    def _next_event(self, target: int) -> int:
+        events = [target]
+        for k in (self._interval_steps(self.case.output.snapshot_interval),
+                  self._interval_steps(self.case.output.checkpoint_interval),
+                  *[h.every_steps for h in self.hooks]):
+            if k:
+                events.append((self.step // k + 1) * k)
+        return min(events)
+
+    def _collect(self) -> None:
+        rec = self._core.step_diagnostics()
+        n = len(rec["time"])
+        steps = np.arange(self.step - n + 1, self.step + 1)
+        keep = steps % self.case.output.diagnostics_interval == 0
+        rows = {"step": steps[keep], **{k: rec[k][keep] for k in COLUMNS[1:]}}
+        for k in COLUMNS:
+            self.diagnostics[k] = np.concatenate([self.diagnostics[k], rows[k]])
+        if self._diag_file is not None:
+            self._diag_file.append(rows)
+        exceeded = int(np.count_nonzero(rec["max_cfl"] > self.case.time.particle_cfl))
+        if exceeded and self.cfl_exceeded_steps == 0:
+            log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step",
+                        rec["max_cfl"].max(), self.case.time.particle_cfl, self.time)
+        self.cfl_exceeded_steps += exceeded
+
+    def _events(self, target: int) -> None:
+        out = self.case.output
+        k_snap, k_ckpt = self._interval_steps(out.snapshot_interval), self._interval_steps(out.checkpoint_interval)
+        if k_snap and self.step % k_snap == 0 and self.step != target:
+            self.write_snapshot()
+        if k_ckpt and self.step % k_ckpt == 0 and self.step != target:
+            self.write_checkpoint()
+        for hook in self.hooks:
+            if self.step % hook.every_steps == 0:
+                t0 = wallclock.perf_counter()
+                hook(self)
+                key = type(hook).__name__
+                self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
+
+    def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
+        """Advance to end_time (default: the case's) or by a number of steps."""
+        target = self._target_step(end_time, steps)
+        bar = Progress(self.step, target, self.time_step, self.particles.count,
+                       interval=self.case.output.progress_interval, enabled=progress)
+        for hook in self.hooks:
+            getattr(hook, "start", lambda sim: None)(self)
+        if self.run_dir is not None and not self._snapshots:
+            self.write_snapshot()
+        while self.step < target:
+            chunk = min(self._next_event(target) - self.step, self._chunk)
+            t0 = wallclock.perf_counter()
+            self._core.advance(chunk)
+            self._adapt_chunk(chunk, wallclock.perf_counter() - t0)
+            self._collect()
+            self._events(target)
+            bar.update(self.step)
+        bar.close(self.step)
+        self._finish()
+
+    def _adapt_chunk(self, chunk: int, seconds: float) -> None:
+        """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress."""
+        if chunk == self._chunk:
+            rate = chunk / max(seconds, 1e-9)
+            self._chunk = int(min(max(1, 0.2 * rate), 4 * self._chunk, 100_000))
+
+    def _finish(self) -> None:
+        for hook in self.hooks:
+            getattr(hook, "finish", lambda sim: None)(self)
+        if self.run_dir is not None:
+            self.write_snapshot()
+            self.write_checkpoint()
+        if self.cfl_exceeded_steps:
+            log.warning("CFL_p exceeded its limit on %d steps", self.cfl_exceeded_steps)
+        for name, seconds in self.hook_seconds.items():
+            log.info("hook %s took %.3g s", name, seconds)
+        if len(self.diagnostics["time"]):
+            log.info("t = %.6g s: kinetic energy %.6g J, max overlap %.4g d_p, max CFL_p %.4g",
+                     self.time, self.diagnostics["kinetic_energy"][-1],
+                     self.diagnostics["max_overlap_ratio"].max(), self.diagnostics["max_cfl"].max())
+
+    def close(self) -> None:
+        handler = getattr(self, "_log_handler", None)
+        if handler is not None:
+            log.removeHandler(handler)
+            handler.close()
+            self._log_handler = None
