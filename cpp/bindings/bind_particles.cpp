@@ -126,6 +126,16 @@ void bind_particles(nb::module_& m) {
       .def_prop_ro("neighbor_entries", &DemSolver::neighbor_entries)
       .def_prop_ro("memory_bytes", &DemSolver::memory_bytes)
       .def("kinetic_energy", &DemSolver::kinetic_energy)
+      .def("neighbor_list", [](DemSolver& s) {
+        const auto& list = s.neighbor_list();
+        auto copy = [](const std::vector<std::int32_t>& v) {
+          auto* data = new std::int32_t[v.size()];
+          std::copy(v.begin(), v.end(), data);
+          nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::int32_t*>(p); });
+          return nb::ndarray<nb::numpy, std::int32_t>(data, {v.size()}, owner);
+        };
+        return nb::make_tuple(copy(list.row_start), copy(list.partner));
+      }, "Copies of the CSR neighbour list (row_start, partner), rows in storage order.")
       .def("step_diagnostics", [](DemSolver& s) {
         const auto& d = s.diagnostics();
         nb::dict out;

@@ -147,7 +147,7 @@ void DemSolver::step_rk2() {
 }
 
 // Velocity Verlet (kick-drift-kick), one force evaluation per step; the dashpot sees the
-// half-step velocity. Kernel A drifts into `position` and keeps u_{n+1/2} in velocity_stage;
+// half-step velocity, as in most DEM codes. Kernel A drifts into `position` and keeps u_{n+1/2} in velocity_stage;
 // kernel B reads those and writes force and velocity.
 void DemSolver::step_verlet() {
   const double dt = settings_.time_step;

@@ -63,6 +63,7 @@ class DemSolver {
   double kinetic_energy() const;
   std::size_t memory_bytes() const;
   std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }
+  const NeighborList& neighbor_list() const { return neighbors_; }
 
  private:
   void build_lists(bool allow_sort);

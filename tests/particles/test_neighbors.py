@@ -1,0 +1,58 @@
+"""The cell-list neighbour search against a brute-force search over all pairs."""
+
+import numpy as np
+import pytest
+
+from fluidbed import _core
+
+
+def brute_force_pairs(position, radius, length, periodic, reach):
+    d = position[:, None, :] - position[None, :, :]
+    for axis in range(3):
+        if periodic[axis]:
+            d[..., axis] -= length[axis] * np.rint(d[..., axis] / length[axis])
+    dist = np.sqrt((d**2).sum(-1))
+    within = dist < radius[:, None] + radius[None, :] + reach
+    np.fill_diagonal(within, False)
+    return {(i, j) for i, j in zip(*np.nonzero(within))}
+
+
+def listed_pairs(core):
+    row_start, partner = core.neighbor_list()
+    return {(i, int(j)) for i in range(core.count) for j in partner[row_start[i]:row_start[i + 1]]}
+
+
+@pytest.mark.parametrize("periodic", [[False, True, True], [True, True, True], [False, False, True]])
+@pytest.mark.parametrize("polydisperse", [False, True])
+def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisperse):
+    n = 600
+    length = np.array([2e-3, 1.5e-3, 7e-4])  # z only ~3 diameters: fewer than three bins
+    radius = np.full(n, 1.05e-4) * (rng.uniform(0.6, 1.0, n) if polydisperse else 1.0)
+    position = rng.uniform(0, 1, (n, 3)) * length
+    force_range, skin = 1e-5, 2e-5
+    core = _core.DemSolver(
+        lo=[0, 0, 0], length=length.tolist(), periodic=periodic, gravity=[0, 0, 0], stiffness=1.0,
+        restitution=0.9, force_range=force_range, time_step=1e-6, skin=skin, integrator="rk2",
+        sort_interval=1, position=position, velocity=np.zeros((n, 3)), radius=radius,
+        inverse_mass=np.ones(n), id=np.arange(n))
+    stored = np.array(core.position)  # storage order after the initial sort by bin
+    expected = brute_force_pairs(stored, np.array(core.radius), length, periodic, force_range + skin)
+    assert len(expected) > 100
+    assert listed_pairs(core) == expected
+
+
+def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
+    """Particles moving fast through a gas: every pair inside the force range is listed."""
+    n, length = 400, np.array([1.5e-3, 1.5e-3, 1.5e-3])
+    position = rng.uniform(0, 1, (n, 3)) * length
+    velocity = rng.normal(0, 0.5, (n, 3))
+    core = _core.DemSolver(
+        lo=[0, 0, 0], length=length.tolist(), periodic=[True, True, True], gravity=[0, 0, 0],
+        stiffness=1e-9, restitution=0.9, force_range=0.0, time_step=2e-6, skin=4e-5,
+        integrator="rk2", sort_interval=50, position=position, velocity=velocity,
+        radius=np.full(n, 5e-5), inverse_mass=np.ones(n), id=np.arange(n))
+    for _ in range(20):
+        core.advance(7)
+        contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, [True] * 3, 0.0)
+        assert contacts <= listed_pairs(core)
+    assert core.list_builds > 2

@@ -1,0 +1,55 @@
+"""Restarting from a checkpoint continues bit-for-bit like an uninterrupted run."""
+
+import numpy as np
+import pytest
+
+from fluidbed import Case, Simulation
+from fluidbed import _core
+
+
+def shaken_bed(integrator):
+    return Case.load("demo-2d", [f"time.integrator='{integrator}'", "numerics.sort_interval=37",
+                                 "output.snapshot_interval=0", "output.checkpoint_interval=0"])
+
+
+def by_id(sim, name):
+    return sim.particles.sorted_by_id(name)
+
+
+@pytest.mark.parametrize("integrator", ["rk2", "verlet"])
+def test_restart_is_bit_for_bit(tmp_path, integrator):
+    case = shaken_bed(integrator)
+    whole = Simulation(case, run_dir=tmp_path / "whole")
+    whole.run(steps=400, progress=False)
+
+    first = Simulation(case, run_dir=tmp_path / "split")
+    first.run(steps=173, progress=False)
+    first.close()
+    second = Simulation.restart(tmp_path / "split")
+    assert second.step == 173
+    second.run(steps=227, progress=False)
+
+    assert second.step == whole.step and second.time == whole.time
+    for name in ("position", "velocity"):
+        assert np.array_equal(by_id(second, name), by_id(whole, name))
+    assert whole._core.sorts > 2  # the runs re-sorted particles along the way
+    # the diagnostics file continues without a gap or a duplicate
+    steps = np.loadtxt(tmp_path / "split" / "diagnostics.csv", delimiter=",", skiprows=1)[:, 0]
+    assert np.array_equal(steps, np.arange(1, 401))
+    whole.close()
+    second.close()
+
+
+def test_results_do_not_depend_on_thread_count():
+    case = shaken_bed("rk2")
+    threads = _core.max_threads()
+    try:
+        _core.set_threads(1)
+        one = Simulation(case)
+        one.run(steps=200, progress=False)
+        _core.set_threads(2)
+        two = Simulation(case)
+        two.run(steps=200, progress=False)
+    finally:
+        _core.set_threads(threads)
+    assert np.array_equal(by_id(one, "position"), by_id(two, "position"))
