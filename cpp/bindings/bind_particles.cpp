@@ -123,6 +123,7 @@ void bind_particles(nb::module_& m) {
           [](DemSolver& s, std::int64_t v) { s.schedule().steps_since_sort = v; })
       .def_prop_ro("list_builds", [](DemSolver& s) { return s.schedule().builds; })
       .def_prop_ro("sorts", [](DemSolver& s) { return s.schedule().sorts; })
+      .def_prop_ro("list_build_seconds", [](DemSolver& s) { return s.schedule().build_seconds; })
       .def_prop_ro("neighbor_entries", &DemSolver::neighbor_entries)
       .def_prop_ro("memory_bytes", &DemSolver::memory_bytes)
       .def("kinetic_energy", &DemSolver::kinetic_energy)

@@ -9,6 +9,12 @@ namespace fluidbed {
 
 using index_t = std::int64_t;
 
+// Kernel helpers called per particle or per pair: always inlined into the loop body.
+#define FLUIDBED_INLINE inline __attribute__((always_inline))
+
+// max without the NaN rules of std::fmax, which keep it from being inlined.
+FLUIDBED_INLINE double max_of(double a, double b) { return a > b ? a : b; }
+
 // Run body(i) for i in [0, n); each output should be written by exactly one i (gather).
 template <class Body>
 inline void for_each(index_t n, Body&& body) {

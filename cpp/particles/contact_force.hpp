@@ -24,7 +24,7 @@ struct ContactView {
 // Writes the force on i into f[3]; returns the largest spring compression delta of Eq. 14
 // (the overlap measured from the force range: r_a + r_b + lambda - d_ab) divided by the
 // contact diameter (r_a + r_b for a pair, 2 r for a wall), or 0 without contact.
-inline double contact_force(index_t i, const ContactView& p, const SpringDashpot& law,
+FLUIDBED_INLINE double contact_force(index_t i, const ContactView& p, const SpringDashpot& law,
                             const BoxView& box, double f[3]) {
   const index_t s = p.stride;
   const double xi = p.position[i], yi = p.position[s + i], zi = p.position[2 * s + i];
@@ -49,7 +49,7 @@ inline double contact_force(index_t i, const ContactView& p, const SpringDashpot
     fx += magnitude * nx;
     fy += magnitude * ny;
     fz += magnitude * nz;
-    max_overlap = std::fmax(max_overlap, (range - d) / contact);
+    max_overlap = max_of(max_overlap, (range - d) / contact);
   }
   double acc[3] = {fx, fy, fz};
   const double coord[3] = {xi, yi, zi};
@@ -61,12 +61,12 @@ inline double contact_force(index_t i, const ContactView& p, const SpringDashpot
     const double gap_lo = coord[d] - box.lo[d];
     if (gap_lo < range) {
       acc[d] += law.normal_force(range - gap_lo, vel[d], mass);
-      max_overlap = std::fmax(max_overlap, (range - gap_lo) / (2.0 * ri));
+      max_overlap = max_of(max_overlap, (range - gap_lo) / (2.0 * ri));
     }
     const double gap_hi = box.hi[d] - coord[d];
     if (gap_hi < range) {
       acc[d] -= law.normal_force(range - gap_hi, -vel[d], mass);
-      max_overlap = std::fmax(max_overlap, (range - gap_hi) / (2.0 * ri));
+      max_overlap = max_of(max_overlap, (range - gap_hi) / (2.0 * ri));
     }
   }
   f[0] = acc[0];

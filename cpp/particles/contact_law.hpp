@@ -3,6 +3,8 @@
 #pragma once
 #include <cmath>
 
+#include "core/parallel.hpp"
+
 namespace fluidbed {
 
 struct SpringDashpot {
@@ -19,7 +21,7 @@ struct SpringDashpot {
   // overlap delta = r_a + r_b + lambda - d_ab > 0 and the normal approach velocity
   // vn = (u_a - u_b) . n (negative when approaching). The dashpot may pull at the end of a
   // contact, as the linear model requires for the restitution of Eq. 15 to hold.
-  double normal_force(double delta, double normal_velocity, double reduced_mass) const {
+  FLUIDBED_INLINE double normal_force(double delta, double normal_velocity, double reduced_mass) const {
     const double eta = damping_factor * std::sqrt(reduced_mass * stiffness);
     return stiffness * delta - eta * normal_velocity;
   }

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <omp.h>
+
 #include "core/reduce.hpp"
 #include "particles/contact_force.hpp"
 
@@ -19,10 +21,10 @@ struct StepReduction {
   double speed_per_diameter = 0.0;    // max |v| / d_p, for CFL_p (Eq. 20)
   void merge(const StepReduction& o) {
     kinetic += o.kinetic;
-    overlap = std::fmax(overlap, o.overlap);
-    travel_speed = std::fmax(travel_speed, o.travel_speed);
-    speed = std::fmax(speed, o.speed);
-    speed_per_diameter = std::fmax(speed_per_diameter, o.speed_per_diameter);
+    overlap = max_of(overlap, o.overlap);
+    travel_speed = max_of(travel_speed, o.travel_speed);
+    speed = max_of(speed, o.speed);
+    speed_per_diameter = max_of(speed_per_diameter, o.speed_per_diameter);
   }
 };
 
@@ -36,8 +38,8 @@ inline void finish_particle(index_t i, const ParticleView& p, const BoxView& box
   const index_t s = p.stride;
   const double speed = norm3(p.velocity, s, i);
   acc.kinetic += 0.5 * speed * speed / p.inverse_mass[i];
-  acc.speed = std::fmax(acc.speed, speed);
-  acc.speed_per_diameter = std::fmax(acc.speed_per_diameter, speed / (2.0 * p.radius[i]));
+  acc.speed = max_of(acc.speed, speed);
+  acc.speed_per_diameter = max_of(acc.speed_per_diameter, speed / (2.0 * p.radius[i]));
   for (int d = 0; d < 3; ++d)
     if (!box.wall[d]) p.position[d * s + i] = wrap_periodic(p.position[d * s + i], box.lo[d], box.length[d]);
 }
@@ -65,11 +67,12 @@ void DemSolver::refresh() {
 void DemSolver::refresh_start_of_step() {
   ParticleView p = particles_.view();
   max_speed_ = for_each_reduce<StepReduction>(p.count, [&](index_t i, StepReduction& acc) {
-                 acc.speed = std::fmax(acc.speed, norm3(p.velocity, p.stride, i));
+                 acc.speed = max_of(acc.speed, norm3(p.velocity, p.stride, i));
                }).speed;
 }
 
 void DemSolver::build_lists(bool allow_sort) {
+  const double start = omp_get_wtime();
   ParticleView p = particles_.view();
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
     bins_.assign(p.position, p.stride, p.count);
@@ -82,6 +85,7 @@ void DemSolver::build_lists(bool allow_sort) {
                    settings_.contact.force_range + settings_.skin);
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
+  schedule_.build_seconds += omp_get_wtime() - start;
 }
 
 // Rebuild when some particle may have moved (or will move within `lookahead`) by more than
@@ -121,7 +125,7 @@ void DemSolver::step_rk2() {
 
   const auto first = for_each_reduce<StepReduction>(p.count, [=](index_t i, StepReduction& acc) {
     double f[3];
-    acc.overlap = std::fmax(acc.overlap, contact_force(i, now, law, box, f));
+    acc.overlap = max_of(acc.overlap, contact_force(i, now, law, box, f));
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
@@ -137,7 +141,7 @@ void DemSolver::step_rk2() {
       p.position[k] += dt * p.velocity_stage[k];
       p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
-    acc.travel_speed = std::fmax(acc.travel_speed, norm3(p.velocity_stage, s, i));
+    acc.travel_speed = max_of(acc.travel_speed, norm3(p.velocity_stage, s, i));
     finish_particle(i, p, box, acc);
   });
   second.overlap = first.overlap;
@@ -164,7 +168,7 @@ void DemSolver::step_verlet() {
       p.position[k] += dt * p.velocity_stage[k];
       if (!box.wall[d]) p.position[k] = wrap_periodic(p.position[k], box.lo[d], box.length[d]);
     }
-    acc.travel_speed = std::fmax(acc.travel_speed, norm3(p.velocity_stage, s, i));
+    acc.travel_speed = max_of(acc.travel_speed, norm3(p.velocity_stage, s, i));
   });
   schedule_.displacement_bound += dt * drift.travel_speed;
   ensure_lists(0.0);
@@ -173,7 +177,7 @@ void DemSolver::step_verlet() {
                       neighbors_.row_start.data(), neighbors_.partner.data()};
   const auto kick = for_each_reduce<StepReduction>(p.count, [=](index_t i, StepReduction& acc) {
     double f[3];
-    acc.overlap = std::fmax(acc.overlap, contact_force(i, c, law, box, f));
+    acc.overlap = max_of(acc.overlap, contact_force(i, c, law, box, f));
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.force[k] = f[d];

@@ -43,6 +43,7 @@ struct ListSchedule {
   std::int64_t steps_since_sort = 0;
   std::int64_t builds = 0;
   std::int64_t sorts = 0;
+  double build_seconds = 0.0;  // wall time spent binning, sorting and building lists
 };
 
 class DemSolver {

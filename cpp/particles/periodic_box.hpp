@@ -2,6 +2,7 @@
 // directions so that one minimum-image expression serves both kinds of boundary.
 #pragma once
 #include "core/box.hpp"
+#include "core/parallel.hpp"
 
 namespace fluidbed {
 
@@ -24,7 +25,7 @@ struct BoxView {
     return v;
   }
 
-  double separation(int d, double xa, double xb) const {
+  FLUIDBED_INLINE double separation(int d, double xa, double xb) const {
     return minimum_image(xa - xb, length[d], inverse_periodic_length[d]);
   }
 };

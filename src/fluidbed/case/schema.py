@@ -61,7 +61,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "gravity": Key("float", 9.81, "gravitational acceleration g [m/s^2], acting along -x"),
     },
     "numerics": {
-        "neighbor_skin": Key("float", 0.1, "neighbour-list skin as a fraction of d_p"),
+        "neighbor_skin": Key("float", 0.3, "neighbour-list skin as a fraction of d_p"),
         "sort_interval": Key("int", 1000, "steps between re-sorting particles by bin for memory locality"),
         "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
     },

@@ -1,0 +1,1 @@
+"""Throughput benchmarks (`fluidbed bench dem`, `fluidbed bench gas`)."""

@@ -1,0 +1,101 @@
+"""DEM-only throughput: particle-steps per second for a settling bed (issue workloads).
+
+Workloads, both from the simple-cubic lattice at solid fraction 0.4 on a flat bottom wall,
+periodic sideways, d_p = 2.1e-4 m, rho_p = 3300 kg/m^3, e = 0.9, no friction, dt = 2e-5 s and
+k from tau_col = 5 dt (k = 3.2 N/m):
+  layer  the R3 layer: 652 x 326 sites, one particle thick (212,552 particles)
+  3d     100 x 100 x 100 sites (1,000,000 particles)
+Each measurement: warm-up steps, then timed steps; the median over repeats is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import platform
+import statistics
+import time
+from datetime import datetime, timezone
+from pathlib import Path
+
+from .. import _core
+from ..case import Case
+
+DT = 2e-5
+D = 2.1e-4
+RHO = 3300.0
+
+
+def _stiffness() -> float:
+    reduced_mass = 0.5 * math.pi / 6 * RHO * D**3
+    return 4.0 * reduced_mass / (5.0 * DT) ** 2
+
+
+def workload_case(name: str, integrator: str) -> Case:
+    common = {"particles": {"diameter": D, "density": RHO, "restitution": 0.9, "stiffness": _stiffness()},
+              "time": {"time_step": DT, "integrator": integrator, "end_time": 0.0}}
+    if name == "layer":
+        return Case.load("R3").with_overrides([f"time.time_step={DT}", f"particles.stiffness={_stiffness()}",
+                                               f"time.integrator='{integrator}'"])
+    s = D * (math.pi / 2.4) ** (1 / 3)
+    side = 100 * s
+    height = 100 * s + 1e-12
+    return Case.from_dict({"name": "bench-3d",
+                           "domain": {"dimension": 3, "length": [1.1 * height, side, side], "cells": [50, 45, 45]},
+                           "particles": {**common["particles"], "initial": {"height": height}},
+                           "time": common["time"]})
+
+
+def measure(name: str, integrator: str, threads: int, warmup: int, steps: int) -> dict:
+    from ..simulation import Simulation
+
+    _core.set_threads(threads)
+    sim = Simulation(workload_case(name, integrator))
+    sim._core.advance(warmup)
+    builds = sim._core.list_builds
+    t0 = time.perf_counter()
+    sim._core.advance(steps)
+    seconds = time.perf_counter() - t0
+    n = sim.particles.count
+    return {"workload": name, "integrator": integrator, "threads": threads, "particles": n,
+            "steps": steps, "seconds": seconds, "particle_steps_per_second": n * steps / seconds,
+            "bytes_per_particle": sim.memory_bytes / n, "list_builds": sim._core.list_builds - builds,
+            "neighbor_entries_per_particle": sim._core.neighbor_entries / n,
+            "max_overlap_ratio": float(sim.diagnostics["max_overlap_ratio"].max()) if len(sim.diagnostics["time"]) else None}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="fluidbed bench dem", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--workloads", nargs="+", default=["layer", "3d"], choices=["layer", "3d"])
+    parser.add_argument("--integrators", nargs="+", default=["rk2", "verlet"], choices=["rk2", "verlet"])
+    parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--warmup", type=int, default=200)
+    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", type=Path, help="write the results to this JSON file")
+    args = parser.parse_args(argv)
+
+    results = []
+    print(f"{'workload':8s} {'integ':6s} {'thr':>3s} {'particles':>10s} {'p-steps/s (median)':>19s} "
+          f"{'spread':>14s} {'B/particle':>10s} {'builds':>6s}")
+    for name in args.workloads:
+        for integrator in args.integrators:
+            for threads in args.threads:
+                runs = [measure(name, integrator, threads, args.warmup, args.steps) for _ in range(args.repeats)]
+                rates = [r["particle_steps_per_second"] for r in runs]
+                best = dict(runs[0], particle_steps_per_second=statistics.median(rates), all_rates=rates)
+                results.append(best)
+                print(f"{name:8s} {integrator:6s} {threads:3d} {best['particles']:10,d} {best['particle_steps_per_second']:19.3e} "
+                      f"{min(rates):.2e}-{max(rates):.2e} {best['bytes_per_particle']:10.1f} {best['list_builds']:6d}", flush=True)
+    if args.json:
+        meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.processor() or platform.machine(),
+                "cpus": __import__("os").cpu_count(), "warmup": args.warmup, "steps": args.steps, "repeats": args.repeats}
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps({"meta": meta, "results": results}, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
