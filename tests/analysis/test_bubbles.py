@@ -1,0 +1,198 @@
+"""Bubble identification on synthetic eps_f fields with known bubbles."""
+
+import numpy as np
+import pytest
+
+from fluidbed.analysis.bubbles import identify_bubbles, label_regions
+from fluidbed.analysis.grid import Grid
+
+DENSE, VOID = 0.45, 0.98
+
+
+def rotation(rng):
+    q, r = np.linalg.qr(rng.normal(size=(3, 3)))
+    return q * np.sign(np.diag(r))
+
+
+def paint_ellipsoid(eps, grid, centre, radii, axes):
+    """Set eps = VOID inside the (periodic) ellipsoid x^T A x <= 1, A = R diag(1/r^2) R^T."""
+    mesh = np.meshgrid(*[grid.centres(a) for a in range(3)], indexing="ij")
+    p = np.stack(mesh, axis=-1) - centre
+    p = grid.minimum_image(p)
+    active = [a for a in range(3) if grid.cells[a] > 1]
+    r = np.asarray(radii, dtype=float)
+    local = p[..., active] @ axes  # coordinates along the principal axes
+    inside = ((local / r) ** 2).sum(axis=-1) <= 1.0
+    eps[inside] = VOID
+
+
+def grid2d(n):
+    return Grid(lo=[0, 0, 0], length=[0.1, 0.1, 0.1 / n], cells=[n, n, 1])
+
+
+def ellipse_extent(a, b, theta):
+    """Full extents along x and y of an ellipse with semi-axis a at angle theta from x."""
+    ex = 2 * np.sqrt((a * np.cos(theta)) ** 2 + (b * np.sin(theta)) ** 2)
+    ey = 2 * np.sqrt((a * np.sin(theta)) ** 2 + (b * np.cos(theta)) ** 2)
+    return ex, ey
+
+
+# (centre x, centre y, a, b, angle): two cross the periodic y edges, one is a disk
+# centres off the grid's symmetry points, so that centre errors are not zero by symmetry
+ELLIPSES = [(0.03013, 0.05031, 0.010, 0.010, 0.0),
+            (0.06007, 0.00517, 0.012, 0.006, 0.4),     # wraps across y = 0
+            (0.04521, 0.09305, 0.009, 0.005, -1.1),    # wraps across y = Ly
+            (0.02033, 0.08011, 0.008, 0.004, 1.5708)]  # horizontally elongated
+
+
+def field2d(n, with_freeboard=True):
+    g = grid2d(n)
+    eps = np.full(g.cells, DENSE)
+    for cx, cy, a, b, th in ELLIPSES:
+        axes = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
+        paint_ellipsoid(eps, g, np.array([cx, cy, g.length[2] / 2]), (a, b), axes)
+    if with_freeboard:
+        x = g.centres(0)
+        eps[x > 0.085] = VOID  # freeboard
+        # a bubble erupting into the freeboard: not a bubble
+        paint_ellipsoid(eps, g, np.array([0.082, 0.03, g.length[2] / 2]), (0.006, 0.006), np.eye(2))
+    return g, eps
+
+
+def match(found_centres, expected, grid):
+    d = np.linalg.norm(grid.minimum_image(found_centres[:, None, :] - expected[None, :, :]), axis=2)
+    return np.argmin(d, axis=0)
+
+
+def test_2d_ellipses_count_area_centre_radii_aspect():
+    g, eps = field2d(400)
+    b = identify_bubbles(eps, g)
+    assert len(b) == len(ELLIPSES)
+    expected_centre = np.array([[cx, cy, g.length[2] / 2] for cx, cy, *_ in ELLIPSES])
+    order = match(b.centre, expected_centre, g)
+    dx = g.spacing[0]
+    for k, (cx, cy, a, bb, th) in enumerate(ELLIPSES):
+        i = order[k]
+        assert b.dimension == 2
+        assert b.measure[i] == pytest.approx(np.pi * a * bb, rel=0.02)
+        assert np.abs(g.minimum_image(b.centre[i] - expected_centre[k])).max() < 0.3 * dx
+        assert b.radii[i, 0] == pytest.approx(a, abs=0.5 * dx)
+        assert b.radii[i, 1] == pytest.approx(bb, abs=0.5 * dx)
+        assert b.radii[i, 2] == 0.0
+        assert b.equivalent_diameter[i] == pytest.approx(2 * np.sqrt(a * bb), rel=0.01)
+        ex, ey = ellipse_extent(a, bb, th)
+        assert b.extent[i, 0] == pytest.approx(ex, abs=2 * dx)
+        assert b.extent[i, 1] == pytest.approx(ey, abs=2 * dx)
+        assert b.aspect_ratio[i] == pytest.approx(ey / ex, rel=0.1)
+        if a > bb:  # the major axis direction (sign-free)
+            major = b.principal_axes[i][:2, 0]
+            assert abs(major @ np.array([np.cos(th), np.sin(th)])) > 0.995
+        assert np.isnan(b.eccentricity_meridional[i])
+
+
+def test_freeboard_region_kept_when_not_excluded():
+    g, eps = field2d(200)
+    assert len(identify_bubbles(eps, g, exclude_top=False)) == len(ELLIPSES) + 1
+    # a cap on the height also removes bubbles reaching above it
+    assert len(identify_bubbles(eps, g, freeboard_height=0.055)) == len(ELLIPSES) - 1
+
+
+def test_2d_radii_error_shrinks_with_refinement():
+    errors = []
+    for n in (100, 200, 400):
+        g, eps = field2d(n, with_freeboard=False)
+        b = identify_bubbles(eps, g)
+        expected = np.array([[cx, cy, 0] for cx, cy, *_ in ELLIPSES])
+        order = match(b.centre, expected, g)
+        err = max(abs(b.radii[order[k], 0] - a) / a + abs(b.radii[order[k], 1] - bb) / bb
+                  for k, (_, _, a, bb, _) in enumerate(ELLIPSES))
+        errors.append(err)
+    assert errors[2] < errors[0]
+    assert errors[2] < 0.03
+
+
+def test_periodic_join_of_labels():
+    mask = np.zeros((4, 6, 1), dtype=bool)
+    mask[1, 0, 0] = mask[1, 5, 0] = True  # same region across the y faces
+    mask[3, 2, 0] = True
+    labels, count = label_regions(mask, (False, True, True))
+    assert count == 2
+    assert labels[1, 0, 0] == labels[1, 5, 0] != labels[3, 2, 0]
+    labels, count = label_regions(mask, (False, False, False))
+    assert count == 3
+
+
+def test_lateral_band_wraps_all_round():
+    g = grid2d(50)
+    eps = np.full(g.cells, DENSE)
+    eps[20:24] = VOID  # a void band across the whole width
+    b = identify_bubbles(eps, g)
+    assert len(b) == 1 and b.wraps[0, 1]
+    assert b.extent[0, 1] == pytest.approx(g.length[1])
+    assert b.centre[0, 0] == pytest.approx(22 * g.spacing[0])
+
+
+def grid3d(n):
+    return Grid(lo=[0, 0, 0], length=[0.08, 0.08, 0.08], cells=[n, n, n])
+
+
+def ellipsoids(seed=3):
+    rng = np.random.default_rng(seed)
+    specs = [(np.array([0.0203, 0.0401, 0.0405]), (0.010, 0.010, 0.010), np.eye(3)),  # sphere
+             (np.array([0.0502, 0.0753, 0.0407]), (0.012, 0.008, 0.005), rotation(rng)),  # wraps y
+             (np.array([0.0451, 0.0206, 0.0031]), (0.011, 0.007, 0.006), rotation(rng)),  # wraps z
+             (np.array([0.0254, 0.0021, 0.0772]), (0.009, 0.006, 0.004), rotation(rng))]  # y and z
+    return specs
+
+
+def field3d(n):
+    g = grid3d(n)
+    eps = np.full(g.cells, DENSE)
+    for centre, radii, axes in ellipsoids():
+        paint_ellipsoid(eps, g, centre, radii, axes)
+    eps[g.centres(0) > 0.072] = VOID
+    paint_ellipsoid(eps, g, np.array([0.068, 0.04, 0.04]), (0.007,) * 3, np.eye(3))
+    return g, eps
+
+
+def test_3d_ellipsoids_random_orientations():
+    g, eps = field3d(80)
+    b = identify_bubbles(eps, g)
+    specs = ellipsoids()
+    assert len(b) == len(specs)
+    expected = np.array([c for c, _, _ in specs])
+    order = match(b.centre, expected, g)
+    dx = g.spacing[0]
+    for k, (centre, radii, axes) in enumerate(specs):
+        i = order[k]
+        a, bb, c = radii
+        assert b.measure[i] == pytest.approx(4 / 3 * np.pi * a * bb * c, rel=0.04)
+        assert np.abs(g.minimum_image(b.centre[i] - centre)).max() < 0.3 * dx
+        np.testing.assert_allclose(b.radii[i], radii, atol=0.5 * dx)
+        assert b.equivalent_diameter[i] == pytest.approx(2 * np.cbrt(a * bb * c), rel=0.015)
+        ecc_m = np.sqrt(a * a - c * c) / a
+        ecc_e = np.sqrt(a * a - bb * bb) / a
+        # near ecc = 0 a radius error dr gives ecc ~ sqrt(2 dr / a): the tolerance says so
+        near_round = np.sqrt(2 * 0.5 * dx / a)
+        assert b.eccentricity_meridional[i] == pytest.approx(ecc_m, abs=0.04 if ecc_m > 0 else near_round)
+        assert b.eccentricity_equatorial[i] == pytest.approx(ecc_e, abs=0.04 if ecc_e > 0 else near_round)
+        assert b.eccentricity_meridional[i] >= b.eccentricity_equatorial[i]
+        if a > bb * 1.2:
+            assert abs(b.principal_axes[i][:, 0] @ axes[:, 0]) > 0.99
+    # corrected Eqs. 28-30 from the principal moments of the inertia tensor
+    i = order[1]
+    I1, I2, I3 = b.principal_moments[i]
+    V = b.measure[i]
+    assert b.radii[i, 0] == pytest.approx(np.sqrt(5 * (I2 + I3 - I1) / (2 * V)))
+
+
+def test_3d_radii_error_shrinks_with_refinement():
+    errs = []
+    for n in (40, 80):
+        g, eps = field3d(n)
+        b = identify_bubbles(eps, g)
+        specs = ellipsoids()
+        order = match(b.centre, np.array([c for c, _, _ in specs]), g)
+        errs.append(max(np.abs(b.radii[order[k]] - np.array(r)).max() / r[2]
+                        for k, (_, r, _) in enumerate(specs)))
+    assert errs[1] < errs[0]
