@@ -36,10 +36,13 @@ class TracerCloud:
         self.rng = np.random.default_rng(seed)
         self.max_tracers = int(max_tracers)
         self.cfl = float(cfl)
-        k = len(self.levels)
-        self.emission_time = np.zeros(0)
-        self.arrival_time = np.zeros((0, k), dtype=np.float32)
-        self.path_integral = np.zeros((0, k), dtype=np.float32)
+        # per emitted tracer, in blocks grown geometrically: emission time, first arrival time
+        # at each level (from emission) and the eps_f path integral up to it (float32 halves
+        # the memory; 7 digits are ample for statistics)
+        self._emitted = 0
+        self._emission = np.zeros(0)
+        self._arrival = np.zeros((0, len(self.levels)), dtype=np.float32)
+        self._path = np.zeros((0, len(self.levels)), dtype=np.float32)
         # live tracers: row in the record, position, highest height reached, eps integral so far
         self._row = np.zeros(0, dtype=np.intp)
         self._position = np.zeros((0, 3))
@@ -50,9 +53,31 @@ class TracerCloud:
     def alive(self) -> int:
         return len(self._row)
 
+    @property
+    def emission_time(self) -> np.ndarray:
+        return self._emission[:self._emitted]
+
+    @property
+    def arrival_time(self) -> np.ndarray:
+        return self._arrival[:self._emitted]
+
+    @property
+    def path_integral(self) -> np.ndarray:
+        return self._path[:self._emitted]
+
+    def _reserve(self, n: int) -> None:
+        if n <= len(self._emission):
+            return
+        size = min(max(n, 2 * len(self._emission), 1024), max(n, self.max_tracers))
+        grow = size - len(self._emission)
+        k = len(self.levels)
+        self._emission = np.concatenate([self._emission, np.zeros(grow)])
+        self._arrival = np.vstack([self._arrival, np.full((grow, k), np.nan, np.float32)])
+        self._path = np.vstack([self._path, np.full((grow, k), np.nan, np.float32)])
+
     def emit(self, time: float, velocity: np.ndarray, count: int, volume_fraction=None) -> int:
         """Release up to ``count`` tracers at the inlet, weighted by the inflow flux."""
-        count = int(min(count, self.max_tracers - len(self.emission_time)))
+        count = int(min(count, self.max_tracers - self._emitted))
         if count <= 0:
             return 0
         g = self.grid
@@ -68,11 +93,10 @@ class TracerCloud:
         position[:, 0] = g.lo[0]
         position[:, 1] = g.lo[1] + (j + self.rng.random(count)) * g.spacing[1]
         position[:, 2] = g.lo[2] + (k + self.rng.random(count)) * g.spacing[2]
-        first = len(self.emission_time)
-        nlev = len(self.levels)
-        self.emission_time = np.append(self.emission_time, np.full(count, float(time)))
-        self.arrival_time = np.vstack([self.arrival_time, np.full((count, nlev), np.nan, np.float32)])
-        self.path_integral = np.vstack([self.path_integral, np.full((count, nlev), np.nan, np.float32)])
+        first = self._emitted
+        self._reserve(first + count)
+        self._emission[first:first + count] = float(time)
+        self._emitted += count
         self._row = np.append(self._row, np.arange(first, first + count))
         self._position = np.vstack([self._position, position])
         self._highest = np.append(self._highest, np.zeros(count))
@@ -91,11 +115,11 @@ class TracerCloud:
         if self.alive == 0 or t1 <= t0:
             return
         g = self.grid
-        speed = np.abs(np.asarray(velocity_new)).max()
-        if velocity_old is not None:
-            speed = max(speed, np.abs(np.asarray(velocity_old)).max())
-        active = [a for a in range(3) if g.cells[a] > 1]
-        substeps = max(1, int(np.ceil(speed * (t1 - t0) / (self.cfl * g.spacing[active].min()))))
+        # sub-steps so that no tracer crosses more than cfl cells along any axis
+        fields = [np.asarray(velocity_new)] + ([np.asarray(velocity_old)] if velocity_old is not None else [])
+        cells_per_time = max(np.abs(f[..., a]).max() / g.spacing[a]
+                             for f in fields for a in range(3) if g.cells[a] > 1)
+        substeps = max(1, int(np.ceil(cells_per_time * (t1 - t0) / self.cfl)))
         h = (t1 - t0) / substeps
         bottom = g.lo[0]
         for s in range(substeps):
@@ -145,23 +169,29 @@ class TracerCloud:
                 "arrival_time": self.arrival_time, "path_integral": self.path_integral}
 
 
-def residence_times(results: dict, height: float) -> tuple[np.ndarray, np.ndarray]:
+def residence_times(results: dict, height: float, emitted_before: float | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
     """t_res to reach ``height`` (from the bottom) and <eps>_t of Eq. 23, per arrived tracer.
 
     Between two recorded levels the arrival time and the path integral are interpolated
-    linearly in height.
+    linearly in height. emitted_before: keep only the tracers emitted before this time; tracers
+    emitted near the end of a run have not all arrived, and keeping them would bias the
+    distribution towards short times.
     """
     levels = np.asarray(results["levels"])
     arrival = np.asarray(results["arrival_time"], dtype=float)
     integral = np.asarray(results["path_integral"], dtype=float)
+    if emitted_before is not None:
+        early = np.asarray(results["emission_time"]) < emitted_before
+        arrival, integral = arrival[early], integral[early]
     if arrival.size == 0:
         return np.zeros(0), np.zeros(0)
     k = int(np.clip(np.searchsorted(levels, height, side="left"), 0, len(levels) - 1))
-    if np.isclose(levels[k], height) or k == 0:
+    if np.isclose(levels[k], height):
         t, i = arrival[:, k], integral[:, k]
-        if k == 0 and levels[0] > 0 and not np.isclose(levels[0], height):
-            w = height / levels[0]
-            t, i = w * t, w * i
+    elif k == 0:  # below the first level: from the inlet (t = 0, integral 0) to that level
+        w = height / levels[0]
+        t, i = w * arrival[:, 0], w * integral[:, 0]
     else:
         w = (height - levels[k - 1]) / (levels[k] - levels[k - 1])
         t = (1 - w) * arrival[:, k - 1] + w * arrival[:, k]
