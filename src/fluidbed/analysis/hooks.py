@@ -204,6 +204,7 @@ class BubbleHook(_AnalysisHook):
         self.tracker = None
         self.grid = None
         self.rows = []
+        self.search_times = []  # every time bubbles were looked for, found or not
 
     def sample(self, sim):
         fields = getattr(sim, "fields", None)
@@ -217,6 +218,7 @@ class BubbleHook(_AnalysisHook):
                                    self.exclude_top, min_cells=self.min_cells, time=sim.time)
         speed = np.linalg.norm(interpolate(self.grid, fields["velocity"], bubbles.centre), axis=1)
         track = self.tracker.update(sim.time, bubbles, speed)
+        self.search_times.append(float(sim.time))
         row = bubbles.as_arrays()
         row["time"] = np.full(len(bubbles), float(sim.time))
         row["track"] = track
@@ -232,6 +234,7 @@ class BubbleHook(_AnalysisHook):
             return
         arrays = self.arrays()
         arrays["dimension"] = np.asarray(self.grid.dimension)
+        arrays["search_time"] = np.asarray(self.search_times)
         storage.write_npz(folder / storage.BUBBLES_FILE, **arrays)
         storage.write_npz(folder / storage.TRACKS_FILE, **tracks_to_arrays(self.tracker.tracks))
         storage.write_csv(folder / storage.EVENTS_FILE, "time,kind,track,other",

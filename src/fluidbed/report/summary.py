@@ -1,0 +1,76 @@
+"""Headline numbers of a run: bed height, bed volume fraction, bubbles, residence-time spread."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis.correlations import bulk_residence_time
+from ..analysis.residence_time import residence_times
+from ..analysis.tracking import filter_tracks, rise_velocities
+
+#: Tracers emitted within this many bulk times of the end are left out: not all of them have
+#: arrived, and keeping them would bias the distribution towards short times.
+CENSORING_BULK_TIMES = 3.0
+
+
+def bed_mean_volume_fraction(run, bed_height: float) -> float:
+    """eps_bulk: the mean gas volume fraction below the bed height (from the gas profile)."""
+    g = run.gas_profiles
+    if g is None or not np.isfinite(bed_height):
+        return float("nan")
+    x = np.asarray(g["height"])
+    eps = np.asarray(g["volume_fraction_mean"])
+    inside = (x <= bed_height) & np.isfinite(eps)
+    return float(eps[inside].mean()) if inside.any() else float("nan")
+
+
+def residence_time_sample(run, summary) -> dict | None:
+    """t_res to the mean bed height and to the top, and <eps>_t, for the unbiased tracers."""
+    if run.tracers is None or not np.isfinite(summary["bed_height"]["mean"]):
+        return None
+    height = summary["bed_height"]["mean"]
+    bulk = bulk_residence_time(height, run.params.inlet_velocity)
+    emission = np.asarray(run.tracers["emission_time"])
+    if emission.size == 0:
+        return None
+    last = emission.max() - CENSORING_BULK_TIMES * bulk
+    if (emission < last).sum() < 10:
+        last = None  # a short run: keep everything, and say so
+    bed, path_eps = residence_times(run.tracers, height, emitted_before=last)
+    top_height = float(np.asarray(run.tracers["levels"])[-1])
+    top, _ = residence_times(run.tracers, top_height, emitted_before=last)
+    return {"bed": bed, "path_eps": path_eps, "top": top, "bulk_time": bulk,
+            "censored": last is not None}
+
+
+def summarise(run) -> dict:
+    bed = run.bed_height.summary(run.start_time)
+    out = {"bed_height": bed, "bed_volume_fraction": bed_mean_volume_fraction(run, bed["mean"])}
+    rt = residence_time_sample(run, out)
+    out["residence"] = None
+    if rt is not None and len(rt["bed"]):
+        r = rt["bed"] / rt["bulk_time"]
+        out["residence"] = {"tracers": int(len(r)), "mean": float(r.mean()), "std": float(r.std()),
+                            "p10": float(np.percentile(r, 10)), "p90": float(np.percentile(r, 90)),
+                            "bulk_time": rt["bulk_time"]}
+    out["bubbles"] = None
+    out["rise"] = None
+    b = run.bubbles
+    if b is not None and run.bubble_times is not None and len(run.bubble_times):
+        t = np.asarray(b["time"])
+        search = np.asarray(run.bubble_times)
+        search = search[search >= run.start_time]
+        sel = t >= run.start_time
+        # bubbles carry the exact time of the search that found them
+        counts = np.bincount(np.searchsorted(search, t[sel]), minlength=search.size)[:search.size]
+        d = np.asarray(b["equivalent_diameter"])[sel]
+        out["bubbles"] = {
+            "mean_count": float(counts.mean()) if counts.size else float("nan"),
+            "std_count": float(counts.std()) if counts.size else float("nan"),
+            "mean_diameter": float(d.mean()) if d.size else float("nan"),
+            "std_diameter": float(d.std()) if d.size else float("nan"),
+            "found": int(d.size), "searches": int(search.size)}
+        if run.grid is not None and run.tracks:
+            out["rise"] = rise_velocities(filter_tracks(run.tracks, min_points=3, min_net_rise=0.0),
+                                          run.grid)
+    return out

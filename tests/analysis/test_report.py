@@ -1,0 +1,90 @@
+"""The report on small synthetic run directories written in the documented format."""
+
+import h5py
+import numpy as np
+
+from fluidbed.report import build_report, main
+from fluidbed.analysis.hooks import standard_hooks
+
+import fake_run
+
+CASE = """name = "synthetic"
+[domain]
+dimension = 2
+periodic = [false, true, true]
+[gas]
+inlet_velocity = 0.3
+[particles.initial]
+height = 0.03
+"""
+
+
+def write_snapshot(path, sim, grid, with_gas):
+    with h5py.File(path, "w") as f:
+        f.attrs["time"] = sim.time
+        f.attrs["step"] = sim.step
+        f.attrs["format"] = "fluidbed-snapshot-1"
+        f.create_group("case").attrs["toml"] = CASE
+        p = f.create_group("particles")
+        p["position"] = sim.particles.position
+        p["velocity"] = sim.particles.velocity
+        p["diameter"] = sim.particles.diameter
+        p["id"] = sim.particles.id.astype(np.int64)
+        g = f.create_group("grid")
+        g.attrs["lo"], g.attrs["length"] = grid.lo, grid.length
+        g.attrs["cells"] = np.asarray(grid.cells)
+        if with_gas:
+            for name, value in sim.fields.items():
+                f[f"fields/{name}"] = value
+
+
+def make_run(root, with_gas=True, snapshots=25, hooks=False):
+    sim, grid = fake_run.fake_sim(root, n_particles=500, with_gas=with_gas)
+    (root / "snapshots").mkdir(parents=True)
+    (root / "case.toml").write_text(CASE)
+    attached = standard_hooks(every_steps=1) if hooks else []
+    for h in attached:
+        h.start(sim)
+    rng = np.random.default_rng(0)
+    for k in range(snapshots):
+        write_snapshot(root / "snapshots" / f"snapshot_{sim.step:09d}.h5", sim, grid, with_gas)
+        for h in attached:
+            h(sim)
+        fake_run.advance(sim, grid, 0.01, rng)
+    for h in attached:
+        h.finish(sim)
+    return root
+
+
+def figures_in(page):
+    text = page.read_text()
+    return {name for name in text.split("'") if name.endswith(".png")}, text
+
+
+def test_report_from_snapshots_with_gas(tmp_path):
+    page = build_report(make_run(tmp_path / "run"))
+    assert page == tmp_path / "run" / "report" / "index.html"
+    names, text = figures_in(page)
+    for n in ("fig08", "fig09", "fig11", "fig13", "fig16", "fig17", "fig18", "fig20", "fig21"):
+        assert any(name.startswith(n) for name in names), n
+    for name in names:
+        assert (page.parent / name).stat().st_size > 1000
+    assert "Fig. 19</b>" in text and "3-D analysis" in text  # skipped in 2-D, with a note
+    assert "mean bed height" in text and "bubbles present at once" in text
+    assert "t_res / t_bulk" in text
+
+
+def test_report_particle_only_run(tmp_path):
+    page = build_report(make_run(tmp_path / "run", with_gas=False), tmp_path / "out")
+    names, text = figures_in(page)
+    assert {n[:5] for n in names} == {"fig08", "fig09"}  # particle panels and bed height only
+    assert "No gas fields" in text and "skipped" in text
+
+
+def test_report_uses_hook_outputs_and_cli(tmp_path, capsys):
+    run = make_run(tmp_path / "run", hooks=True)
+    assert main([str(run), "--start-time", "0.02"]) == 0
+    page = run / "report" / "index.html"
+    assert str(page) in capsys.readouterr().out
+    _, text = figures_in(page)
+    assert "from the on-the-fly hook" in text and "on-the-fly tracers" in text
