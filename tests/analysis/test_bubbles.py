@@ -75,6 +75,8 @@ def test_2d_ellipses_count_area_centre_radii_aspect():
 
 def test_freeboard_region_kept_when_not_excluded():
     g, eps = field2d(200)
+    kept = identify_bubbles(eps, g, keep_labels=True)
+    np.testing.assert_array_equal(np.bincount(kept.labels.ravel())[1:], kept.cell_count)
     assert len(identify_bubbles(eps, g, exclude_top=False)) == len(ELLIPSES) + 1
     # a cap on the height also removes bubbles reaching above it
     assert len(identify_bubbles(eps, g, freeboard_height=0.055)) == len(ELLIPSES) - 1

@@ -106,20 +106,25 @@ def label_regions(mask: np.ndarray, periodic) -> tuple[np.ndarray, int]:
 def _unwrap_offsets(region, index, n, count):
     """Per-cell index shift (0 or n) making each region contiguous along one periodic axis.
 
-    Returns (shift per cell, wraps per region).
+    Returns (shift per cell, wraps per region). Only regions with cells on both boundary
+    layers can cross the boundary; the occupancy of the axis is built for those alone.
     """
-    occupied = np.zeros((count, n), dtype=bool)
-    occupied[region, index] = True
-    crossing = np.nonzero(occupied[:, 0] & occupied[:, -1])[0]
+    crossing = np.intersect1d(region[index == 0], region[index == n - 1])
     first_after_gap = np.zeros(count, dtype=np.intp)
     wraps = np.zeros(count, dtype=bool)
-    for r in crossing:  # only regions touching both faces can cross; there are few
-        empty = np.nonzero(~occupied[r])[0]
-        if empty.size == 0:
-            wraps[r] = True
-        else:
-            # the single gap is the empty arc; the region starts right after its last index
-            first_after_gap[r] = empty.max() + 1
+    if crossing.size:
+        row = np.full(count, -1)
+        row[crossing] = np.arange(crossing.size)
+        member = row[region] >= 0
+        occupied = np.zeros((crossing.size, n), dtype=bool)
+        occupied[row[region[member]], index[member]] = True
+        for r, occ in zip(crossing, occupied):  # few regions; one numpy pass each
+            empty = np.nonzero(~occ)[0]
+            if empty.size == 0:
+                wraps[r] = True
+            else:
+                # the single gap is the empty arc; the region starts right after its last index
+                first_after_gap[r] = empty.max() + 1
     shift = np.where(index < first_after_gap[region], n, 0)
     return shift, wraps
 
