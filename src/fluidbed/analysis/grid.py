@@ -32,8 +32,9 @@ class Grid:
     @classmethod
     def from_object(cls, grid, periodic=None) -> "Grid":
         """Build from anything with ``lo``, ``length``, ``cells`` (a sim's grid, an h5 attrs map)."""
-        get = (lambda k: grid[k]) if hasattr(grid, "__getitem__") and not hasattr(grid, "lo") else (
-            lambda k: getattr(grid, k))
+        def get(key):  # mappings (h5py attrs, dicts) by key, other objects by attribute
+            return grid[key] if hasattr(grid, "keys") else getattr(grid, key)
+
         if periodic is None:
             try:
                 periodic = tuple(get("periodic"))

@@ -29,6 +29,14 @@ def _save(fig, out_dir: Path, name: str) -> str:
     return name
 
 
+def _plot_pdf(ax, values, bins, value_range=None, **style):
+    """A histogram density drawn as a line with markers; returns the bin edges."""
+    density, edges = np.histogram(values, bins=bins, range=value_range, density=True)
+    ax.plot(0.5 * (edges[1:] + edges[:-1]), density, "ks-", ms=3, lw=0.8, **style)
+    ax.set_ylabel("PDF")
+    return edges
+
+
 def _no_data(ax, text):
     ax.text(0.5, 0.5, text, ha="center", va="center", transform=ax.transAxes, fontsize=8,
             color="0.4")
@@ -177,15 +185,13 @@ def fig17_diameter_pdf(run, out_dir, summary):
         return None, why
     d = np.asarray(run.bubbles["equivalent_diameter"]) / run.params.initial_bed_height
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    density, edges = np.histogram(d, bins=min(30, max(5, len(d) // 5)), density=True)
-    ax.plot(0.5 * (edges[1:] + edges[:-1]), density, "ks-", ms=3, lw=0.8, label="bubbles")
+    edges = _plot_pdf(ax, d, bins=min(30, max(5, len(d) // 5)), label="bubbles")
     if len(d) >= 5 and np.ptp(d) > 0:
         shape, loc, scale = stats.lognorm.fit(d, floc=0.0)
         x = np.linspace(edges[0], edges[-1], 200)
         ax.plot(x, stats.lognorm.pdf(x, shape, loc, scale), "k--", lw=1,
                 label=f"log-normal fit ($\\sigma$ = {shape:.2f})")
     ax.set_xlabel("$D_e / H_0$")
-    ax.set_ylabel("PDF")
     ax.legend(fontsize=8)
     ax.set_title("Fig. 17: bubble size distribution", fontsize=9)
     return _save(fig, out_dir, "fig17_diameter_pdf.png"), ""
@@ -198,11 +204,9 @@ def fig18_aspect_ratio(run, out_dir, summary):
     ar = np.asarray(run.bubbles["aspect_ratio"])
     ar = ar[np.isfinite(ar)]
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    density, edges = np.histogram(ar, bins=20, range=(0, max(3.0, ar.max() if ar.size else 3.0)), density=True)
-    ax.plot(0.5 * (edges[1:] + edges[:-1]), density, "ks-", ms=3, lw=0.8)
+    _plot_pdf(ax, ar, bins=20, value_range=(0, max(3.0, ar.max() if ar.size else 3.0)))
     ax.axvline(1.0, color="0.6", lw=0.8)
     ax.set_xlabel("aspect ratio (max horizontal / max vertical extension)")
-    ax.set_ylabel("PDF")
     ax.set_title("Fig. 18: bubble aspect ratio", fontsize=9)
     return _save(fig, out_dir, "fig18_aspect_ratio.png"), ""
 
