@@ -88,3 +88,32 @@ def test_report_uses_hook_outputs_and_cli(tmp_path, capsys):
     assert str(page) in capsys.readouterr().out
     _, text = figures_in(page)
     assert "from the on-the-fly hook" in text and "on-the-fly tracers" in text
+
+
+def test_report_3d_draws_eccentricities(tmp_path):
+    from types import SimpleNamespace
+
+    from fluidbed.analysis.grid import Grid
+    from synthetic import DENSE, paint_ellipsoid, rotation
+
+    grid = Grid(lo=[0, 0, 0], length=[0.06, 0.03, 0.03], cells=[48, 24, 24])
+    rng = np.random.default_rng(4)
+    axes = rotation(rng)
+    root = tmp_path / "run3d"
+    (root / "snapshots").mkdir(parents=True)
+    n = 300
+    pos = np.column_stack([rng.uniform(0, 0.04, n), rng.uniform(0, 0.03, (n, 2))])
+    for k in range(4):
+        eps = np.full(grid.cells, DENSE)
+        eps[grid.centres(0) > 0.045] = 1.0
+        paint_ellipsoid(eps, grid, np.array([0.01 + 0.004 * k, 0.015, 0.015]), (0.006, 0.004, 0.003), axes)
+        vel = np.zeros(grid.cells + (3,))
+        vel[..., 0] = 0.3
+        sim = SimpleNamespace(time=0.01 * k, step=k,
+                              particles=SimpleNamespace(position=pos, velocity=np.zeros_like(pos),
+                                                        diameter=np.full(n, 2e-4), id=np.arange(n)),
+                              fields={"volume_fraction": eps, "velocity": vel})
+        write_snapshot(root / "snapshots" / f"snapshot_{k:09d}.h5", sim, grid, True)
+    page = build_report(root)
+    names, text = figures_in(page)
+    assert "fig19_eccentricity.png" in names and "fig18_aspect_ratio.png" in names
