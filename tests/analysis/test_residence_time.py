@@ -1,7 +1,6 @@
 """Tracers in prescribed flows: uniform (t_res = H / u) and sheared (analytic distribution)."""
 
 import numpy as np
-import pytest
 from scipy import stats
 
 from fluidbed.analysis.grid import Grid
