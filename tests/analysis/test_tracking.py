@@ -21,9 +21,10 @@ def field(discs):
 
 
 def test_rising_bubbles_recover_rise_velocity():
-    # (x0, y0, radius, rise velocity, lateral velocity); the third crosses y = Ly
-    bubbles = [(0.010, 0.0101, 0.004, 0.20, 0.0), (0.020, 0.0302, 0.006, 0.30, 0.0),
-               (0.015, 0.0480, 0.005, 0.25, 0.08)]
+    # (x0, y0, radius, rise velocity, lateral velocity); the third crosses y = Ly. The steps
+    # are not whole cells (dx = 0.25 mm), so the discrete shapes differ from frame to frame
+    bubbles = [(0.010, 0.0101, 0.004, 0.213, 0.0), (0.020, 0.0302, 0.006, 0.287, 0.0),
+               (0.015, 0.0480, 0.005, 0.251, 0.083)]
     tracker = BubbleTracker(GRID, distance_factor=2.0)
     for k in range(12):
         t = k * DT
