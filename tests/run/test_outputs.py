@@ -34,6 +34,10 @@ def test_cli_run_writes_a_complete_run_directory(tmp_path, capsys):
         assert " ".join(map(str, shape)) == item.attrib["Dimensions"]
     snap = read_snapshot(sorted((out / "snapshots").glob("*.h5"))[-1])
     assert snap["step"] == 120 and snap["particles"]["position"].shape == (1066, 3)
+    # on-the-fly analyses ran, and the report builds from the run directory
+    assert (out / "analysis" / "bed_height.csv").is_file()
+    assert main(["report", str(out)]) == 0
+    assert (out / "report" / "index.html").is_file()
 
 
 def test_cli_refuses_to_overwrite_and_restarts(tmp_path, capsys):

@@ -57,6 +57,10 @@ def _check_positive(sections: dict) -> None:
     for name in ("sort_interval",):
         v = sections["numerics"][name]
         _require(v >= 1, f"numerics.{name}", v, "must be >= 1")
+    v = sections["analysis"]["every_steps"]
+    _require(v >= 1, "analysis.every_steps", v, "must be >= 1")
+    v = sections["analysis"]["catchment_area"]
+    _require(v is None or v > 0, "analysis.catchment_area", v, "must be > 0")
     v = sections["output"]["diagnostics_interval"]
     _require(v >= 1, "output.diagnostics_interval", v, "must be >= 1")
 

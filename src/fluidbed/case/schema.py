@@ -65,6 +65,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "sort_interval": Key("int", 1000, "steps between re-sorting particles by bin for memory locality"),
         "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
     },
+    "analysis": {
+        "enabled": Key("bool", True, "run the on-the-fly analyses of §5 (bed height, profiles, tracers, bubbles) into RUN_DIR/analysis"),
+        "every_steps": Key("int", 50, "steps between analysis calls"),
+        "start_time": Key("float", 0.0, "time from which statistics are accumulated [s]"),
+        "catchment_area": Key("float", None, "Darton's catchment area A0 [m^2] (Eq. 34); default one cell's area"),
+    },
     "output": {
         "directory": Key("str", "", "run directory; default runs/<name>"),
         "snapshot_interval": Key("float", 0.0, "simulated time between snapshots [s]; 0: first and last only"),

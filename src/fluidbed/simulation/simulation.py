@@ -8,6 +8,7 @@ import math
 import shutil
 import time as wallclock
 import tomllib
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,24 @@ from .progress import Progress
 log = logging.getLogger("fluidbed")
 
 RUN_FILES = ("case.toml", "diagnostics.csv", "snapshots.xdmf", "log.txt")
+RUN_FOLDERS = ("snapshots", "checkpoints", "analysis", "report")
+
+
+@dataclass(frozen=True)
+class GridInfo:
+    """The gas grid as hooks see it: 3-vectors, x vertical."""
+    lo: tuple
+    length: tuple
+    cells: tuple
+    periodic: tuple
+
+    @property
+    def spacing(self) -> tuple:
+        return tuple(L / n for L, n in zip(self.length, self.cells))
+
+    @classmethod
+    def of(cls, case: Case) -> "GridInfo":
+        return cls((0.0, 0.0, 0.0), tuple(case.box_length), tuple(case.cells), tuple(case.periodic))
 
 
 def _make_core(case: Case, init: dict):
@@ -69,7 +88,8 @@ class Simulation:
         self._core = _make_core(self.case, init)
         self.particles = ParticleArrays(self._core)
         self.fields = None
-        self.hooks = list(hooks)
+        self.grid = GridInfo.of(self.case)
+        self.hooks = list(hooks) + self._analysis_hooks()
         self.hook_seconds: dict[str, float] = {}
         self.diagnostics = {c: np.empty(0) for c in COLUMNS}
         self.cfl_exceeded_steps = 0
@@ -77,6 +97,14 @@ class Simulation:
         self._chunk = 8
         self._open_outputs()
         self._log_parameters()
+
+    def _analysis_hooks(self) -> list:
+        a = self.case.analysis
+        if not a.enabled or self.run_dir is None:
+            return []
+        from ..analysis.hooks import standard_hooks
+
+        return standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
 
     # state ---------------------------------------------------------------------------------
     @property
@@ -106,7 +134,7 @@ class Simulation:
     # run directory -------------------------------------------------------------------------
     def _prepare_run_dir(self, overwrite: bool) -> None:
         d = self.run_dir
-        existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in ("snapshots", "checkpoints") if (d / s).exists()]
+        existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in RUN_FOLDERS if (d / s).exists()]
         if existing and not overwrite:
             raise CaseError("output.directory", str(d),
                             f"already holds a run ({', '.join(existing)}): continue it with `fluidbed run --restart {d}`, "
@@ -149,7 +177,7 @@ class Simulation:
                 "diameter": P.diameter, "id": np.array(P.id)}
 
     def grid_info(self) -> dict:
-        return {"lo": [0.0, 0.0, 0.0], "length": self.case.box_length, "cells": self.case.cells}
+        return {"lo": list(self.grid.lo), "length": list(self.grid.length), "cells": list(self.grid.cells)}
 
     def write_snapshot(self) -> Path | None:
         if self.run_dir is None:
@@ -214,7 +242,11 @@ class Simulation:
         self._load_state(state)
         self.particles = ParticleArrays(self._core)
         self.fields = None
+        self.grid = GridInfo.of(case)
         self.hooks = list(hooks)
+        if case.analysis.enabled:
+            log.info("on-the-fly analyses are not resumed after a restart: "
+                     "`fluidbed report` recomputes them from the snapshots")
         self.hook_seconds = {}
         self.diagnostics = {c: np.empty(0) for c in COLUMNS}
         self.cfl_exceeded_steps = 0
