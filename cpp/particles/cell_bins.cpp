@@ -13,6 +13,13 @@ void CellBins::setup(const Box& b, double minimum_bin_size) {
     inverse_bin_size[d] = bins[d] / b.length[d];
   }
   bin_start.assign(static_cast<std::size_t>(bin_count() + 1), 0);
+  for (int d = 0; d < 3; ++d) {
+    neighbours_of[d].assign(static_cast<std::size_t>(4 * bins[d]), 0);
+    for (std::int32_t c = 0; c < bins[d]; ++c) {
+      std::int32_t* row = neighbours_of[d].data() + 4 * c;
+      row[3] = stencil(d, c, row);
+    }
+  }
 }
 
 std::int32_t CellBins::bin_coordinate(int d, double x) const {

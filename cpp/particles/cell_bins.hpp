@@ -29,6 +29,8 @@ struct CellBins {
   void assign(const double* position, index_t stride, index_t count);
   // Distinct neighbouring bin coordinates along d around c (1 to 3 of them); returns how many.
   int stencil(int d, std::int32_t c, std::int32_t out[3]) const;
+  // The same, tabulated at setup: neighbours_of[d][4 c + q] for q < neighbours_of[d][4 c + 3].
+  std::array<std::vector<std::int32_t>, 3> neighbours_of;
   std::size_t memory_bytes() const;
 };
 
