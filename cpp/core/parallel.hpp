@@ -15,17 +15,21 @@ using index_t = std::int64_t;
 // max without the NaN rules of std::fmax, which keep it from being inlined.
 FLUIDBED_INLINE double max_of(double a, double b) { return a > b ? a : b; }
 
+// Below this many items a loop runs on the calling thread: starting threads would cost more
+// than the work, and far more when the cores are shared with other processes.
+inline constexpr index_t parallel_threshold = 4096;
+
 // Run body(i) for i in [0, n); each output should be written by exactly one i (gather).
 template <class Body>
 inline void for_each(index_t n, Body&& body) {
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(static) if (n > parallel_threshold)
   for (index_t i = 0; i < n; ++i) body(i);
 }
 
 // Run body(i, j, k) over an nx * ny * nz box of cell indices, k fastest.
 template <class Body>
 inline void for_each_cell(index_t nx, index_t ny, index_t nz, Body&& body) {
-#pragma omp parallel for collapse(2) schedule(static)
+#pragma omp parallel for collapse(2) schedule(static) if (nx * ny * nz > parallel_threshold)
   for (index_t i = 0; i < nx; ++i)
     for (index_t j = 0; j < ny; ++j)
       for (index_t k = 0; k < nz; ++k) body(i, j, k);
@@ -35,7 +39,7 @@ inline void for_each_cell(index_t nx, index_t ny, index_t nz, Body&& body) {
 template <class Body>
 inline double reduce_sum(index_t n, Body&& body) {
   double total = 0.0;
-#pragma omp parallel for reduction(+ : total) schedule(static)
+#pragma omp parallel for reduction(+ : total) schedule(static) if (n > parallel_threshold)
   for (index_t i = 0; i < n; ++i) total += body(i);
   return total;
 }
@@ -44,7 +48,7 @@ inline double reduce_sum(index_t n, Body&& body) {
 template <class Body>
 inline double reduce_max(index_t n, Body&& body) {
   double result = -std::numeric_limits<double>::infinity();
-#pragma omp parallel for reduction(max : result) schedule(static)
+#pragma omp parallel for reduction(max : result) schedule(static) if (n > parallel_threshold)
   for (index_t i = 0; i < n; ++i) {
     const double v = body(i);
     result = v > result ? v : result;

@@ -14,7 +14,7 @@ namespace fluidbed {
 // body(i, acc) accumulates item i into acc.
 template <class Acc, class Body>
 inline Acc for_each_reduce(index_t n, Body&& body) {
-  const int threads = omp_get_max_threads();
+  const int threads = n > parallel_threshold ? omp_get_max_threads() : 1;
   std::vector<Acc> partial(static_cast<std::size_t>(threads));
 #pragma omp parallel num_threads(threads)
   {

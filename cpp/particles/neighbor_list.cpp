@@ -54,7 +54,7 @@ void NeighborList::build(const double* position, const double* radius, index_t s
   const double* x = position;
   const double* y = position + stride;
   const double* z = position + 2 * stride;
-  const int threads = omp_get_max_threads();
+  const int threads = count > parallel_threshold ? omp_get_max_threads() : 1;
   std::vector<std::vector<std::int32_t>> found(static_cast<std::size_t>(threads));
   std::vector<std::int32_t> local_start(static_cast<std::size_t>(count));
   std::vector<std::uint16_t> owner(static_cast<std::size_t>(count));

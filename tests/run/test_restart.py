@@ -41,7 +41,7 @@ def test_restart_is_bit_for_bit(tmp_path, integrator):
 
 
 def test_results_do_not_depend_on_thread_count():
-    case = shaken_bed("rk2")
+    case = Case.load("demo-3d")  # 4,913 particles: enough for the kernels to run threaded
     threads = _core.max_threads()
     try:
         _core.set_threads(1)
