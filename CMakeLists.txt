@@ -10,13 +10,16 @@ execute_process(COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
                 OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# FFTW3 for the direct pressure solver of lateral-periodic boxes (libfftw3-dev).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 # The compute core: every .cpp under cpp/ except the bindings.
 file(GLOB_RECURSE FLUIDBED_CORE_SOURCES CONFIGURE_DEPENDS cpp/*.cpp)
 list(FILTER FLUIDBED_CORE_SOURCES EXCLUDE REGEX "cpp/bindings/")
 add_library(fluidbed_core STATIC ${FLUIDBED_CORE_SOURCES})
 target_include_directories(fluidbed_core PUBLIC cpp)
-target_link_libraries(fluidbed_core PUBLIC OpenMP::OpenMP_CXX)
+target_link_libraries(fluidbed_core PUBLIC OpenMP::OpenMP_CXX PkgConfig::FFTW3)
 set_target_properties(fluidbed_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_compile_options(fluidbed_core PUBLIC -O3 -Wall -Wextra)
 if(FLUIDBED_NATIVE)

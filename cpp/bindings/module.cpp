@@ -8,4 +8,5 @@ NB_MODULE(_core, m) {
   m.doc() = "fluidbed compute core (C++20, OpenMP)";
   fluidbed::bindings::bind_core(m);
   fluidbed::bindings::bind_particles(m);
+  fluidbed::bindings::bind_gas(m);
 }

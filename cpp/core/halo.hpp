@@ -1,0 +1,49 @@
+// Ghost-layer fill. Each side of each direction has a rule: periodic (the ghost exchange of a
+// one-block decomposition), even (zero normal gradient: Neumann, slip, outflow), odd (zero value
+// on the boundary face: Dirichlet, no-slip), or keep (the caller owns the slot, e.g. the normal
+// velocity on a boundary face). Directions are filled one after another over the full extent of
+// the others, so edge and corner ghosts are consistent.
+#pragma once
+#include <array>
+#include <cstdint>
+
+#include "core/field.hpp"
+#include "core/parallel.hpp"
+
+namespace fluidbed {
+
+enum class Halo : std::uint8_t { periodic, even, odd, keep };
+
+struct HaloRules {
+  std::array<Halo, 3> lo{Halo::periodic, Halo::periodic, Halo::periodic};
+  std::array<Halo, 3> hi{Halo::periodic, Halo::periodic, Halo::periodic};
+};
+
+inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
+  for (int d = 0; d < 3; ++d) {
+    if (L.g[d] == 0) continue;
+    const Halo lo = rules.lo[d], hi = rules.hi[d];
+    if (lo == Halo::keep && hi == Halo::keep) continue;
+    const int a = (d + 1) % 3, b = (d + 2) % 3;
+    const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
+    const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
+    const index_t origin = L.offset;
+    for_each(ea * eb, [=](index_t q) {
+      double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+      switch (lo) {
+        case Halo::periodic: col[-sd] = col[(n - 1) * sd]; break;
+        case Halo::even: col[-sd] = col[0]; break;
+        case Halo::odd: col[-sd] = -col[0]; break;
+        case Halo::keep: break;
+      }
+      switch (hi) {
+        case Halo::periodic: col[n * sd] = col[0]; break;
+        case Halo::even: col[n * sd] = col[(n - 1) * sd]; break;
+        case Halo::odd: col[n * sd] = -col[(n - 1) * sd]; break;
+        case Halo::keep: break;
+      }
+    });
+  }
+}
+
+}  // namespace fluidbed

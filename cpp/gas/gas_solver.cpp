@@ -1,0 +1,478 @@
+#include "gas/gas_solver.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "poisson/fft_poisson.hpp"
+#include "poisson/multigrid.hpp"
+
+namespace fluidbed {
+
+namespace {
+
+const char* axis_name(int d) { return d == 0 ? "x" : (d == 1 ? "y" : "z"); }
+
+bool bounded(const GasSettings& s, int d) { return s.lo[d] != GasBoundary::periodic; }
+
+// Ghost rule of the velocity component c across a side of direction d (d != c): the tangential
+// velocity vanishes on an inflow face and a no-slip wall, has zero gradient at an outflow and a
+// slip wall.
+Halo tangential_rule(GasBoundary b) {
+  switch (b) {
+    case GasBoundary::periodic: return Halo::periodic;
+    case GasBoundary::inflow: return Halo::odd;
+    case GasBoundary::noslip_wall: return Halo::odd;
+    case GasBoundary::outflow: return Halo::even;
+    case GasBoundary::slip_wall: return Halo::even;
+  }
+  return Halo::even;
+}
+
+// Index range [begin, end) of the faces of component c along direction d on which the momentum
+// equation is solved: boundary faces of a bounded direction carry boundary values instead.
+struct FaceRange {
+  std::array<index_t, 3> begin{0, 0, 0}, end{1, 1, 1};
+};
+
+}  // namespace
+
+void GasSettings::validate() const {
+  for (int d = 0; d < 3; ++d) {
+    if (grid.cells[d] < 1)
+      throw std::invalid_argument(std::string("gas: cells along ") + axis_name(d) + " must be >= 1");
+    if (!(grid.box.length[d] > 0.0))
+      throw std::invalid_argument(std::string("gas: length along ") + axis_name(d) + " must be > 0");
+    if ((lo[d] == GasBoundary::periodic) != (hi[d] == GasBoundary::periodic))
+      throw std::invalid_argument(std::string("gas: boundary along ") + axis_name(d) +
+                                  " is periodic on both sides or on neither");
+    if (grid.box.periodic[d] != (lo[d] == GasBoundary::periodic))
+      throw std::invalid_argument(std::string("gas: box.periodic along ") + axis_name(d) +
+                                  " disagrees with the boundary kinds");
+    const bool bad_in = (lo[d] == GasBoundary::inflow && d != 0) || hi[d] == GasBoundary::inflow;
+    const bool bad_out = (hi[d] == GasBoundary::outflow && d != 0) || lo[d] == GasBoundary::outflow;
+    if (bad_in || bad_out)
+      throw std::invalid_argument(
+          "gas: inflow is allowed only at x = lo and outflow only at x = hi (the paper's axis "
+          "convention: x vertical, gas entering at the bottom)");
+    if (grid.cells[d] == 1 && lo[d] != GasBoundary::periodic)
+      throw std::invalid_argument(std::string("gas: a single-cell direction (") + axis_name(d) +
+                                  ") must be periodic");
+  }
+  if (grid.cells[0] < 2) throw std::invalid_argument("gas: at least 2 cells along x");
+  if (!(density > 0.0)) throw std::invalid_argument("gas: density must be > 0");
+  if (!(viscosity >= 0.0)) throw std::invalid_argument("gas: viscosity must be >= 0");
+  if (sub_iterations < 1) throw std::invalid_argument("gas: sub_iterations must be >= 1");
+  if (!(pressure_tolerance > 0.0 && pressure_tolerance < 1.0))
+    throw std::invalid_argument("gas: pressure_tolerance must lie in (0, 1)");
+  if (pressure_max_iterations < 1)
+    throw std::invalid_argument("gas: pressure_max_iterations must be >= 1");
+}
+
+GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
+  settings_.validate();
+  layout_ = Layout::of(settings_.grid.cells);
+  for (int d = 0; d < 3; ++d) h_[d] = settings_.grid.spacing(d);
+
+  pressure_spec_.cells = settings_.grid.cells;
+  for (int d = 0; d < 3; ++d) {
+    pressure_spec_.spacing[d] = h_[d];
+    // Every non-periodic boundary prescribes the normal velocity: homogeneous Neumann for phi.
+    const PoissonBC bc = bounded(settings_, d) ? PoissonBC::neumann : PoissonBC::periodic;
+    pressure_spec_.lo[d] = bc;
+    pressure_spec_.hi[d] = bc;
+    scalar_rules_.lo[d] = bounded(settings_, d) ? Halo::even : Halo::periodic;
+    scalar_rules_.hi[d] = scalar_rules_.lo[d];
+  }
+  for (int c = 0; c < 3; ++c)
+    for (int d = 0; d < 3; ++d) {
+      if (d == c && bounded(settings_, d)) {
+        velocity_rules_[c].lo[d] = Halo::keep;
+        velocity_rules_[c].hi[d] = Halo::keep;
+      } else {
+        velocity_rules_[c].lo[d] = tangential_rule(settings_.lo[d]);
+        velocity_rules_[c].hi[d] = tangential_rule(settings_.hi[d]);
+      }
+    }
+  PressureMethod method = settings_.pressure_method;
+  if (method == PressureMethod::automatic)
+    method = FftPoisson::supports(pressure_spec_) ? PressureMethod::fft : PressureMethod::multigrid;
+  if (method == PressureMethod::fft) {
+    if (!FftPoisson::supports(pressure_spec_))
+      throw std::invalid_argument(
+          "gas: pressure_solver 'fft' needs periodic y and z and a bounded x; use 'multigrid'");
+    auto fft = std::make_unique<FftPoisson>(pressure_spec_);
+    fft->check_residual = true;
+    poisson_ = std::move(fft);
+  } else {
+    poisson_ = std::make_unique<MultigridCG>(pressure_spec_);
+  }
+  poisson_->tolerance = settings_.pressure_tolerance;
+  poisson_->max_iterations = settings_.pressure_max_iterations;
+
+  const Layout& L = layout_;
+  volume_fraction = Field(L, 1.0);
+  volume_fraction_next = Field(L, 1.0);
+  pressure = Field(L, 0.0);
+  continuity_residual = Field(L, 0.0);
+  phi_ = Field(L, 0.0);
+  rhs_ = Field(L, 0.0);
+  for (int c = 0; c < 3; ++c) {
+    superficial_velocity[c] = Field(L, 0.0);
+    velocity[c] = Field(L, 0.0);
+    interphase_force[c] = Field(L, 0.0);
+    eps_face_old_[c] = Field(L, 1.0);
+    eps_face_new_[c] = Field(L, 1.0);
+    U_old_[c] = Field(L, 0.0);
+    terms_old_[c] = Field(L, 0.0);
+    terms_[c] = Field(L, 0.0);
+  }
+  set_boundary_faces(0.0);
+  refresh();
+}
+
+GasSolver::~GasSolver() = default;
+
+std::array<index_t, 3> GasSolver::face_shape(int c) const {
+  std::array<index_t, 3> s = layout_.n;
+  if (layout_.active(c) && bounded(settings_, c)) s[c] += 1;
+  return s;
+}
+
+// eps on the faces normal to c: the mean of the two cells sharing the face (second order).
+void GasSolver::face_fractions(const Field& eps, std::array<Field, 3>& out) {
+  const Layout L = layout_;
+  const double* e = eps.data();
+  for (int c = 0; c < 3; ++c) {
+    double* f = out[c].data();
+    if (!L.active(c)) {
+      interior_copy(L, e, f);
+      continue;
+    }
+    const index_t sc = L.s[c];
+    std::array<index_t, 3> ext = L.n;
+    ext[c] += 1;  // faces 0..n_c, the last one in the ghost slot
+    for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
+      const index_t q = L.at(i, j, k);
+      f[q] = 0.5 * (e[q - sc] + e[q]);
+    });
+  }
+}
+
+// u = U / eps_face on every face the stencils read, then the ghosts.
+void GasSolver::interstitial(const std::array<Field, 3>& eps_face) {
+  const Layout L = layout_;
+  for (int c = 0; c < 3; ++c) {
+    double* U = superficial_velocity[c].data();
+    fill_halo(U, L, velocity_rules_[c]);
+    double* u = velocity[c].data();
+    const double* f = eps_face[c].data();
+    std::array<index_t, 3> ext = L.n;
+    if (L.active(c)) ext[c] += 1;
+    for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
+      const index_t q = L.at(i, j, k);
+      u[q] = U[q] / f[q];
+    });
+    fill_halo(u, L, velocity_rules_[c]);
+  }
+}
+
+// -div(U u) + div(sigma)/rho on the solved faces of each component (Eqs. 2 and 4), second-order
+// conservative fluxes: momentum flux at cell centres for the normal part, at edges for the
+// cross part; sigma = mu (grad u + grad u^T) - 2/3 mu div(u) I.
+void GasSolver::explicit_terms(std::array<Field, 3>& out) {
+  const Layout L = layout_;
+  const std::array<const double*, 3> U = {superficial_velocity[0].data(),
+                                           superficial_velocity[1].data(),
+                                           superficial_velocity[2].data()};
+  const std::array<const double*, 3> u = {velocity[0].data(), velocity[1].data(),
+                                           velocity[2].data()};
+  const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
+  const std::array<bool, 3> act = {L.active(0), L.active(1), L.active(2)};
+  const double nu = settings_.viscosity / settings_.density;  // mu / rho
+  for (int c = 0; c < 3; ++c) {
+    if (!act[c]) continue;
+    double* E = out[c].data();
+    const index_t begin = bounded(settings_, c) ? 1 : 0;
+    std::array<index_t, 3> lo{0, 0, 0};
+    lo[c] = begin;
+    const index_t sc = L.s[c];
+    for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
+                  [=](index_t a, index_t b, index_t e) {
+      const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
+      const double* Uc = U[c];
+      const double* uc = u[c];
+      // interstitial divergence of the cells on the high (q) and low (q - sc) side of the face
+      double div_hi = 0.0, div_lo = 0.0;
+      for (int d = 0; d < 3; ++d) {
+        if (!act[d]) continue;
+        const index_t sd = L.s[d];
+        div_hi += (u[d][q + sd] - u[d][q]) * ih[d];
+        div_lo += (u[d][q - sc + sd] - u[d][q - sc]) * ih[d];
+      }
+      double conv = 0.0, visc = 0.0;
+      for (int d = 0; d < 3; ++d) {
+        if (!act[d]) continue;
+        if (d == c) {
+          const double F_hi = 0.5 * (Uc[q] + Uc[q + sc]) * 0.5 * (uc[q] + uc[q + sc]);
+          const double F_lo = 0.5 * (Uc[q - sc] + Uc[q]) * 0.5 * (uc[q - sc] + uc[q]);
+          conv += (F_hi - F_lo) * ih[c];
+          const double s_hi = 2.0 * (uc[q + sc] - uc[q]) * ih[c] - (2.0 / 3.0) * div_hi;
+          const double s_lo = 2.0 * (uc[q] - uc[q - sc]) * ih[c] - (2.0 / 3.0) * div_lo;
+          visc += (s_hi - s_lo) * ih[c];
+        } else {
+          const index_t sd = L.s[d];
+          const double* Ud = U[d];
+          const double* ud = u[d];
+          // edges on the low (J) and high (J+1) side along d
+          const double F_lo = 0.5 * (Ud[q - sc] + Ud[q]) * 0.5 * (uc[q - sd] + uc[q]);
+          const double F_hi =
+              0.5 * (Ud[q - sc + sd] + Ud[q + sd]) * 0.5 * (uc[q] + uc[q + sd]);
+          conv += (F_hi - F_lo) * ih[d];
+          const double s_lo = (uc[q] - uc[q - sd]) * ih[d] + (ud[q] - ud[q - sc]) * ih[c];
+          const double s_hi =
+              (uc[q + sd] - uc[q]) * ih[d] + (ud[q + sd] - ud[q + sd - sc]) * ih[c];
+          visc += (s_hi - s_lo) * ih[d];
+        }
+      }
+      E[q] = -conv + nu * visc;
+    });
+  }
+}
+
+// Normal superficial velocity on the boundary faces: U_in at the inflow, zero on walls; the
+// outflow is set in step().
+void GasSolver::set_boundary_faces(double) {
+  const Layout L = layout_;
+  for (int c = 0; c < 3; ++c) {
+    if (!L.active(c) || !bounded(settings_, c)) continue;
+    double* U = superficial_velocity[c].data();
+    std::array<index_t, 3> ext = L.n;
+    ext[c] = 1;
+    const index_t shift = L.n[c] * L.s[c];
+    const double lo_value =
+        settings_.lo[c] == GasBoundary::inflow ? settings_.inflow_velocity : 0.0;
+    const bool hi_wall = settings_.hi[c] != GasBoundary::outflow;
+    for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
+      const index_t q = L.at(i, j, k);
+      U[q] = lo_value;
+      if (hi_wall) U[q + shift] = 0.0;
+    });
+  }
+}
+
+double GasSolver::velocity_scale() const {
+  double m = std::abs(settings_.inflow_velocity);
+  for (int c = 0; c < 3; ++c) {
+    const double* U = superficial_velocity[c].data();
+    m = std::max(m, reduce_max(layout_.size, [=](index_t q) { return std::abs(U[q]); }));
+  }
+  return m;
+}
+
+void GasSolver::refresh() {
+  fill_halo(volume_fraction.data(), layout_, scalar_rules_);
+  fill_halo(volume_fraction_next.data(), layout_, scalar_rules_);
+  fill_halo(pressure.data(), layout_, scalar_rules_);
+  face_fractions(volume_fraction, eps_face_new_);
+  interstitial(eps_face_new_);
+}
+
+void GasSolver::step(double dt) {
+  if (!(dt > 0.0)) throw std::invalid_argument("gas: time step must be > 0");
+  const Layout L = layout_;
+  const double rho = settings_.density;
+  const std::array<bool, 3> act = {L.active(0), L.active(1), L.active(2)};
+  const double cell_volume = h_[0] * h_[1] * h_[2];
+  const double face_area = h_[1] * h_[2];
+  const double column_area = face_area * static_cast<double>(L.n[1] * L.n[2]);
+
+  fill_halo(volume_fraction.data(), L, scalar_rules_);
+  fill_halo(volume_fraction_next.data(), L, scalar_rules_);
+  fill_halo(pressure.data(), L, scalar_rules_);
+  face_fractions(volume_fraction, eps_face_old_);
+  face_fractions(volume_fraction_next, eps_face_new_);
+  set_boundary_faces(dt);
+
+  // Terms at t^n, and the state at t^n.
+  interstitial(eps_face_old_);
+  explicit_terms(terms_old_);
+  for (int c = 0; c < 3; ++c) {
+    const double* U = superficial_velocity[c].data();
+    double* U0 = U_old_[c].data();
+    for_each(L.size, [=](index_t q) { U0[q] = U[q]; });
+  }
+
+  const double* eps0 = volume_fraction.data();
+  const double* eps1 = volume_fraction_next.data();
+  // Eq. 1 integrated over the box: what the outflow must carry.
+  storage_rate = interior_sum(L, [=](index_t i, index_t j, index_t k) {
+                   const index_t q = L.at(i, j, k);
+                   return (eps1[q] - eps0[q]) / dt;
+                 }) * cell_volume;
+  const bool has_outflow = settings_.hi[0] == GasBoundary::outflow;
+  const bool has_inflow = settings_.lo[0] == GasBoundary::inflow;
+  inflow_rate = has_inflow ? settings_.inflow_velocity * column_area : 0.0;
+
+  // Convection speed of the outflow condition dU/dt + u_c dU/dx = 0: the mean interstitial
+  // outflow velocity at t^n, never negative.
+  double u_convect = 0.0;
+  if (has_outflow) {
+    const double* u0 = velocity[0].data();
+    const index_t top = L.n[0];
+    u_convect = interior_sum(Layout::of({1, L.n[1], L.n[2]}), [=](index_t, index_t j, index_t k) {
+                  return u0[L.at(top, j, k)];
+                }) / static_cast<double>(L.n[1] * L.n[2]);
+    u_convect = std::max(u_convect, 0.0);
+  }
+
+  last_reports.clear();
+  const auto g = settings_.gravity;
+  for (int it = 0; it < settings_.sub_iterations; ++it) {
+    interstitial(eps_face_new_);
+    explicit_terms(terms_);
+
+    // Convective outflow (Crank-Nicolson in time, one-sided in space), then the uniform shift
+    // that makes the outflow carry inflow minus storage exactly (global mass conservation).
+    if (has_outflow) {
+      double* U = superficial_velocity[0].data();
+      const double* U0 = U_old_[0].data();
+      const index_t top = L.n[0], sx = L.s[0];
+      const double cfl = dt * u_convect / h_[0];
+      for_each_cell(1, L.n[1], L.n[2], [=](index_t, index_t j, index_t k) {
+        const index_t q = L.at(top, j, k);
+        U[q] = U0[q] - cfl * 0.5 * ((U0[q] - U0[q - sx]) + (U[q] - U[q - sx]));
+      });
+      const double carried = interior_sum(Layout::of({1, L.n[1], L.n[2]}),
+                                          [=](index_t, index_t j, index_t k) {
+                                            return U[L.at(top, j, k)];
+                                          }) * face_area;
+      const double shift = (inflow_rate - storage_rate - carried) / column_area;
+      for_each_cell(1, L.n[1], L.n[2],
+                    [=](index_t, index_t j, index_t k) { U[L.at(top, j, k)] += shift; });
+    }
+
+    // Predictor: U* = U^n + dt [ (E^n + E^k)/2 + eps^{n+1/2} g - F/rho - grad(p^k)/rho ].
+    const double* p = pressure.data();
+    for (int c = 0; c < 3; ++c) {
+      if (!act[c]) continue;
+      double* U = superficial_velocity[c].data();
+      const double* U0 = U_old_[c].data();
+      const double* E0 = terms_old_[c].data();
+      const double* E1 = terms_[c].data();
+      const double* f0 = eps_face_old_[c].data();
+      const double* f1 = eps_face_new_[c].data();
+      const double* F = interphase_force[c].data();
+      const double gc = g[c];
+      const index_t sc = L.s[c];
+      const double ihc = 1.0 / h_[c];
+      std::array<index_t, 3> lo{0, 0, 0};
+      lo[c] = bounded(settings_, c) ? 1 : 0;
+      for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
+                    [=](index_t a, index_t b, index_t e) {
+        const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
+        const double eps_mid = 0.5 * (f0[q] + f1[q]);
+        U[q] = U0[q] + dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - F[q] / rho -
+                             (p[q] - p[q - sc]) * ihc / rho);
+      });
+    }
+
+    // Pressure increment: lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)   (Eq. 1).
+    {
+      const std::array<const double*, 3> U = {superficial_velocity[0].data(),
+                                               superficial_velocity[1].data(),
+                                               superficial_velocity[2].data()};
+      const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
+      double* r = rhs_.data();
+      const double scale = rho / dt;
+      for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
+        const index_t q = L.at(i, j, k);
+        double div = 0.0;
+        for (int d = 0; d < 3; ++d)
+          if (act[d]) div += (U[d][q + L.s[d]] - U[d][q]) * ih[d];
+        r[q] = scale * (div + (eps1[q] - eps0[q]) / dt);
+      });
+    }
+    // The residual is asked to reach the tolerance relative to the larger of ||rhs|| and the
+    // scale rho/dt * U/h * sqrt(N) of a flow of this speed, so that an already nearly
+    // divergence-free predictor does not chase round-off.
+    double hmin = h_[0];
+    for (int d = 1; d < 3; ++d)
+      if (act[d]) hmin = std::min(hmin, h_[d]);
+    poisson_->absolute_tolerance = settings_.pressure_tolerance * rho / dt *
+                                   (velocity_scale() / hmin) *
+                                   std::sqrt(static_cast<double>(L.interior_count()));
+    std::fill(phi_.values.begin(), phi_.values.end(), 0.0);
+    last_reports.push_back(poisson_->solve(rhs_.data(), phi_.data()));
+    double* phi = phi_.data();
+    fill_halo(phi, L, scalar_rules_);
+
+    // Correction U = U* - dt/rho grad(phi), and p^{k+1} = p^k + phi.
+    for (int c = 0; c < 3; ++c) {
+      if (!act[c]) continue;
+      double* U = superficial_velocity[c].data();
+      const index_t sc = L.s[c];
+      const double factor = dt / (rho * h_[c]);
+      std::array<index_t, 3> lo{0, 0, 0};
+      lo[c] = bounded(settings_, c) ? 1 : 0;
+      for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
+                    [=](index_t a, index_t b, index_t e) {
+        const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
+        U[q] -= factor * (phi[q] - phi[q - sc]);
+      });
+    }
+    double* pw = pressure.data();
+    for_each_cell(L.n[0], L.n[1], L.n[2],
+                  [=](index_t i, index_t j, index_t k) { pw[L.at(i, j, k)] += phi[L.at(i, j, k)]; });
+    fill_halo(pw, L, scalar_rules_);
+  }
+
+  // Discrete Eq. 1 as it now holds, and the fluxes through the ends of the column.
+  {
+    for (int c = 0; c < 3; ++c) fill_halo(superficial_velocity[c].data(), L, velocity_rules_[c]);
+    const std::array<const double*, 3> U = {superficial_velocity[0].data(),
+                                             superficial_velocity[1].data(),
+                                             superficial_velocity[2].data()};
+    const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
+    double* res = continuity_residual.data();
+    for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
+      const index_t q = L.at(i, j, k);
+      double div = 0.0;
+      for (int d = 0; d < 3; ++d)
+        if (act[d]) div += (U[d][q + L.s[d]] - U[d][q]) * ih[d];
+      res[q] = (eps1[q] - eps0[q]) / dt + div;
+    });
+    if (has_outflow) {
+      const double* Ux = U[0];
+      const index_t top = L.n[0];
+      outflow_rate = interior_sum(Layout::of({1, L.n[1], L.n[2]}),
+                                  [=](index_t, index_t j, index_t k) {
+                                    return Ux[L.at(top, j, k)];
+                                  }) * face_area;
+    } else {
+      outflow_rate = 0.0;
+    }
+  }
+
+  interior_copy(L, volume_fraction_next.data(), volume_fraction.data());
+  fill_halo(volume_fraction.data(), L, scalar_rules_);
+  interstitial(eps_face_new_);
+  time += dt;
+  ++step_count;
+}
+
+void GasSolver::cell_velocity(double* out) const {
+  const Layout L = layout_;
+  const std::array<const double*, 3> u = {velocity[0].data(), velocity[1].data(),
+                                           velocity[2].data()};
+  const std::array<bool, 3> act = {L.active(0), L.active(1), L.active(2)};
+  const index_t n1 = L.n[1], n2 = L.n[2];
+  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
+    const index_t q = L.at(i, j, k);
+    double* o = out + ((i * n1 + j) * n2 + k) * 3;
+    for (int c = 0; c < 3; ++c) o[c] = act[c] ? 0.5 * (u[c][q] + u[c][q + L.s[c]]) : u[c][q];
+  });
+}
+
+}  // namespace fluidbed

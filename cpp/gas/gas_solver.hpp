@@ -1,0 +1,97 @@
+// Gas phase of the paper (Eqs. 1-4, §3.1): constant-density, volume-filtered low-Mach
+// Navier-Stokes on a staggered (MAC) grid.
+//
+// Unknowns: the gas volume fraction eps and the pressure p at cell centres; the superficial
+// velocity U = eps u (the projected variable) on the faces, component c on the faces normal to c.
+// With constant density, Eq. 1 is  d(eps)/dt + div(U) = 0  and Eq. 2 divided by rho is
+//   dU/dt + div(U u) = -grad(p)/rho + div(sigma)/rho + eps g - F_inter/rho,
+// where p is not multiplied by eps (F_inter carries V_p div(tau), Eq. 10). Projecting U, not u,
+// makes the pressure equation  lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)  a
+// constant-coefficient Poisson problem, solved by the FFT or the multigrid-CG solver.
+//
+// Time advancement: Crank-Nicolson with a fixed number of fixed-point sub-iterations (the
+// Pierce & Moin iteration, here with the identity as the approximate Jacobian): each
+// sub-iteration evaluates convection and viscous stress at t^n and at the current iterate,
+// predicts U*, and projects it with a pressure increment. Two or more sub-iterations give second
+// order in time; the pressure is at t^{n+1/2}; eps is at t^n and t^{n+1} (given by the caller).
+#pragma once
+#include <array>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/field.hpp"
+#include "core/grid.hpp"
+#include "core/halo.hpp"
+#include "poisson/poisson.hpp"
+
+namespace fluidbed {
+
+enum class GasBoundary : std::uint8_t { periodic, inflow, outflow, slip_wall, noslip_wall };
+enum class PressureMethod : std::uint8_t { automatic, multigrid, fft };
+
+struct GasSettings {
+  Grid grid;                       // box.periodic must agree with the boundary kinds below
+  std::array<GasBoundary, 3> lo{GasBoundary::inflow, GasBoundary::periodic, GasBoundary::periodic};
+  std::array<GasBoundary, 3> hi{GasBoundary::outflow, GasBoundary::periodic, GasBoundary::periodic};
+  double density = 1.2;            // rho_f [kg/m^3]
+  double viscosity = 1.8e-5;       // mu [Pa s]
+  std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2]
+  double inflow_velocity = 0.0;    // superficial velocity eps u through the x = lo face [m/s]
+  int sub_iterations = 2;
+  PressureMethod pressure_method = PressureMethod::automatic;
+  double pressure_tolerance = 1e-10;
+  int pressure_max_iterations = 200;
+
+  void validate() const;  // throws std::invalid_argument naming the setting
+};
+
+class GasSolver {
+ public:
+  explicit GasSolver(const GasSettings& settings);
+  ~GasSolver();
+
+  // One time step of size dt from eps^n = volume_fraction to eps^{n+1} = volume_fraction_next
+  // (left unchanged: a fixed field needs no action), with interphase_force held over the step.
+  void step(double dt);
+  // Recompute the interstitial velocity and the ghosts after the caller edited U or eps.
+  void refresh();
+  // Interstitial velocity averaged to cell centres, out[(i*n1 + j)*n2 + k)*3 + c].
+  void cell_velocity(double* out) const;
+
+  const GasSettings& settings() const { return settings_; }
+  const Layout& layout() const { return layout_; }
+  const PoissonSolver& pressure_solver() const { return *poisson_; }
+  // Number of faces of component c along each direction (n_c + 1 along c when c is bounded).
+  std::array<index_t, 3> face_shape(int c) const;
+
+  Field volume_fraction, volume_fraction_next, pressure;
+  std::array<Field, 3> superficial_velocity;  // U = eps u, the state
+  std::array<Field, 3> velocity;              // u = U / eps_face at t^{n+1}
+  std::array<Field, 3> interphase_force;      // F_inter of Eq. 2 [N/m^3], subtracted
+  Field continuity_residual;                  // (eps^{n+1}-eps^n)/dt + div U^{n+1} of the last step
+
+  double time = 0.0;
+  std::int64_t step_count = 0;
+  std::vector<SolveReport> last_reports;      // one per sub-iteration of the last step
+  double inflow_rate = 0.0, outflow_rate = 0.0, storage_rate = 0.0;  // [m^3/s] of the last step
+
+ private:
+  GasSettings settings_;
+  Layout layout_;
+  PoissonSpec pressure_spec_;
+  std::unique_ptr<PoissonSolver> poisson_;
+  HaloRules scalar_rules_;
+  std::array<HaloRules, 3> velocity_rules_;
+  std::array<double, 3> h_{1.0, 1.0, 1.0};
+  std::array<Field, 3> eps_face_old_, eps_face_new_, U_old_, terms_old_, terms_;
+  Field phi_, rhs_;
+
+  void face_fractions(const Field& eps, std::array<Field, 3>& out);
+  void interstitial(const std::array<Field, 3>& eps_face);
+  void explicit_terms(std::array<Field, 3>& out);
+  void set_boundary_faces(double dt);
+  double velocity_scale() const;
+};
+
+}  // namespace fluidbed

@@ -1,0 +1,37 @@
+// Direct pressure solver for boxes periodic in the lateral directions (1, 2): a real-to-complex
+// FFT of every x-plane diagonalises the lateral part of the discrete Laplacian (eigenvalues
+// (2 - 2 cos(2 pi k / n)) / h^2, the exact eigenvalues of the 3-point stencil, so the result is
+// the solution of the same discrete system as the multigrid solves), then one tridiagonal
+// system along x per lateral mode (Thomas algorithm, factors precomputed), then the inverse FFT.
+// Along x each end is Neumann or Dirichlet. FFTW3 does the transforms; the planes are transformed
+// in parallel through the same dispatcher as every kernel (new-array execute is thread safe).
+#pragma once
+#include <vector>
+
+#include "poisson/poisson.hpp"
+
+namespace fluidbed {
+
+class FftPoisson : public PoissonSolver {
+ public:
+  explicit FftPoisson(const PoissonSpec& spec, bool measure_plans = true);
+  ~FftPoisson() override;
+  FftPoisson(const FftPoisson&) = delete;
+  FftPoisson& operator=(const FftPoisson&) = delete;
+  SolveReport solve(const double* rhs, double* x) override;
+  std::string name() const override { return "fft"; }
+  bool check_residual = true;  // compute the true residual for the report (one operator apply)
+  static bool supports(const PoissonSpec& spec);
+
+ private:
+  index_t nx_ = 1, plane_ = 1, modes_ = 1;
+  double* real_ = nullptr;   // nx planes of ny * nz reals
+  void* spectral_ = nullptr; // nx planes of modes_ complex values (fftw_complex)
+  void* forward_ = nullptr;  // fftw_plan of one plane
+  void* backward_ = nullptr;
+  std::vector<double> c_prime_, inv_denominator_;  // [i * modes + m]
+  std::vector<double> diag_, ghosted_;  // residual check: -lap diagonal, x with zero ghosts
+  std::vector<unsigned char> pinned_;              // mode whose row 0 is replaced by x_0 = 0
+};
+
+}  // namespace fluidbed

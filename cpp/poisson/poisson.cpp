@@ -1,0 +1,83 @@
+#include "poisson/poisson.hpp"
+
+#include <stdexcept>
+
+namespace fluidbed {
+
+bool PoissonSpec::singular() const {
+  for (int d = 0; d < 3; ++d) {
+    if (cells[d] == 1) continue;
+    if (lo[d] == PoissonBC::dirichlet || hi[d] == PoissonBC::dirichlet) return false;
+  }
+  return true;
+}
+
+HaloRules PoissonSpec::periodic_halo() const {
+  HaloRules r;
+  for (int d = 0; d < 3; ++d) {
+    r.lo[d] = lo[d] == PoissonBC::periodic ? Halo::periodic : Halo::keep;
+    r.hi[d] = hi[d] == PoissonBC::periodic ? Halo::periodic : Halo::keep;
+  }
+  return r;
+}
+
+void PoissonSpec::validate() const {
+  for (int d = 0; d < 3; ++d) {
+    if (cells[d] < 1) throw std::invalid_argument("Poisson: cell counts must be >= 1");
+    if (!(spacing[d] > 0.0)) throw std::invalid_argument("Poisson: spacings must be > 0");
+    if ((lo[d] == PoissonBC::periodic) != (hi[d] == PoissonBC::periodic))
+      throw std::invalid_argument("Poisson: a direction is periodic on both sides or on none");
+  }
+}
+
+void apply_laplacian(const PoissonSpec& spec, double* x, double* y) {
+  const NegLaplacian A(spec);
+  fill_halo(x, A.L, spec.periodic_halo());
+  const Layout L = A.L;
+  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
+    y[L.at(i, j, k)] = -A.apply(x, i, j, k);
+  });
+}
+
+double remove_mean(const Layout& L, double* v) {
+  const double mean =
+      interior_sum(L, [=](index_t i, index_t j, index_t k) { return v[L.at(i, j, k)]; }) /
+      static_cast<double>(L.interior_count());
+  for_each_cell(L.n[0], L.n[1], L.n[2],
+                [=](index_t i, index_t j, index_t k) { v[L.at(i, j, k)] -= mean; });
+  return mean;
+}
+
+}  // namespace fluidbed
+
+namespace fluidbed {
+
+bool row_stencil_applies(const PoissonSpec& spec) { return spec.cells[0] > 1 && spec.cells[1] > 1; }
+
+std::vector<double> build_diagonal(const PoissonSpec& spec) {
+  const NegLaplacian A(spec);
+  const Layout L = A.L;
+  std::vector<double> diag(static_cast<std::size_t>(L.size), 0.0);
+  std::vector<double> zero(static_cast<std::size_t>(L.size), 0.0);
+  double* dg = diag.data();
+  const double* z = zero.data();
+  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
+    double d, nb;
+    A.stencil(z, i, j, k, d, nb);
+    dg[L.at(i, j, k)] = d;
+  });
+  return diag;
+}
+
+RowStencil make_row_stencil(const PoissonSpec& spec, const double* diag) {
+  RowStencil S;
+  S.L = spec.layout();
+  S.three_d = spec.cells[2] > 1;
+  S.wx = 1.0 / (spec.spacing[0] * spec.spacing[0]);
+  S.wy = 1.0 / (spec.spacing[1] * spec.spacing[1]);
+  S.wz = S.three_d ? 1.0 / (spec.spacing[2] * spec.spacing[2]) : 0.0;
+  S.diag = diag;
+  return S;
+}
+
+}  // namespace fluidbed
