@@ -379,6 +379,7 @@ void GasSolver::step(double dt) {
     }
 
     // Pressure increment: lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)   (Eq. 1).
+    for (int c = 0; c < 3; ++c) fill_halo(superficial_velocity[c].data(), L, velocity_rules_[c]);
     {
       const std::array<const double*, 3> U = {superficial_velocity[0].data(),
                                                superficial_velocity[1].data(),
@@ -394,13 +395,14 @@ void GasSolver::step(double dt) {
         r[q] = scale * (div + (eps1[q] - eps0[q]) / dt);
       });
     }
-    // The residual is asked to reach the tolerance relative to the larger of ||rhs|| and the
-    // scale rho/dt * U/h * sqrt(N) of a flow of this speed, so that an already nearly
-    // divergence-free predictor does not chase round-off.
+    // The residual is asked to reach the tolerance relative to ||rhs||, or 1e-3 of it relative
+    // to the scale rho/dt * U/h * sqrt(N) of a flow of this speed, whichever is larger, so that
+    // an already nearly divergence-free predictor (later sub-iterations) does not chase
+    // round-off.
     double hmin = h_[0];
     for (int d = 1; d < 3; ++d)
       if (act[d]) hmin = std::min(hmin, h_[d]);
-    poisson_->absolute_tolerance = settings_.pressure_tolerance * rho / dt *
+    poisson_->absolute_tolerance = 1e-3 * settings_.pressure_tolerance * rho / dt *
                                    (velocity_scale() / hmin) *
                                    std::sqrt(static_cast<double>(L.interior_count()));
     std::fill(phi_.values.begin(), phi_.values.end(), 0.0);
