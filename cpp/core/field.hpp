@@ -69,18 +69,42 @@ inline double interior_sum(const Layout& L, Body&& body) {
          }).value;
 }
 
-inline double interior_dot(const Layout& L, const double* a, const double* b) {
-  return interior_sum(L, [=](index_t i, index_t j, index_t k) {
-    const index_t q = L.at(i, j, k);
-    return a[q] * b[q];
+// Lines of interior cells along the contiguous direction (z in 3-D, y when z holds a single
+// cell, where the y stride is 1): the unit-stride inner loop of the hot kernels.
+inline index_t line_count(const Layout& L) { return L.n[2] > 1 ? L.n[0] * L.n[1] : L.n[0]; }
+inline index_t line_length(const Layout& L) { return L.n[2] > 1 ? L.n[2] : L.n[1]; }
+inline index_t line_start(const Layout& L, index_t line) {
+  return L.n[2] > 1 ? L.at(line / L.n[1], line % L.n[1], 0) : L.at(line, 0, 0);
+}
+
+// body(q) for every interior storage index q.
+template <class Body>
+inline void for_each_interior(const Layout& L, Body&& body) {
+  const index_t len = line_length(L);
+  for_each(line_count(L), [=](index_t line) {
+    const index_t base = line_start(L, line);
+    for (index_t m = 0; m < len; ++m) body(base + m);
   });
 }
 
+// Deterministic sum of body(q) over the interior storage indices.
+template <class Body>
+inline double interior_sum_q(const Layout& L, Body&& body) {
+  const index_t len = line_length(L);
+  return for_each_reduce<SumAcc>(line_count(L), [&](index_t line, SumAcc& acc) {
+           const index_t base = line_start(L, line);
+           double partial = 0.0;
+           for (index_t m = 0; m < len; ++m) partial += body(base + m);
+           acc.value += partial;
+         }).value;
+}
+
+inline double interior_dot(const Layout& L, const double* a, const double* b) {
+  return interior_sum_q(L, [=](index_t q) { return a[q] * b[q]; });
+}
+
 inline void interior_copy(const Layout& L, const double* from, double* to) {
-  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
-    const index_t q = L.at(i, j, k);
-    to[q] = from[q];
-  });
+  for_each_interior(L, [=](index_t q) { to[q] = from[q]; });
 }
 
 }  // namespace fluidbed

@@ -46,4 +46,37 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
   }
 }
 
+// Adjoint of fill_halo (same rules): each ghost value is added back (with the rule's sign) to
+// the interior cell it was copied from, directions in reverse order, and the ghosts are zeroed.
+// Restriction in the multigrid is the adjoint of an interpolation that reads ghosts, so it needs
+// this to stay the exact transpose.
+inline void fold_halo(double* p, const Layout& L, const HaloRules& rules) {
+  for (int d = 2; d >= 0; --d) {
+    if (L.g[d] == 0) continue;
+    const Halo lo = rules.lo[d], hi = rules.hi[d];
+    const int a = (d + 1) % 3, b = (d + 2) % 3;
+    const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
+    const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
+    const index_t origin = L.offset;
+    for_each(ea * eb, [=](index_t q) {
+      double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+      const double glo = col[-sd], ghi = col[n * sd];
+      switch (lo) {
+        case Halo::periodic: col[(n - 1) * sd] += glo; break;
+        case Halo::even: col[0] += glo; break;
+        case Halo::odd: col[0] -= glo; break;
+        case Halo::keep: break;
+      }
+      switch (hi) {
+        case Halo::periodic: col[0] += ghi; break;
+        case Halo::even: col[(n - 1) * sd] += ghi; break;
+        case Halo::odd: col[(n - 1) * sd] -= ghi; break;
+        case Halo::keep: break;
+      }
+      col[-sd] = 0.0;
+      col[n * sd] = 0.0;
+    });
+  }
+}
+
 }  // namespace fluidbed

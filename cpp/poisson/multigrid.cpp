@@ -52,6 +52,33 @@ MultigridCG::MultigridCG(const PoissonSpec& spec) {
     for (index_t q = 0; q < lv.L.size; ++q)
       lv.inv_diag[q] = lv.diag[q] > 0.0 ? 1.0 / lv.diag[q] : 0.0;
     lv.S = make_row_stencil(lv.spec, lv.diag.data());
+    for (int d = 0; d < 3; ++d) {
+      const index_t ext = lv.L.e[d];
+      lv.tap_start[d].assign(static_cast<std::size_t>(ext), 0);
+      lv.tap_weight[d].assign(static_cast<std::size_t>(ext * 4), 0.0);
+      for (index_t a = 0; a < ext; ++a) {
+        const index_t I = a - lv.L.g[d];
+        if (!lv.coarsened[d]) {
+          lv.tap_start[d][a] = I;
+          lv.tap_weight[d][a * 4] = 1.0;
+          continue;
+        }
+        const index_t nf = 2 * lv.L.n[d];
+        const double base[4] = {0.125, 0.375, 0.375, 0.125};  // (1/4, 3/4, 3/4, 1/4) / 2
+        index_t start = 2 * I - 1;
+        // keep the four taps inside the fine storage (-1..nf); weights outside the fine cells
+        // are zero, and fine ghosts hold zero anyway
+        index_t first = std::max<index_t>(start, -1);
+        first = std::min<index_t>(first, nf - 3);
+        lv.tap_start[d][a] = first;
+        for (int p = 0; p < 4; ++p) {
+          const index_t f = first + p;
+          const int o = static_cast<int>(f - start);
+          const bool real = f >= 0 && f < nf && o >= 0 && o < 4;
+          lv.tap_weight[d][a * 4 + p] = real ? base[o] : 0.0;
+        }
+      }
+    }
   }
   const Layout L = levels_[0].L;
   r_.assign(L.size, 0.0);
@@ -100,116 +127,94 @@ void MultigridCG::residual(Level& lv) {
   });
 }
 
-// Per-direction weights of the 1-D cell-centred linear prolongation: fine cell f takes 3/4 of its
-// parent and 1/4 of the parent's neighbour on f's side; outside a Neumann boundary that
-// neighbour is the parent itself, outside a Dirichlet boundary its negative.
-namespace {
-struct Taps {
-  index_t idx[4];
-  double w[4];
-  int count;
-};
-
-inline Taps restriction_taps(index_t I, index_t nc, bool coarsened, PoissonBC lo, PoissonBC hi) {
-  Taps t{};
-  if (!coarsened) {
-    t.idx[0] = I;
-    t.w[0] = 1.0;
-    t.count = 1;
-    return t;
-  }
-  const index_t nf = 2 * nc;
-  const double base[4] = {0.125, 0.375, 0.375, 0.125};  // (1/4, 3/4, 3/4, 1/4) / 2
-  t.count = 0;
-  for (int o = -1; o <= 2; ++o) {
-    index_t f = 2 * I + o;
-    double w = base[o + 1];
-    if (f < 0) {
-      if (lo != PoissonBC::periodic) continue;
-      f += nf;
-    } else if (f >= nf) {
-      if (hi != PoissonBC::periodic) continue;
-      f -= nf;
-    }
-    if (f == 0 && o == 0 && lo != PoissonBC::periodic)
-      w += lo == PoissonBC::neumann ? 0.125 : -0.125;
-    if (f == nf - 1 && o == 1 && hi != PoissonBC::periodic)
-      w += hi == PoissonBC::neumann ? 0.125 : -0.125;
-    t.idx[t.count] = f;
-    t.w[t.count] = w;
-    ++t.count;
-  }
-  return t;
-}
-
-inline Taps prolongation_taps(index_t f, index_t nc, bool coarsened, PoissonBC lo, PoissonBC hi) {
-  Taps t{};
-  if (!coarsened) {
-    t.idx[0] = f;
-    t.w[0] = 1.0;
-    t.count = 1;
-    return t;
-  }
-  const index_t I = f / 2;
-  index_t nbr = (f % 2 == 0) ? I - 1 : I + 1;
-  t.idx[0] = I;
-  t.w[0] = 0.75;
-  t.count = 1;
-  if (nbr < 0 || nbr >= nc) {
-    const PoissonBC side = nbr < 0 ? lo : hi;
-    if (side == PoissonBC::periodic) {
-      nbr = nbr < 0 ? nbr + nc : nbr - nc;
-    } else {
-      t.w[0] += side == PoissonBC::neumann ? 0.25 : -0.25;
-      return t;
-    }
-  }
-  t.idx[1] = nbr;
-  t.w[1] = 0.25;
-  t.count = 2;
-  return t;
-}
-}  // namespace
-
+// Restriction R = P^T / 2^d, P the cell-centred (bi/tri)linear prolongation: fine cell f takes
+// 3/4 of its parent and 1/4 of the parent's neighbour on f's side, the neighbour outside the box
+// being the ghost of the boundary rule. P^T gathers the fine residual into coarse cells and
+// coarse ghosts alike (fine ghosts hold zero), then folds the ghosts back (adjoint of the fill).
 void MultigridCG::restrict_residual(const Level& fine, Level& coarse) {
   const Layout Lf = fine.L, Lc = coarse.L;
-  const auto cz = coarse.coarsened;
-  const auto lo = coarse.spec.lo, hi = coarse.spec.hi;
   const double* r = fine.r.data();
   double* b = coarse.b.data();
-  for_each_cell(Lc.n[0], Lc.n[1], Lc.n[2], [=](index_t I, index_t J, index_t K) {
-    const Taps tx = restriction_taps(I, Lc.n[0], cz[0], lo[0], hi[0]);
-    const Taps ty = restriction_taps(J, Lc.n[1], cz[1], lo[1], hi[1]);
-    const Taps tz = restriction_taps(K, Lc.n[2], cz[2], lo[2], hi[2]);
-    double sum = 0.0;
-    for (int a = 0; a < tx.count; ++a)
-      for (int c = 0; c < ty.count; ++c) {
-        const double wxy = tx.w[a] * ty.w[c];
-        const index_t row = Lf.at(tx.idx[a], ty.idx[c], 0);
-        for (int e = 0; e < tz.count; ++e) sum += wxy * tz.w[e] * r[row + tz.idx[e]];
+  const index_t* t0 = coarse.tap_start[0].data();
+  const index_t* t1 = coarse.tap_start[1].data();
+  const double* w0 = coarse.tap_weight[0].data();
+  const double* w1 = coarse.tap_weight[1].data();
+  const bool three_d = Lf.n[2] > 1;
+  // along the contiguous direction: interior coarse cells use the fixed 4-tap formula (the fine
+  // ghosts they touch hold zero), the two coarse ghosts take 1/8 of the end fine cell
+  const index_t nc = three_d ? Lc.n[2] : Lc.n[1];
+  const index_t nf = 2 * nc;
+  auto line = [=](const double* rf, double w, double* out) {
+    for (index_t J = 0; J < nc; ++J)
+      out[J] += w * (0.125 * (rf[2 * J - 1] + rf[2 * J + 2]) + 0.375 * (rf[2 * J] + rf[2 * J + 1]));
+    out[-1] += w * 0.125 * rf[0];
+    out[nc] += w * 0.125 * rf[nf - 1];
+  };
+  if (!three_d) {
+    for_each(Lc.e[0], [=](index_t a) {
+      double* out = b + Lc.at(a - Lc.g[0], 0, 0);
+      for (index_t J = -1; J <= nc; ++J) out[J] = 0.0;
+      for (int p = 0; p < 4; ++p) {
+        const double wa = w0[a * 4 + p];
+        if (wa != 0.0) line(r + Lf.at(t0[a] + p, 0, 0), wa, out);
       }
-    b[Lc.at(I, J, K)] = sum;
-  });
+    });
+  } else {
+    const index_t e1 = Lc.e[1];
+    for_each(Lc.e[0] * e1, [=](index_t ac) {
+      const index_t a = ac / e1, c = ac % e1;
+      double* out = b + Lc.at(a - Lc.g[0], c - Lc.g[1], 0);
+      for (index_t K = -1; K <= nc; ++K) out[K] = 0.0;
+      for (int p = 0; p < 4; ++p) {
+        const double wa = w0[a * 4 + p];
+        if (wa == 0.0) continue;
+        for (int q = 0; q < 4; ++q) {
+          const double w = wa * w1[c * 4 + q];
+          if (w != 0.0) line(r + Lf.at(t0[a] + p, t1[c] + q, 0), w, out);
+        }
+      }
+    });
+  }
+  fold_halo(b, Lc, coarse.spec.boundary_halo());
 }
 
-void MultigridCG::prolong_add(const Level& coarse, Level& fine) {
+void MultigridCG::prolong_add(Level& coarse, Level& fine) {
+  fill_halo(coarse.x.data(), coarse.L, coarse.spec.boundary_halo());
   const Layout Lf = fine.L, Lc = coarse.L;
-  const auto cz = coarse.coarsened;
-  const auto lo = coarse.spec.lo, hi = coarse.spec.hi;
   const double* xc = coarse.x.data();
   double* xf = fine.x.data();
-  for_each_cell(Lf.n[0], Lf.n[1], Lf.n[2], [=](index_t i, index_t j, index_t k) {
-    const Taps tx = prolongation_taps(i, Lc.n[0], cz[0], lo[0], hi[0]);
-    const Taps ty = prolongation_taps(j, Lc.n[1], cz[1], lo[1], hi[1]);
-    const Taps tz = prolongation_taps(k, Lc.n[2], cz[2], lo[2], hi[2]);
-    double sum = 0.0;
-    for (int a = 0; a < tx.count; ++a)
-      for (int c = 0; c < ty.count; ++c) {
-        const double wxy = tx.w[a] * ty.w[c];
-        const index_t row = Lc.at(tx.idx[a], ty.idx[c], 0);
-        for (int e = 0; e < tz.count; ++e) sum += wxy * tz.w[e] * xc[row + tz.idx[e]];
+  if (Lf.n[2] == 1) {
+    const index_t n1 = Lf.n[1];
+    for_each(Lf.n[0], [=](index_t i) {
+      const index_t I = i >> 1, Ia = I + ((i & 1) ? 1 : -1);
+      const double* c0 = xc + Lc.at(I, 0, 0);
+      const double* c1 = xc + Lc.at(Ia, 0, 0);
+      double* f = xf + Lf.at(i, 0, 0);
+      for (index_t j = 0; j < n1; ++j) {
+        const index_t J = j >> 1, Ja = J + ((j & 1) ? 1 : -1);
+        f[j] += 0.75 * (0.75 * c0[J] + 0.25 * c0[Ja]) + 0.25 * (0.75 * c1[J] + 0.25 * c1[Ja]);
       }
-    xf[Lf.at(i, j, k)] += sum;
+    });
+    return;
+  }
+  const index_t n1 = Lf.n[1], n2 = Lf.n[2];
+  for_each(Lf.n[0] * n1, [=](index_t line) {
+    const index_t i = line / n1, j = line % n1;
+    const index_t I = i >> 1, Ia = I + ((i & 1) ? 1 : -1);
+    const index_t J = j >> 1, Ja = J + ((j & 1) ? 1 : -1);
+    const double* c00 = xc + Lc.at(I, J, 0);
+    const double* c01 = xc + Lc.at(I, Ja, 0);
+    const double* c10 = xc + Lc.at(Ia, J, 0);
+    const double* c11 = xc + Lc.at(Ia, Ja, 0);
+    double* f = xf + Lf.at(i, j, 0);
+    for (index_t k = 0; k < n2; ++k) {
+      const index_t K = k >> 1, Ka = K + ((k & 1) ? 1 : -1);
+      const double v00 = 0.75 * c00[K] + 0.25 * c00[Ka];
+      const double v01 = 0.75 * c01[K] + 0.25 * c01[Ka];
+      const double v10 = 0.75 * c10[K] + 0.25 * c10[Ka];
+      const double v11 = 0.75 * c11[K] + 0.25 * c11[Ka];
+      f[k] += 0.75 * (0.75 * v00 + 0.25 * v01) + 0.25 * (0.75 * v10 + 0.25 * v11);
+    }
   });
 }
 

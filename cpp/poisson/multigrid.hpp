@@ -27,6 +27,10 @@ class MultigridCG : public PoissonSolver {
     std::array<bool, 3> coarsened{false, false, false};  // relative to the finer level
     std::vector<double> x, b, r, diag, inv_diag;
     RowStencil S;
+    // restriction into this level: per direction, for each coarse index -1..n (ghosts
+    // included) the first fine index and 4 weights (1 tap along a direction not coarsened)
+    std::array<std::vector<index_t>, 3> tap_start;
+    std::array<std::vector<double>, 3> tap_weight;
   };
   std::vector<Level> levels_;
   std::vector<double> r_, z_, p_, q_, b_, x_;
@@ -39,7 +43,7 @@ class MultigridCG : public PoissonSolver {
   void smooth(Level& lv, int color);
   void residual(Level& lv);
   void restrict_residual(const Level& fine, Level& coarse);
-  void prolong_add(const Level& coarse, Level& fine);
+  void prolong_add(Level& coarse, Level& fine);
   void coarse_solve(Level& lv);
   void factor_coarsest();
 };

@@ -40,12 +40,23 @@ void apply_laplacian(const PoissonSpec& spec, double* x, double* y) {
 }
 
 double remove_mean(const Layout& L, double* v) {
-  const double mean =
-      interior_sum(L, [=](index_t i, index_t j, index_t k) { return v[L.at(i, j, k)]; }) /
-      static_cast<double>(L.interior_count());
-  for_each_cell(L.n[0], L.n[1], L.n[2],
-                [=](index_t i, index_t j, index_t k) { v[L.at(i, j, k)] -= mean; });
+  const double mean = interior_sum_q(L, [=](index_t q) { return v[q]; }) /
+                      static_cast<double>(L.interior_count());
+  for_each_interior(L, [=](index_t q) { v[q] -= mean; });
   return mean;
+}
+
+HaloRules PoissonSpec::boundary_halo() const {
+  HaloRules r;
+  auto rule = [](PoissonBC b) {
+    return b == PoissonBC::periodic ? Halo::periodic
+                                    : (b == PoissonBC::neumann ? Halo::even : Halo::odd);
+  };
+  for (int d = 0; d < 3; ++d) {
+    r.lo[d] = rule(lo[d]);
+    r.hi[d] = rule(hi[d]);
+  }
+  return r;
 }
 
 }  // namespace fluidbed

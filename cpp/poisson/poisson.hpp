@@ -28,6 +28,9 @@ struct PoissonSpec {
   bool singular() const;
   // Ghost exchange for the periodic directions only (the rest is folded into the stencil).
   HaloRules periodic_halo() const;
+  // Ghosts that extend a cell field consistently with the conditions: periodic copy, even
+  // (Neumann), odd (Dirichlet).
+  HaloRules boundary_halo() const;
   void validate() const;
 };
 
