@@ -90,7 +90,7 @@ FftPoisson::FftPoisson(const PoissonSpec& spec, bool measure_plans) {
       c_prev = sup / denom;
     }
   }
-  diag_ = build_diagonal(spec);
+  line_diag_ = build_line_diagonal(spec, end_lo_, end_hi_);
   ghosted_.assign(static_cast<std::size_t>(spec.layout().size), 0.0);
 }
 
@@ -165,7 +165,7 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
   SolveReport rep;
   rep.iterations = 1;
   if (check_residual && row_stencil_applies(spec_)) {
-    const RowStencil S = make_row_stencil(spec_, diag_.data());
+    const RowStencil S = make_row_stencil(spec_, line_diag_.data(), end_lo_, end_hi_);
     double* xs = ghosted_.data();
     interior_copy(L, x, xs);
     fill_halo(xs, L, spec_.periodic_halo());
@@ -174,8 +174,8 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
       return v * v;
     }));
     // S applies -lap: the residual of lap(x) = rhs is rhs + S x
-    const double res = std::sqrt(row_sum(S, [=](index_t c) {
-      const double v = rhs[c] - rhs_mean + S.apply(xs, c);
+    const double res = std::sqrt(row_sum_diag(S, [=](index_t c, double d) {
+      const double v = rhs[c] - rhs_mean + (d * xs[c] - S.neighbours(xs, c));
       return v * v;
     }));
     rep.relative_residual = rep.rhs_norm > 0.0 ? res / rep.rhs_norm : 0.0;

@@ -30,7 +30,8 @@ class FftPoisson : public PoissonSolver {
   void* forward_ = nullptr;  // fftw_plan of one plane
   void* backward_ = nullptr;
   std::vector<double> c_prime_, inv_denominator_;  // [i * modes + m]
-  std::vector<double> diag_, ghosted_;  // residual check: -lap diagonal, x with zero ghosts
+  std::vector<double> line_diag_, ghosted_;
+  double end_lo_ = 0.0, end_hi_ = 0.0;  // residual check: -lap diagonal, x with zero ghosts
   std::vector<unsigned char> pinned_;              // mode whose row 0 is replaced by x_0 = 0
 };
 

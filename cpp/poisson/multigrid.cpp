@@ -47,11 +47,8 @@ MultigridCG::MultigridCG(const PoissonSpec& spec) {
     lv.x.assign(lv.L.size, 0.0);
     lv.b.assign(lv.L.size, 0.0);
     lv.r.assign(lv.L.size, 0.0);
-    lv.diag = build_diagonal(lv.spec);
-    lv.inv_diag.assign(lv.L.size, 0.0);
-    for (index_t q = 0; q < lv.L.size; ++q)
-      lv.inv_diag[q] = lv.diag[q] > 0.0 ? 1.0 / lv.diag[q] : 0.0;
-    lv.S = make_row_stencil(lv.spec, lv.diag.data());
+    lv.line_diag = build_line_diagonal(lv.spec, lv.end_lo, lv.end_hi);
+    lv.S = make_row_stencil(lv.spec, lv.line_diag.data(), lv.end_lo, lv.end_hi);
     for (int d = 0; d < 3; ++d) {
       const index_t ext = lv.L.e[d];
       lv.tap_start[d].assign(static_cast<std::size_t>(ext), 0);
@@ -101,14 +98,14 @@ void MultigridCG::smooth(Level& lv, int color) {
   const RowStencil S = lv.S;
   double* x = lv.x.data();
   const double* b = lv.b.data();
-  const double* inv = lv.inv_diag.data();
   const index_t n = S.inner();
   for_each(S.rows(), [=](index_t row) {
     index_t base, parity;
     S.origin(row, base, parity);
+    const double dl = S.line_diag[row];
     for (index_t m = (parity + color) & 1; m < n; m += 2) {
       const index_t q = base + m;
-      x[q] = (b[q] + S.neighbours(x, q)) * inv[q];
+      x[q] = (b[q] + S.neighbours(x, q)) / S.diag(dl, m, n);
     }
   });
 }
@@ -123,7 +120,11 @@ void MultigridCG::residual(Level& lv) {
   for_each(S.rows(), [=](index_t row) {
     index_t base, parity;
     S.origin(row, base, parity);
-    for (index_t m = 0; m < n; ++m) r[base + m] = b[base + m] - S.apply(x, base + m);
+    const double dl = S.line_diag[row];
+    for (index_t m = 0; m < n; ++m) {
+      const index_t q = base + m;
+      r[q] = b[q] - (S.diag(dl, m, n) * x[q] - S.neighbours(x, q));
+    }
   });
 }
 
@@ -355,8 +356,8 @@ SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
   const double target = std::max(tolerance * rep.rhs_norm, absolute_tolerance);
   auto compute_residual = [&]() {
     fill_halo(x, L, halo);
-    return std::sqrt(row_sum(S, [=](index_t c) {
-      r[c] = b[c] - S.apply(x, c);
+    return std::sqrt(row_sum_diag(S, [=](index_t c, double d) {
+      r[c] = b[c] - (d * x[c] - S.neighbours(x, c));
       return r[c] * r[c];
     }));
   };
@@ -371,8 +372,8 @@ SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
     const double beta = it == 0 ? 0.0 : rz / rz_old;
     for_each(size, [=](index_t c) { p[c] = z[c] + beta * p[c]; });
     fill_halo(p, L, halo);
-    const double pq = row_sum(S, [=](index_t c) {
-      q[c] = S.apply(p, c);
+    const double pq = row_sum_diag(S, [=](index_t c, double d) {
+      q[c] = d * p[c] - S.neighbours(p, c);
       return p[c] * q[c];
     });
     const double alpha = rz / pq;

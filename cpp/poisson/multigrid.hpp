@@ -25,7 +25,8 @@ class MultigridCG : public PoissonSolver {
     PoissonSpec spec;
     Layout L;
     std::array<bool, 3> coarsened{false, false, false};  // relative to the finer level
-    std::vector<double> x, b, r, diag, inv_diag;
+    std::vector<double> x, b, r, line_diag;
+    double end_lo = 0.0, end_hi = 0.0;
     RowStencil S;
     // restriction into this level: per direction, for each coarse index -1..n (ghosts
     // included) the first fine index and 4 weights (1 tap along a direction not coarsened)

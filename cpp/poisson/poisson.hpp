@@ -108,15 +108,17 @@ double remove_mean(const Layout& L, double* v);
 
 namespace fluidbed {
 
-// Branch-free form of the same operator for the hot loops: the boundary conditions live in a
-// precomputed diagonal, and the ghosts of non-periodic sides are held at zero so that the
-// outside neighbour contributes nothing. Rows are lines of cells along the contiguous
+// Branch-free form of the same operator for the hot loops. The ghosts of non-periodic sides
+// are held at zero so that the outside neighbour contributes nothing, and the diagonal (where
+// the boundary conditions live) is stored per line of cells plus two corrections for the ends
+// of the line, instead of per cell, to save memory traffic. Lines run along the contiguous
 // direction (z in 3-D, y in 2-D), so the inner loop has unit stride.
 struct RowStencil {
   Layout L;
   double wx = 0.0, wy = 0.0, wz = 0.0;  // 1 / h^2 per direction
   bool three_d = false;
-  const double* diag = nullptr;         // per storage index (interior)
+  const double* line_diag = nullptr;    // diagonal of the line's interior cells
+  double end_lo = 0.0, end_hi = 0.0;    // diagonal corrections of the first and last cell
 
   index_t rows() const { return three_d ? L.n[0] * L.n[1] : L.n[0]; }
   index_t inner() const { return three_d ? L.n[2] : L.n[1]; }
@@ -131,14 +133,10 @@ struct RowStencil {
       parity = row;
     }
   }
-  // (-lap x) at storage index q, neighbours along x (s0), y (s1) and, in 3-D, z (stride 1)
-  inline double apply(const double* x, index_t q) const {
-    double v = diag[q] * x[q] - wx * (x[q + L.s[0]] + x[q - L.s[0]]) -
-               wy * (x[q + L.s[1]] + x[q - L.s[1]]);
-    if (three_d) v -= wz * (x[q + 1] + x[q - 1]);
-    return v;
+  inline double diag(double line, index_t m, index_t n) const {
+    return line + (m == 0 ? end_lo : 0.0) + (m == n - 1 ? end_hi : 0.0);
   }
-  // off-diagonal part only
+  // off-diagonal couplings: neighbours along x (s0), y (s1) and, in 3-D, z (stride 1)
   inline double neighbours(const double* x, index_t q) const {
     double v = wx * (x[q + L.s[0]] + x[q - L.s[0]]) + wy * (x[q + L.s[1]] + x[q - L.s[1]]);
     if (three_d) v += wz * (x[q + 1] + x[q - 1]);
@@ -146,22 +144,29 @@ struct RowStencil {
   }
 };
 
-// The diagonal of -lap with the boundary conditions folded in; fast paths need x and y active.
-std::vector<double> build_diagonal(const PoissonSpec& spec);
-RowStencil make_row_stencil(const PoissonSpec& spec, const double* diag);
+// Per-line diagonals of -lap and the end corrections; fast paths need x and y active.
+std::vector<double> build_line_diagonal(const PoissonSpec& spec, double& end_lo, double& end_hi);
+RowStencil make_row_stencil(const PoissonSpec& spec, const double* line_diag, double end_lo,
+                            double end_hi);
 bool row_stencil_applies(const PoissonSpec& spec);  // x and y active
 
-// Sum over interior rows of body(q) for q in each row (deterministic).
+// Sum over interior cells of body(q, d) with d the diagonal at q (deterministic).
 template <class Body>
-inline double row_sum(const RowStencil& S, Body&& body) {
+inline double row_sum_diag(const RowStencil& S, Body&& body) {
   const index_t n = S.inner();
   return for_each_reduce<SumAcc>(S.rows(), [&](index_t row, SumAcc& acc) {
            index_t base, parity;
            S.origin(row, base, parity);
+           const double dl = S.line_diag[row];
            double partial = 0.0;
-           for (index_t m = 0; m < n; ++m) partial += body(base + m);
+           for (index_t m = 0; m < n; ++m) partial += body(base + m, S.diag(dl, m, n));
            acc.value += partial;
          }).value;
+}
+
+template <class Body>
+inline double row_sum(const RowStencil& S, Body&& body) {
+  return row_sum_diag(S, [&](index_t q, double) { return body(q); });
 }
 
 }  // namespace fluidbed
