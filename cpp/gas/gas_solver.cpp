@@ -36,6 +36,71 @@ struct FaceRange {
   std::array<index_t, 3> begin{0, 0, 0}, end{1, 1, 1};
 };
 
+// body(q) over the storage indices of the index box [begin, end), with the contiguous
+// direction (z in 3-D, y in 2-D where z holds one cell) innermost so that the loop vectorises.
+template <class Body>
+inline void for_each_range(const Layout& L, const std::array<index_t, 3>& begin,
+                           const std::array<index_t, 3>& end, Body&& body) {
+  if (L.n[2] > 1) {
+    const index_t nj = end[1] - begin[1];
+    const index_t k0 = begin[2], k1 = end[2];
+    for_each((end[0] - begin[0]) * nj, [=](index_t line) {
+      const index_t base = L.at(begin[0] + line / nj, begin[1] + line % nj, 0);
+      for (index_t k = k0; k < k1; ++k) body(base + k);
+    });
+  } else {
+    const index_t j0 = begin[1], j1 = end[1];
+    for_each(end[0] - begin[0], [=](index_t line) {
+      const index_t base = L.at(begin[0] + line, 0, 0);
+      for (index_t j = j0; j < j1; ++j) body(base + j);  // the y stride is 1 when nz = 1
+    });
+  }
+}
+
+// -div(U u) + nu div(sigma') on the faces of component C (Eqs. 2 and 4); ND active directions
+// (x, y and, in 3-D, z). Second-order conservative fluxes: the momentum flux at cell centres for
+// the normal part, at cell edges for the cross part.
+template <int C, int ND>
+void explicit_kernel(const Layout L, const std::array<const double*, 3> U,
+                     const std::array<const double*, 3> u, const std::array<double, 3> ih,
+                     double nu, double* E, const std::array<index_t, 3>& begin,
+                     const std::array<index_t, 3>& end) {
+  const std::array<index_t, 3> s = L.s;
+  const index_t sc = s[C];
+  const double* Uc = U[C];
+  const double* uc = u[C];
+  for_each_range(L, begin, end, [=](index_t q) {
+    // interstitial divergence of the cells on the high (q) and low (q - sc) side of the face
+    double div_hi = 0.0, div_lo = 0.0;
+    for (int d = 0; d < ND; ++d) {
+      div_hi += (u[d][q + s[d]] - u[d][q]) * ih[d];
+      div_lo += (u[d][q - sc + s[d]] - u[d][q - sc]) * ih[d];
+    }
+    double conv = 0.0, visc = 0.0;
+    for (int d = 0; d < ND; ++d) {
+      if (d == C) {
+        const double F_hi = 0.25 * (Uc[q] + Uc[q + sc]) * (uc[q] + uc[q + sc]);
+        const double F_lo = 0.25 * (Uc[q - sc] + Uc[q]) * (uc[q - sc] + uc[q]);
+        conv += (F_hi - F_lo) * ih[C];
+        const double s_hi = 2.0 * (uc[q + sc] - uc[q]) * ih[C] - (2.0 / 3.0) * div_hi;
+        const double s_lo = 2.0 * (uc[q] - uc[q - sc]) * ih[C] - (2.0 / 3.0) * div_lo;
+        visc += (s_hi - s_lo) * ih[C];
+      } else {
+        const index_t sd = s[d];
+        const double* Ud = U[d];
+        const double* ud = u[d];
+        const double F_lo = 0.25 * (Ud[q - sc] + Ud[q]) * (uc[q - sd] + uc[q]);
+        const double F_hi = 0.25 * (Ud[q - sc + sd] + Ud[q + sd]) * (uc[q] + uc[q + sd]);
+        conv += (F_hi - F_lo) * ih[d];
+        const double s_lo = (uc[q] - uc[q - sd]) * ih[d] + (ud[q] - ud[q - sc]) * ih[C];
+        const double s_hi = (uc[q + sd] - uc[q]) * ih[d] + (ud[q + sd] - ud[q + sd - sc]) * ih[C];
+        visc += (s_hi - s_lo) * ih[d];
+      }
+    }
+    E[q] = -conv + nu * visc;
+  });
+}
+
 }  // namespace
 
 void GasSettings::validate() const {
@@ -60,7 +125,9 @@ void GasSettings::validate() const {
       throw std::invalid_argument(std::string("gas: a single-cell direction (") + axis_name(d) +
                                   ") must be periodic");
   }
-  if (grid.cells[0] < 2) throw std::invalid_argument("gas: at least 2 cells along x");
+  if (grid.cells[0] < 2 || grid.cells[1] < 2)
+    throw std::invalid_argument(
+        "gas: at least 2 cells along x and y (a 2-D case has one cell along z)");
   if (!(density > 0.0)) throw std::invalid_argument("gas: density must be > 0");
   if (!(viscosity >= 0.0)) throw std::invalid_argument("gas: viscosity must be >= 0");
   if (sub_iterations < 1) throw std::invalid_argument("gas: sub_iterations must be >= 1");
@@ -153,10 +220,7 @@ void GasSolver::face_fractions(const Field& eps, std::array<Field, 3>& out) {
     const index_t sc = L.s[c];
     std::array<index_t, 3> ext = L.n;
     ext[c] += 1;  // faces 0..n_c, the last one in the ghost slot
-    for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
-      const index_t q = L.at(i, j, k);
-      f[q] = 0.5 * (e[q - sc] + e[q]);
-    });
+    for_each_range(L, {0, 0, 0}, ext, [=](index_t q) { f[q] = 0.5 * (e[q - sc] + e[q]); });
   }
 }
 
@@ -170,10 +234,7 @@ void GasSolver::interstitial(const std::array<Field, 3>& eps_face) {
     const double* f = eps_face[c].data();
     std::array<index_t, 3> ext = L.n;
     if (L.active(c)) ext[c] += 1;
-    for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
-      const index_t q = L.at(i, j, k);
-      u[q] = U[q] / f[q];
-    });
+    for_each_range(L, {0, 0, 0}, ext, [=](index_t q) { u[q] = U[q] / f[q]; });
     fill_halo(u, L, velocity_rules_[c]);
   }
 }
@@ -189,55 +250,20 @@ void GasSolver::explicit_terms(std::array<Field, 3>& out) {
   const std::array<const double*, 3> u = {velocity[0].data(), velocity[1].data(),
                                            velocity[2].data()};
   const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
-  const std::array<bool, 3> act = {L.active(0), L.active(1), L.active(2)};
   const double nu = settings_.viscosity / settings_.density;  // mu / rho
-  for (int c = 0; c < 3; ++c) {
-    if (!act[c]) continue;
+  const bool three_d = L.active(2);
+  for (int c = 0; c < (three_d ? 3 : 2); ++c) {
+    std::array<index_t, 3> begin{0, 0, 0};
+    begin[c] = bounded(settings_, c) ? 1 : 0;
     double* E = out[c].data();
-    const index_t begin = bounded(settings_, c) ? 1 : 0;
-    std::array<index_t, 3> lo{0, 0, 0};
-    lo[c] = begin;
-    const index_t sc = L.s[c];
-    for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
-                  [=](index_t a, index_t b, index_t e) {
-      const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
-      const double* Uc = U[c];
-      const double* uc = u[c];
-      // interstitial divergence of the cells on the high (q) and low (q - sc) side of the face
-      double div_hi = 0.0, div_lo = 0.0;
-      for (int d = 0; d < 3; ++d) {
-        if (!act[d]) continue;
-        const index_t sd = L.s[d];
-        div_hi += (u[d][q + sd] - u[d][q]) * ih[d];
-        div_lo += (u[d][q - sc + sd] - u[d][q - sc]) * ih[d];
-      }
-      double conv = 0.0, visc = 0.0;
-      for (int d = 0; d < 3; ++d) {
-        if (!act[d]) continue;
-        if (d == c) {
-          const double F_hi = 0.5 * (Uc[q] + Uc[q + sc]) * 0.5 * (uc[q] + uc[q + sc]);
-          const double F_lo = 0.5 * (Uc[q - sc] + Uc[q]) * 0.5 * (uc[q - sc] + uc[q]);
-          conv += (F_hi - F_lo) * ih[c];
-          const double s_hi = 2.0 * (uc[q + sc] - uc[q]) * ih[c] - (2.0 / 3.0) * div_hi;
-          const double s_lo = 2.0 * (uc[q] - uc[q - sc]) * ih[c] - (2.0 / 3.0) * div_lo;
-          visc += (s_hi - s_lo) * ih[c];
-        } else {
-          const index_t sd = L.s[d];
-          const double* Ud = U[d];
-          const double* ud = u[d];
-          // edges on the low (J) and high (J+1) side along d
-          const double F_lo = 0.5 * (Ud[q - sc] + Ud[q]) * 0.5 * (uc[q - sd] + uc[q]);
-          const double F_hi =
-              0.5 * (Ud[q - sc + sd] + Ud[q + sd]) * 0.5 * (uc[q] + uc[q + sd]);
-          conv += (F_hi - F_lo) * ih[d];
-          const double s_lo = (uc[q] - uc[q - sd]) * ih[d] + (ud[q] - ud[q - sc]) * ih[c];
-          const double s_hi =
-              (uc[q + sd] - uc[q]) * ih[d] + (ud[q + sd] - ud[q + sd - sc]) * ih[c];
-          visc += (s_hi - s_lo) * ih[d];
-        }
-      }
-      E[q] = -conv + nu * visc;
-    });
+    if (three_d) {
+      if (c == 0) explicit_kernel<0, 3>(L, U, u, ih, nu, E, begin, L.n);
+      if (c == 1) explicit_kernel<1, 3>(L, U, u, ih, nu, E, begin, L.n);
+      if (c == 2) explicit_kernel<2, 3>(L, U, u, ih, nu, E, begin, L.n);
+    } else {
+      if (c == 0) explicit_kernel<0, 2>(L, U, u, ih, nu, E, begin, L.n);
+      if (c == 1) explicit_kernel<1, 2>(L, U, u, ih, nu, E, begin, L.n);
+    }
   }
 }
 
@@ -307,10 +333,8 @@ void GasSolver::step(double dt) {
   const double* eps0 = volume_fraction.data();
   const double* eps1 = volume_fraction_next.data();
   // Eq. 1 integrated over the box: what the outflow must carry.
-  storage_rate = interior_sum(L, [=](index_t i, index_t j, index_t k) {
-                   const index_t q = L.at(i, j, k);
-                   return (eps1[q] - eps0[q]) / dt;
-                 }) * cell_volume;
+  storage_rate =
+      interior_sum_q(L, [=](index_t q) { return (eps1[q] - eps0[q]) / dt; }) * cell_volume;
   const bool has_outflow = settings_.hi[0] == GasBoundary::outflow;
   const bool has_inflow = settings_.lo[0] == GasBoundary::inflow;
   inflow_rate = has_inflow ? settings_.inflow_velocity * column_area : 0.0;
@@ -369,9 +393,7 @@ void GasSolver::step(double dt) {
       const double ihc = 1.0 / h_[c];
       std::array<index_t, 3> lo{0, 0, 0};
       lo[c] = bounded(settings_, c) ? 1 : 0;
-      for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
-                    [=](index_t a, index_t b, index_t e) {
-        const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
+      for_each_range(L, lo, L.n, [=](index_t q) {
         const double eps_mid = 0.5 * (f0[q] + f1[q]);
         U[q] = U0[q] + dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - F[q] / rho -
                              (p[q] - p[q - sc]) * ihc / rho);
@@ -387,11 +409,11 @@ void GasSolver::step(double dt) {
       const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
       double* r = rhs_.data();
       const double scale = rho / dt;
-      for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
-        const index_t q = L.at(i, j, k);
+      const std::array<index_t, 3> s = L.s;
+      const int nd = act[2] ? 3 : 2;
+      for_each_range(L, {0, 0, 0}, L.n, [=](index_t q) {
         double div = 0.0;
-        for (int d = 0; d < 3; ++d)
-          if (act[d]) div += (U[d][q + L.s[d]] - U[d][q]) * ih[d];
+        for (int d = 0; d < nd; ++d) div += (U[d][q + s[d]] - U[d][q]) * ih[d];
         r[q] = scale * (div + (eps1[q] - eps0[q]) / dt);
       });
     }
@@ -405,7 +427,7 @@ void GasSolver::step(double dt) {
     poisson_->absolute_tolerance = 1e-3 * settings_.pressure_tolerance * rho / dt *
                                    (velocity_scale() / hmin) *
                                    std::sqrt(static_cast<double>(L.interior_count()));
-    std::fill(phi_.values.begin(), phi_.values.end(), 0.0);
+    phi_.fill(0.0);
     last_reports.push_back(poisson_->solve(rhs_.data(), phi_.data()));
     double* phi = phi_.data();
     fill_halo(phi, L, scalar_rules_);
@@ -418,15 +440,12 @@ void GasSolver::step(double dt) {
       const double factor = dt / (rho * h_[c]);
       std::array<index_t, 3> lo{0, 0, 0};
       lo[c] = bounded(settings_, c) ? 1 : 0;
-      for_each_cell(L.n[0] - lo[0], L.n[1] - lo[1], L.n[2] - lo[2],
-                    [=](index_t a, index_t b, index_t e) {
-        const index_t q = L.at(a + lo[0], b + lo[1], e + lo[2]);
+      for_each_range(L, lo, L.n, [=](index_t q) {
         U[q] -= factor * (phi[q] - phi[q - sc]);
       });
     }
     double* pw = pressure.data();
-    for_each_cell(L.n[0], L.n[1], L.n[2],
-                  [=](index_t i, index_t j, index_t k) { pw[L.at(i, j, k)] += phi[L.at(i, j, k)]; });
+    for_each_range(L, {0, 0, 0}, L.n, [=](index_t q) { pw[q] += phi[q]; });
     fill_halo(pw, L, scalar_rules_);
   }
 
@@ -438,11 +457,11 @@ void GasSolver::step(double dt) {
                                              superficial_velocity[2].data()};
     const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
     double* res = continuity_residual.data();
-    for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
-      const index_t q = L.at(i, j, k);
+    const std::array<index_t, 3> s = L.s;
+    const int nd = act[2] ? 3 : 2;
+    for_each_range(L, {0, 0, 0}, L.n, [=](index_t q) {
       double div = 0.0;
-      for (int d = 0; d < 3; ++d)
-        if (act[d]) div += (U[d][q + L.s[d]] - U[d][q]) * ih[d];
+      for (int d = 0; d < nd; ++d) div += (U[d][q + s[d]] - U[d][q]) * ih[d];
       res[q] = (eps1[q] - eps0[q]) / dt + div;
     });
     if (has_outflow) {

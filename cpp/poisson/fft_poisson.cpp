@@ -104,18 +104,20 @@ FftPoisson::~FftPoisson() {
 
 SolveReport FftPoisson::solve(const double* rhs, double* x) {
   const Layout L = spec_.layout();
-  const index_t nx = nx_, plane = plane_, modes = modes_, n1 = L.n[1], n2 = L.n[2];
+  const index_t nx = nx_, plane = plane_, modes = modes_;
   const bool singular = spec_.singular();
   double* real = real_;
   auto* spec_data = static_cast<std::complex<double>*>(spectral_);
   double rhs_mean = 0.0;
   if (singular)
-    rhs_mean = interior_sum(L, [=](index_t i, index_t j, index_t k) { return rhs[L.at(i, j, k)]; }) /
+    rhs_mean = interior_sum_q(L, [=](index_t q) { return rhs[q]; }) /
                static_cast<double>(L.interior_count());
   // -lap x = -rhs; the 1 / (ny nz) of the unnormalised transform pair is folded in here.
   const double scale = -1.0 / static_cast<double>(plane);
-  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
-    real[(i * n1 + j) * n2 + k] = scale * (rhs[L.at(i, j, k)] - rhs_mean);
+  const index_t len = line_length(L);
+  for_each(line_count(L), [=](index_t line) {
+    const index_t from = line_start(L, line), to = line * len;
+    for (index_t m = 0; m < len; ++m) real[to + m] = scale * (rhs[from + m] - rhs_mean);
   });
   auto* fwd = static_cast<fftw_plan>(forward_);
   auto* bwd = static_cast<fftw_plan>(backward_);
@@ -158,8 +160,9 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
   } else {
     for_each(nx, [=](index_t i) { real[i] = spec_data[i].real(); });
   }
-  for_each_cell(L.n[0], L.n[1], L.n[2], [=](index_t i, index_t j, index_t k) {
-    x[L.at(i, j, k)] = real[(i * n1 + j) * n2 + k];
+  for_each(line_count(L), [=](index_t line) {
+    const index_t to = line_start(L, line), from = line * len;
+    for (index_t m = 0; m < len; ++m) x[to + m] = real[from + m];
   });
   if (singular) remove_mean(L, x);
   SolveReport rep;
