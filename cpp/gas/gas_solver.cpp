@@ -417,14 +417,14 @@ void GasSolver::step(double dt) {
         r[q] = scale * (div + (eps1[q] - eps0[q]) / dt);
       });
     }
-    // The residual is asked to reach the tolerance relative to ||rhs||, or 1e-3 of it relative
+    // The residual is asked to reach the tolerance relative to ||rhs||, or 1e-4 of it relative
     // to the scale rho/dt * U/h * sqrt(N) of a flow of this speed, whichever is larger, so that
     // an already nearly divergence-free predictor (later sub-iterations) does not chase
     // round-off.
     double hmin = h_[0];
     for (int d = 1; d < 3; ++d)
       if (act[d]) hmin = std::min(hmin, h_[d]);
-    poisson_->absolute_tolerance = 1e-3 * settings_.pressure_tolerance * rho / dt *
+    poisson_->absolute_tolerance = 1e-4 * settings_.pressure_tolerance * rho / dt *
                                    (velocity_scale() / hmin) *
                                    std::sqrt(static_cast<double>(L.interior_count()));
     phi_.fill(0.0);
