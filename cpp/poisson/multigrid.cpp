@@ -103,10 +103,17 @@ void MultigridCG::smooth(Level& lv, int color) {
     index_t base, parity;
     S.origin(row, base, parity);
     const double dl = S.line_diag[row];
-    for (index_t m = (parity + color) & 1; m < n; m += 2) {
-      const index_t q = base + m;
-      x[q] = (b[q] + S.neighbours(x, q)) / S.diag(dl, m, n);
+    const double inv_mid = 1.0 / dl;  // multiply, not divide, in the inner loop
+    index_t m = (parity + color) & 1;
+    if (m == 0) {
+      x[base] = (b[base] + S.neighbours(x, base)) / S.diag(dl, 0, n);
+      m += 2;
     }
+    for (; m < n - 1; m += 2) {
+      const index_t q = base + m;
+      x[q] = (b[q] + S.neighbours(x, q)) * inv_mid;
+    }
+    if (m == n - 1) x[base + m] = (b[base + m] + S.neighbours(x, base + m)) / S.diag(dl, m, n);
   });
 }
 
@@ -317,11 +324,14 @@ void MultigridCG::vcycle(std::size_t l) {
   }
 }
 
-void MultigridCG::precondition(const double* r, double* z) {
-  Level& top = levels_[0];
-  interior_copy(top.L, r, top.b.data());
+// z = M r, one V-cycle on level 0 run in place on the CG vectors (buffers swapped in and out,
+// no copies; their ghosts of bounded sides stay zero as the stencils require).
+void MultigridCG::precondition() {
+  std::swap(levels_[0].b, r_);
+  std::swap(levels_[0].x, z_);
   vcycle(0);
-  interior_copy(top.L, top.x.data(), z);
+  std::swap(levels_[0].b, r_);
+  std::swap(levels_[0].x, z_);
 }
 
 SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
@@ -366,8 +376,7 @@ SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
   int it = 0;
   (void)n;
   while (rnorm > target && it < max_iterations) {
-    precondition(r, z);
-    if (singular) remove_mean(L, z);
+    precondition();  // z = M r; its mean is irrelevant (r has zero sum, A kills constants)
     const double rz = row_sum(S, [=](index_t c) { return r[c] * z[c]; });
     const double beta = it == 0 ? 0.0 : rz / rz_old;
     for_each(size, [=](index_t c) { p[c] = z[c] + beta * p[c]; });

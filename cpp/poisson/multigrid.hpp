@@ -39,7 +39,7 @@ class MultigridCG : public PoissonSolver {
   std::vector<double> coarse_rhs_;
   int coarse_sweeps_ = 0;
 
-  void precondition(const double* r, double* z);
+  void precondition();
   void vcycle(std::size_t l);
   void smooth(Level& lv, int color);
   void residual(Level& lv);
