@@ -14,7 +14,11 @@ namespace fluidbed {
 
 class FftPoisson : public PoissonSolver {
  public:
-  explicit FftPoisson(const PoissonSpec& spec, bool measure_plans = true);
+  // measure_plans = false (default) uses FFTW_ESTIMATE: the plan, hence the round-off, does not
+  // depend on timings taken on a possibly busy machine, so runs are bitwise reproducible;
+  // FFTW_MEASURE was measured 10-20 % faster on an idle core but picked very slow plans when
+  // the machine was shared.
+  explicit FftPoisson(const PoissonSpec& spec, bool measure_plans = false);
   ~FftPoisson() override;
   FftPoisson(const FftPoisson&) = delete;
   FftPoisson& operator=(const FftPoisson&) = delete;
