@@ -274,7 +274,18 @@ void bind_gas(nb::module_& m) {
             if (c < 0 || c > 2) throw std::invalid_argument("component must be 0, 1 or 2");
             return field_view(h, s.interphase_force[c], s.face_shape(c));
           },
-          nb::arg("component"), "F_inter of Eq. 2 on the faces [N/m^3]; subtracted.");
+          nb::arg("component"), "F_inter of Eq. 2 on the faces [N/m^3]; subtracted.")
+      .def("compute_stress_divergence", &GasSolver::compute_stress_divergence,
+           nb::call_guard<nb::gil_scoped_release>(),
+           "Fill stress_divergence with div(tau) = -grad p + div(sigma) on the interior faces.")
+      .def(
+          "stress_divergence",
+          [](nb::handle h, int c) {
+            auto& s = nb::cast<GasSolver&>(h);
+            if (c < 0 || c > 2) throw std::invalid_argument("component must be 0, 1 or 2");
+            return field_view(h, s.stress_divergence[c], s.face_shape(c));
+          },
+          nb::arg("component"), "div(tau) on the faces [N/m^3] (see compute_stress_divergence).");
 }
 
 }  // namespace fluidbed::bindings

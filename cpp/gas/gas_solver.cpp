@@ -60,7 +60,8 @@ inline void for_each_range(const Layout& L, const std::array<index_t, 3>& begin,
 // -div(U u) + nu div(sigma') on the faces of component C (Eqs. 2 and 4); ND active directions
 // (x, y and, in 3-D, z). Second-order conservative fluxes: the momentum flux at cell centres for
 // the normal part, at cell edges for the cross part.
-template <int C, int ND>
+// With CONVECTION = false only the viscous part, coefficient nu, is written.
+template <int C, int ND, bool CONVECTION = true>
 void explicit_kernel(const Layout L, const std::array<const double*, 3> U,
                      const std::array<const double*, 3> u, const std::array<double, 3> ih,
                      double nu, double* E, const std::array<index_t, 3>& begin,
@@ -97,7 +98,7 @@ void explicit_kernel(const Layout L, const std::array<const double*, 3> U,
         visc += (s_hi - s_lo) * ih[d];
       }
     }
-    E[q] = -conv + nu * visc;
+    E[q] = CONVECTION ? -conv + nu * visc : nu * visc;
   });
 }
 
@@ -194,6 +195,7 @@ GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
     U_old_[c] = Field(L, 0.0);
     terms_old_[c] = Field(L, 0.0);
     terms_[c] = Field(L, 0.0);
+    stress_divergence[c] = Field(L, 0.0);
   }
   set_boundary_faces(0.0);
   refresh();
@@ -264,6 +266,38 @@ void GasSolver::explicit_terms(std::array<Field, 3>& out) {
       if (c == 0) explicit_kernel<0, 2>(L, U, u, ih, nu, E, begin, L.n);
       if (c == 1) explicit_kernel<1, 2>(L, U, u, ih, nu, E, begin, L.n);
     }
+  }
+}
+
+// div(tau) = -grad p + div(sigma) on the solved faces [N/m^3], from u at t^{n+1} and p at
+// t^{n+1/2}: what a particle of volume V_p feels as V_p div(tau) (Eq. 10).
+void GasSolver::compute_stress_divergence() {
+  const Layout L = layout_;
+  fill_halo(pressure.data(), L, scalar_rules_);
+  const std::array<const double*, 3> U = {superficial_velocity[0].data(),
+                                           superficial_velocity[1].data(),
+                                           superficial_velocity[2].data()};
+  const std::array<const double*, 3> u = {velocity[0].data(), velocity[1].data(),
+                                           velocity[2].data()};
+  const std::array<double, 3> ih = {1.0 / h_[0], 1.0 / h_[1], 1.0 / h_[2]};
+  const double mu = settings_.viscosity;
+  const bool three_d = L.active(2);
+  const double* p = pressure.data();
+  for (int c = 0; c < (three_d ? 3 : 2); ++c) {
+    std::array<index_t, 3> begin{0, 0, 0};
+    begin[c] = bounded(settings_, c) ? 1 : 0;
+    double* E = stress_divergence[c].data();
+    if (three_d) {
+      if (c == 0) explicit_kernel<0, 3, false>(L, U, u, ih, mu, E, begin, L.n);
+      if (c == 1) explicit_kernel<1, 3, false>(L, U, u, ih, mu, E, begin, L.n);
+      if (c == 2) explicit_kernel<2, 3, false>(L, U, u, ih, mu, E, begin, L.n);
+    } else {
+      if (c == 0) explicit_kernel<0, 2, false>(L, U, u, ih, mu, E, begin, L.n);
+      if (c == 1) explicit_kernel<1, 2, false>(L, U, u, ih, mu, E, begin, L.n);
+    }
+    const index_t sc = L.s[c];
+    const double ihc = ih[c];
+    for_each_range(L, begin, L.n, [=](index_t q) { E[q] -= (p[q] - p[q - sc]) * ihc; });
   }
 }
 

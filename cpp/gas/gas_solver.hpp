@@ -58,6 +58,9 @@ class GasSolver {
   void refresh();
   // Interstitial velocity averaged to cell centres, out[(i*n1 + j)*n2 + k)*3 + c].
   void cell_velocity(double* out) const;
+  // div(tau) = -grad p + div(sigma) [N/m^3] on the interior faces (zero on boundary faces), from
+  // the current velocity and pressure: the resolved stress a particle feels, V_p div(tau) (Eq. 10).
+  void compute_stress_divergence();
 
   const GasSettings& settings() const { return settings_; }
   const Layout& layout() const { return layout_; }
@@ -70,6 +73,7 @@ class GasSolver {
   std::array<Field, 3> velocity;              // u = U / eps_face at t^{n+1}
   std::array<Field, 3> interphase_force;      // F_inter of Eq. 2 [N/m^3], subtracted
   Field continuity_residual;                  // (eps^{n+1}-eps^n)/dt + div U^{n+1} of the last step
+  std::array<Field, 3> stress_divergence;     // div(tau) on the faces, see compute_stress_divergence
 
   double time = 0.0;
   std::int64_t step_count = 0;

@@ -100,3 +100,21 @@ def test_uniform_inflow_reaches_outflow(cells, solver):
     p = gas.pressure.mean(axis=(1, 2))
     dpdx = np.diff(p) / gas.spacing[0]
     assert np.abs(dpdx[2:-2] - 1.2 * -9.81).max() < 0.05 * 1.2 * 9.81
+
+
+def test_stress_divergence_balances_hydrostatic_and_viscous_terms():
+    """div(tau) balances the body force: steady Poiseuille, div(tau)_x = -rho G; hydrostatic
+    column, div(tau)_x = -dp/dx = -rho g_x."""
+    nu, H, G, rho = 1.0, 1.0, 2.0, 1.5
+    gas = GasSolver((4, 16, 1), (0.5, H, H / 16), boundary_lo=("periodic", "noslip_wall", "periodic"),
+                    boundary_hi=("periodic", "noslip_wall", "periodic"), density=rho,
+                    viscosity=nu * rho, gravity=(G, 0, 0))
+    h = H / 16
+    gas.advance(0.2 * h * h / nu, int(1.6 / (0.2 * h * h)))
+    div_tau = gas.stress_divergence()
+    assert np.abs(div_tau[0] + rho * G).max() < 1e-5 * rho * G
+    column = GasSolver((16, 4, 1), (1.0, 0.25, 1 / 16), density=rho, viscosity=1e-3,
+                       gravity=(-9.81, 0, 0), inflow_velocity=0.1)
+    column.advance(1e-3, 5)
+    div_tau = column.stress_divergence()[0]
+    assert np.abs(div_tau[1:-1] - rho * 9.81).max() < 1e-8 * rho * 9.81

@@ -101,6 +101,7 @@ class GasSolver:
         self.superficial_velocity = tuple(self._core.superficial_velocity(c) for c in range(3))
         self.velocity = tuple(self._core.velocity(c) for c in range(3))
         self.interphase_force = tuple(self._core.interphase_force(c) for c in range(3))
+        self._stress_divergence = tuple(self._core.stress_divergence(c) for c in range(3))
         log.info("gas solver: %s cells, pressure solver %s", self.cells, self.pressure_solver)
 
     # --- time advancement -------------------------------------------------------------------
@@ -157,6 +158,12 @@ class GasSolver:
     def storage_rate(self) -> float:
         """d/dt of the gas volume in the box over the last step [m^3/s]."""
         return self._core.storage_rate
+
+    def stress_divergence(self) -> tuple:
+        """div(tau) = -grad p + div(sigma) on the faces [N/m^3] from the current state (views,
+        refreshed by this call; zero on boundary faces): the V_p div(tau) term of Eq. 10."""
+        self._core.compute_stress_divergence()
+        return self._stress_divergence
 
     def cell_velocity(self) -> np.ndarray:
         """Interstitial gas velocity at cell centres, shape cells + (3,) (a copy)."""
