@@ -118,3 +118,26 @@ def test_stress_divergence_balances_hydrostatic_and_viscous_terms():
     column.advance(1e-3, 5)
     div_tau = column.stress_divergence()[0]
     assert np.abs(div_tau[1:-1] - rho * 9.81).max() < 1e-8 * rho * 9.81
+
+
+@pytest.mark.parametrize("walls", ["noslip_wall", "slip_wall"])
+def test_walled_duct_conserves_mass(walls):
+    """3-D duct with walls in y and z (multigrid only): inflow reaches the outflow, the wall
+    faces carry nothing, continuity holds to the solver tolerance."""
+    U_in = 0.3
+    gas = GasSolver((16, 8, 8), (1.0, 0.5, 0.5), boundary_lo=("inflow", walls, walls),
+                    boundary_hi=("outflow", walls, walls), density=1.2, viscosity=1e-2,
+                    gravity=(-9.81, 0, 0), inflow_velocity=U_in)
+    assert gas.pressure_solver == "multigrid-cg"
+    for _ in range(20):
+        gas.step(5e-3)
+        assert abs(gas.outflow_rate - gas.inflow_rate) <= 1e-13 * gas.inflow_rate
+    V, W = gas.superficial_velocity[1], gas.superficial_velocity[2]
+    assert V.shape == (16, 9, 8) and W.shape == (16, 8, 9)
+    assert np.all(V[:, 0] == 0) and np.all(V[:, -1] == 0)
+    assert np.all(W[:, :, 0] == 0) and np.all(W[:, :, -1] == 0)
+    assert np.abs(gas.superficial_velocity[0].mean(axis=(1, 2)) - U_in).max() < 1e-10
+    assert np.abs(gas.continuity_residual).max() < 1e-8 * U_in / gas.spacing[0]
+    if walls == "noslip_wall":  # the boundary layers slow the gas near the walls
+        U = gas.superficial_velocity[0]
+        assert U[8, 4, 4] > U_in > U[8, 0, 4]
