@@ -167,7 +167,7 @@ void bind_gas(nb::module_& m) {
              std::array<std::string, 3> boundary_hi, double density, double viscosity,
              std::array<double, 3> gravity, double inflow_velocity, int sub_iterations,
              const std::string& pressure_solver, double pressure_tolerance,
-             int pressure_max_iterations) {
+             int pressure_max_iterations, bool implicit_viscous) {
             GasSettings s;
             s.grid.cells = cells;
             s.grid.box.lo = lo;
@@ -185,12 +185,14 @@ void bind_gas(nb::module_& m) {
             s.pressure_method = method_from(pressure_solver);
             s.pressure_tolerance = pressure_tolerance;
             s.pressure_max_iterations = pressure_max_iterations;
+            s.implicit_viscous = implicit_viscous;
             new (self) GasSolver(s);
           },
           nb::arg("cells"), nb::arg("lo"), nb::arg("length"), nb::arg("boundary_lo"),
           nb::arg("boundary_hi"), nb::arg("density"), nb::arg("viscosity"), nb::arg("gravity"),
           nb::arg("inflow_velocity"), nb::arg("sub_iterations"), nb::arg("pressure_solver"),
-          nb::arg("pressure_tolerance"), nb::arg("pressure_max_iterations"))
+          nb::arg("pressure_tolerance"), nb::arg("pressure_max_iterations"),
+          nb::arg("implicit_viscous") = true)
       .def("step", &GasSolver::step, nb::arg("dt"), nb::call_guard<nb::gil_scoped_release>(),
            "Advance one step of size dt from volume_fraction to volume_fraction_next.")
       .def(

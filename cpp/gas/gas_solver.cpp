@@ -331,6 +331,101 @@ double GasSolver::velocity_scale() const {
   return m;
 }
 
+// Factors of the tridiagonal systems (1 - r d^2) x = y, r = dt nu / (2 h_d^2), along direction
+// d for the faces of component c: the unknowns are the solved faces; a bounded tangential
+// direction takes the ghost rule of the velocity (odd: -r, even: +r on the end diagonals), a
+// bounded normal direction keeps its boundary faces fixed, a periodic direction is cyclic
+// (Sherman-Morrison with a line-independent correction vector). Constant coefficients, so one
+// factorisation serves every line.
+void GasSolver::build_implicit(double dt) {
+  if (dt == implicit_dt_) return;
+  implicit_dt_ = dt;
+  const double nu = settings_.viscosity / settings_.density;
+  for (int c = 0; c < 3; ++c)
+    for (int d = 0; d < 3; ++d) {
+      LineFactors& f = implicit_[c][d];
+      f = LineFactors{};
+      if (!layout_.active(c) || !layout_.active(d) || nu == 0.0) continue;
+      const index_t n = layout_.n[d];
+      const double r = dt * nu / (2.0 * h_[d] * h_[d]);
+      const double a = -r, b = 1.0 + 2.0 * r;
+      std::vector<double> diag;
+      if (!bounded(settings_, d)) {
+        if (n < 3) continue;  // a 2-cell periodic line couples a cell to itself twice: explicit
+        f.cyclic = true;
+        f.first = 0;
+        f.n = n;
+        const double gamma = -b;
+        diag.assign(static_cast<std::size_t>(n), b);
+        diag[0] -= gamma;
+        diag[n - 1] -= a * a / gamma;
+        f.ratio = a / gamma;
+      } else if (d == c) {
+        f.first = 1;
+        f.n = n - 1;
+        diag.assign(static_cast<std::size_t>(f.n), b);
+      } else {
+        f.first = 0;
+        f.n = n;
+        diag.assign(static_cast<std::size_t>(n), b);
+        auto end = [&](GasBoundary kind) {
+          return tangential_rule(kind) == Halo::odd ? r : -r;  // ghost = -/+ inside
+        };
+        diag[0] += end(settings_.lo[d]);
+        diag[n - 1] += end(settings_.hi[d]);
+      }
+      if (f.n < 1) continue;
+      f.a = a;
+      f.cprime.assign(static_cast<std::size_t>(f.n), 0.0);
+      f.inv_denominator.assign(static_cast<std::size_t>(f.n), 0.0);
+      double c_prev = 0.0;
+      for (index_t i = 0; i < f.n; ++i) {
+        const double denom = diag[i] - (i > 0 ? a * c_prev : 0.0);
+        f.inv_denominator[i] = 1.0 / denom;
+        f.cprime[i] = (i < f.n - 1 ? a : 0.0) / denom;
+        c_prev = f.cprime[i];
+      }
+      if (f.cyclic) {  // z = B^{-1} (gamma, 0, ..., 0, a)
+        f.z.assign(static_cast<std::size_t>(n), 0.0);
+        f.z[0] = -b;
+        f.z[n - 1] = a;
+        f.z[0] *= f.inv_denominator[0];
+        for (index_t i = 1; i < n; ++i) f.z[i] = (f.z[i] - a * f.z[i - 1]) * f.inv_denominator[i];
+        for (index_t i = n - 2; i >= 0; --i) f.z[i] -= f.cprime[i] * f.z[i + 1];
+        f.correction = 1.0 / (1.0 + f.z[0] + f.ratio * f.z[n - 1]);
+      }
+      f.active = true;
+    }
+}
+
+// In place x <- A_d^{-1} x along every line of direction d through the solved faces of c.
+void GasSolver::implicit_solve(int c, int d, double* x) {
+  const LineFactors& f = implicit_[c][d];
+  if (!f.active) return;
+  const Layout L = layout_;
+  std::array<index_t, 3> begin{0, 0, 0}, count = L.n;
+  begin[c] = bounded(settings_, c) ? 1 : 0;
+  count[c] = L.n[c] - begin[c];
+  const int a = (d + 1) % 3, b = (d + 2) % 3;
+  const index_t na = count[a], nb = count[b], sd = L.s[d], n = f.n, first = f.first;
+  const index_t ba = begin[a], bb = begin[b], sa = L.s[a], sb = L.s[b];
+  const double off = f.a, ratio = f.ratio, correction = f.correction;
+  const bool cyclic = f.cyclic;
+  const double* cp = f.cprime.data();
+  const double* inv = f.inv_denominator.data();
+  const double* z = f.z.data();
+  for_each(na * nb, [=](index_t line) {
+    double* v = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
+    v[0] *= inv[0];
+    for (index_t i = 1; i < n; ++i) v[i * sd] = (v[i * sd] - off * v[(i - 1) * sd]) * inv[i];
+    for (index_t i = n - 2; i >= 0; --i) v[i * sd] -= cp[i] * v[(i + 1) * sd];
+    if (cyclic) {
+      const double s = (v[0] + ratio * v[(n - 1) * sd]) * correction;
+      for (index_t i = 0; i < n; ++i) v[i * sd] -= s * z[i];
+    }
+  });
+}
+
 void GasSolver::refresh() {
   fill_halo(volume_fraction.data(), layout_, scalar_rules_);
   fill_halo(volume_fraction_next.data(), layout_, scalar_rules_);
@@ -411,14 +506,18 @@ void GasSolver::step(double dt) {
                     [=](index_t, index_t j, index_t k) { U[L.at(top, j, k)] += shift; });
     }
 
-    // Predictor: U* = U^n + dt [ (E^n + E^k)/2 + eps^{n+1/2} g - F/rho - grad(p^k)/rho ].
+    // Predictor. Residual of the Crank-Nicolson equation at the iterate U^k:
+    //   R = U^n - U^k + dt [ (E^n + E^k)/2 + eps^{n+1/2} g - F/rho - grad(p^k)/rho ],
+    // then U* = U^k + A^{-1} R with A the approximate Jacobian: the identity (explicit) or the
+    // factorised viscous operator prod_d (1 - dt/2 nu d^2/dx_d^2) (semi-implicit, Pierce & Moin).
     const double* p = pressure.data();
+    if (settings_.implicit_viscous) build_implicit(dt);
     for (int c = 0; c < 3; ++c) {
       if (!act[c]) continue;
       double* U = superficial_velocity[c].data();
       const double* U0 = U_old_[c].data();
       const double* E0 = terms_old_[c].data();
-      const double* E1 = terms_[c].data();
+      double* E1 = terms_[c].data();  // overwritten with R
       const double* f0 = eps_face_old_[c].data();
       const double* f1 = eps_face_new_[c].data();
       const double* F = interphase_force[c].data();
@@ -429,9 +528,13 @@ void GasSolver::step(double dt) {
       lo[c] = bounded(settings_, c) ? 1 : 0;
       for_each_range(L, lo, L.n, [=](index_t q) {
         const double eps_mid = 0.5 * (f0[q] + f1[q]);
-        U[q] = U0[q] + dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - F[q] / rho -
-                             (p[q] - p[q - sc]) * ihc / rho);
+        E1[q] = U0[q] - U[q] +
+                dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - F[q] / rho -
+                      (p[q] - p[q - sc]) * ihc / rho);
       });
+      if (settings_.implicit_viscous)
+        for (int d = 0; d < 3; ++d) implicit_solve(c, d, E1);
+      for_each_range(L, lo, L.n, [=](index_t q) { U[q] += E1[q]; });
     }
 
     // Pressure increment: lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)   (Eq. 1).

@@ -9,11 +9,13 @@
 // makes the pressure equation  lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)  a
 // constant-coefficient Poisson problem, solved by the FFT or the multigrid-CG solver.
 //
-// Time advancement: Crank-Nicolson with a fixed number of fixed-point sub-iterations (the
-// Pierce & Moin iteration, here with the identity as the approximate Jacobian): each
-// sub-iteration evaluates convection and viscous stress at t^n and at the current iterate,
-// predicts U*, and projects it with a pressure increment. Two or more sub-iterations give second
-// order in time; the pressure is at t^{n+1/2}; eps is at t^n and t^{n+1} (given by the caller).
+// Time advancement: Crank-Nicolson with a fixed number of sub-iterations (the semi-implicit
+// Pierce & Moin iteration): each sub-iteration evaluates convection and viscous stress at t^n and
+// at the current iterate, forms the residual of the Crank-Nicolson equation, applies the
+// approximate Jacobian prod_d (1 - dt/2 nu d2/dx_d2)^-1 (tridiagonal solves along grid lines; or
+// the identity when implicit_viscous is off), and projects the predicted U with a pressure
+// increment. Two or more sub-iterations give second order in time; the pressure is at
+// t^{n+1/2}; eps is at t^n and t^{n+1} (given by the caller).
 #pragma once
 #include <array>
 #include <memory>
@@ -39,6 +41,9 @@ struct GasSettings {
   std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2]
   double inflow_velocity = 0.0;    // superficial velocity eps u through the x = lo face [m/s]
   int sub_iterations = 2;
+  // Approximate Jacobian of the sub-iterations: the factorised viscous operator (semi-implicit,
+  // lifts the viscous time-step limit) or the identity (explicit evaluation).
+  bool implicit_viscous = true;
   PressureMethod pressure_method = PressureMethod::automatic;
   double pressure_tolerance = 1e-10;
   int pressure_max_iterations = 200;
@@ -91,6 +96,16 @@ class GasSolver {
   std::array<Field, 3> eps_face_old_, eps_face_new_, U_old_, terms_old_, terms_;
   Field phi_, rhs_;
 
+  struct LineFactors {
+    bool active = false, cyclic = false;
+    index_t n = 0, first = 0;
+    double a = 0.0, ratio = 0.0, correction = 0.0;
+    std::vector<double> cprime, inv_denominator, z;
+  };
+  std::array<std::array<LineFactors, 3>, 3> implicit_;  // [component][direction]
+  double implicit_dt_ = -1.0;
+  void build_implicit(double dt);
+  void implicit_solve(int c, int d, double* x);
   void face_fractions(const Field& eps, std::array<Field, 3>& out);
   void interstitial(const std::array<Field, 3>& eps_face);
   void explicit_terms(std::array<Field, 3>& out);

@@ -7,12 +7,12 @@ from fluidbed.gas import GasSolver
 PERIODIC = ("periodic", "periodic", "periodic")
 
 
-def taylor_green(n, dt, t_end, nu=0.1, sub_iterations=2):
+def taylor_green(n, dt, t_end, nu=0.1, sub_iterations=2, implicit_viscous=True):
     """2-D Taylor-Green vortex on [0, 2 pi]^2: u = sin x cos y F, v = -cos x sin y F, F = e^{-2 nu t}."""
     L = 2 * np.pi
     gas = GasSolver((n, n, 1), (L, L, L / n), boundary_lo=PERIODIC, boundary_hi=PERIODIC,
                     density=1.0, viscosity=nu, gravity=(0, 0, 0), sub_iterations=sub_iterations,
-                    pressure_solver="multigrid")
+                    pressure_solver="multigrid", implicit_viscous=implicit_viscous)
     xf, xc = gas.face_positions(0), gas.cell_centres(1)
     yf, yc = gas.face_positions(1), gas.cell_centres(0)
     U, V = gas.superficial_velocity[0], gas.superficial_velocity[1]
@@ -33,12 +33,24 @@ def test_taylor_green_second_order_in_space():
     assert orders.min() > 1.9, (errors, orders)
 
 
-def test_taylor_green_second_order_in_time():
+@pytest.mark.parametrize("implicit", [True, False], ids=["semi-implicit", "explicit"])
+def test_taylor_green_second_order_in_time(implicit):
     # same grid, so the spatial error cancels against a fine-step reference
-    _, reference, _ = taylor_green(32, 0.05 / 16, 0.5)
-    errors = [np.abs(taylor_green(32, dt, 0.5)[1] - reference).max() for dt in (0.05, 0.025, 0.0125)]
+    _, reference, _ = taylor_green(32, 0.05 / 16, 0.5, implicit_viscous=implicit)
+    errors = [np.abs(taylor_green(32, dt, 0.5, implicit_viscous=implicit)[1] - reference).max()
+              for dt in (0.05, 0.025, 0.0125)]
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     assert orders.min() > 1.8, (errors, orders)
+
+
+def test_semi_implicit_viscous_step_beyond_explicit_limit():
+    """nu dt / h^2 = 2, ten times the explicit limit: the factorised viscous operator keeps the
+    Taylor-Green decay accurate."""
+    n, nu = 32, 1.0
+    h = 2 * np.pi / n
+    err, _, _ = taylor_green(n, 2.0 * h * h / nu, 0.8, nu=nu)
+    amplitude = np.exp(-2 * nu * 0.8)
+    assert err < 5e-3 * amplitude
 
 
 def test_taylor_green_keeps_discrete_divergence_zero():

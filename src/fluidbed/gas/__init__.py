@@ -52,6 +52,8 @@ class GasSolver:
     density, viscosity: rho_f [kg/m^3], mu [Pa s]. gravity: [m/s^2].
     inflow_velocity: superficial velocity eps_f u_f through the inflow face [m/s].
     sub_iterations: Crank-Nicolson sub-iterations per step (>= 2 for second order in time).
+    implicit_viscous: approximate Jacobian of the sub-iterations: the factorised viscous operator
+        (semi-implicit, no viscous time-step limit) if True, the identity (explicit) if False.
     pressure_solver: ``auto`` (FFT when y and z are periodic and x bounded, else multigrid),
         ``multigrid`` or ``fft``. pressure_tolerance: relative residual of each pressure solve.
     """
@@ -71,6 +73,7 @@ class GasSolver:
         pressure_solver: str = "auto",
         pressure_tolerance: float = 1e-10,
         pressure_max_iterations: int = 200,
+        implicit_viscous: bool = True,
     ):
         cells = _three("cells", cells, int)
         for key, kinds in (("boundary_lo", boundary_lo), ("boundary_hi", boundary_hi)):
@@ -83,7 +86,7 @@ class GasSolver:
             cells, _three("lo", lo), _three("length", length), list(boundary_lo),
             list(boundary_hi), float(density), float(viscosity), _three("gravity", gravity),
             float(inflow_velocity), int(sub_iterations), pressure_solver,
-            float(pressure_tolerance), int(pressure_max_iterations),
+            float(pressure_tolerance), int(pressure_max_iterations), bool(implicit_viscous),
         )
         self.cells = tuple(cells)
         self.lo = np.array(_three("lo", lo))
