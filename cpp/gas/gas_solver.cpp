@@ -414,14 +414,41 @@ void GasSolver::implicit_solve(int c, int d, double* x) {
   const double* cp = f.cprime.data();
   const double* inv = f.inv_denominator.data();
   const double* z = f.z.data();
-  for_each(na * nb, [=](index_t line) {
-    double* v = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
-    v[0] *= inv[0];
-    for (index_t i = 1; i < n; ++i) v[i * sd] = (v[i * sd] - off * v[(i - 1) * sd]) * inv[i];
-    for (index_t i = n - 2; i >= 0; --i) v[i * sd] -= cp[i] * v[(i + 1) * sd];
+  const int inner = L.n[2] > 1 ? 2 : 1;  // the contiguous direction (stride 1)
+  if (d == inner || (a != inner && b != inner)) {
+    for_each(na * nb, [=](index_t line) {
+      double* v = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
+      v[0] *= inv[0];
+      for (index_t i = 1; i < n; ++i) v[i * sd] = (v[i * sd] - off * v[(i - 1) * sd]) * inv[i];
+      for (index_t i = n - 2; i >= 0; --i) v[i * sd] -= cp[i] * v[(i + 1) * sd];
+      if (cyclic) {
+        const double s = (v[0] + ratio * v[(n - 1) * sd]) * correction;
+        for (index_t i = 0; i < n; ++i) v[i * sd] -= s * z[i];
+      }
+    });
+    return;
+  }
+  // Lines across the contiguous direction: sweep a block of neighbouring lines together so that
+  // the innermost loop has unit stride.
+  const int m = inner, o = a == inner ? b : a;
+  const index_t nm = count[m], bm = begin[m], no = count[o], bo = begin[o], so = L.s[o];
+  constexpr index_t width = 32;
+  const index_t blocks = (nm + width - 1) / width;
+  for_each(no * blocks, [=](index_t task) {
+    const index_t m0 = bm + (task % blocks) * width;
+    const index_t w = std::min<index_t>(width, bm + nm - m0);
+    double* v = x + L.offset + (bo + task / blocks) * so + m0 + first * sd;
+    for (index_t l = 0; l < w; ++l) v[l] *= inv[0];
+    for (index_t i = 1; i < n; ++i)
+      for (index_t l = 0; l < w; ++l)
+        v[i * sd + l] = (v[i * sd + l] - off * v[(i - 1) * sd + l]) * inv[i];
+    for (index_t i = n - 2; i >= 0; --i)
+      for (index_t l = 0; l < w; ++l) v[i * sd + l] -= cp[i] * v[(i + 1) * sd + l];
     if (cyclic) {
-      const double s = (v[0] + ratio * v[(n - 1) * sd]) * correction;
-      for (index_t i = 0; i < n; ++i) v[i * sd] -= s * z[i];
+      for (index_t l = 0; l < w; ++l) {
+        const double s = (v[l] + ratio * v[(n - 1) * sd + l]) * correction;
+        for (index_t i = 0; i < n; ++i) v[i * sd + l] -= s * z[i];
+      }
     }
   });
 }
