@@ -30,12 +30,6 @@ Halo tangential_rule(GasBoundary b) {
   return Halo::even;
 }
 
-// Index range [begin, end) of the faces of component c along direction d on which the momentum
-// equation is solved: boundary faces of a bounded direction carry boundary values instead.
-struct FaceRange {
-  std::array<index_t, 3> begin{0, 0, 0}, end{1, 1, 1};
-};
-
 // body(q) over the storage indices of the index box [begin, end), with the contiguous
 // direction (z in 3-D, y in 2-D where z holds one cell) innermost so that the loop vectorises.
 template <class Body>

@@ -339,7 +339,7 @@ SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
   const RowStencil S = levels_[0].S;
   const HaloRules halo = spec_.periodic_halo();
   const bool singular = spec_.singular();
-  const index_t size = L.size, n = S.inner();
+  const index_t size = L.size;
   double* b = b_.data();
   double* r = r_.data();
   double* z = z_.data();
@@ -374,7 +374,6 @@ SolveReport MultigridCG::solve(const double* rhs, double* x_out) {
   double rnorm = compute_residual();
   double rz_old = 0.0;
   int it = 0;
-  (void)n;
   while (rnorm > target && it < max_iterations) {
     precondition();  // z = M r; its mean is irrelevant (r has zero sum, A kills constants)
     const double rz = row_sum(S, [=](index_t c) { return r[c] * z[c]; });

@@ -153,3 +153,16 @@ def test_walled_duct_conserves_mass(walls):
     if walls == "noslip_wall":  # the boundary layers slow the gas near the walls
         U = gas.superficial_velocity[0]
         assert U[8, 4, 4] > U_in > U[8, 0, 4]
+
+
+def test_bad_settings_name_the_key():
+    with pytest.raises(ValueError, match="boundary_lo"):
+        GasSolver((8, 8, 1), (1, 1, 0.125), boundary_lo=("inlet", "periodic", "periodic"))
+    with pytest.raises(ValueError, match="pressure_solver"):
+        GasSolver((8, 8, 1), (1, 1, 0.125), pressure_solver="sor")
+    with pytest.raises(ValueError, match="fft"):
+        GasSolver((8, 8, 1), (1, 1, 0.125), boundary_lo=("inflow", "slip_wall", "periodic"),
+                  boundary_hi=("outflow", "slip_wall", "periodic"), pressure_solver="fft")
+    with pytest.raises(ValueError, match="outflow"):
+        GasSolver((8, 8, 1), (1, 1, 0.125), boundary_lo=("inflow", "periodic", "periodic"),
+                  boundary_hi=("inflow", "periodic", "periodic"))
