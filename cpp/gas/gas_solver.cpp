@@ -191,7 +191,7 @@ GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
     terms_[c] = Field(L, 0.0);
     stress_divergence[c] = Field(L, 0.0);
   }
-  set_boundary_faces(0.0);
+  set_boundary_faces();
   refresh();
 }
 
@@ -297,7 +297,7 @@ void GasSolver::compute_stress_divergence() {
 
 // Normal superficial velocity on the boundary faces: U_in at the inflow, zero on walls; the
 // outflow is set in step().
-void GasSolver::set_boundary_faces(double) {
+void GasSolver::set_boundary_faces() {
   const Layout L = layout_;
   for (int c = 0; c < 3; ++c) {
     if (!L.active(c) || !bounded(settings_, c)) continue;
@@ -469,7 +469,7 @@ void GasSolver::step(double dt) {
   fill_halo(pressure.data(), L, scalar_rules_);
   face_fractions(volume_fraction, eps_face_old_);
   face_fractions(volume_fraction_next, eps_face_new_);
-  set_boundary_faces(dt);
+  set_boundary_faces();
 
   // Terms at t^n, and the state at t^n.
   interstitial(eps_face_old_);

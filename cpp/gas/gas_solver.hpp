@@ -109,7 +109,7 @@ class GasSolver {
   void face_fractions(const Field& eps, std::array<Field, 3>& out);
   void interstitial(const std::array<Field, 3>& eps_face);
   void explicit_terms(std::array<Field, 3>& out);
-  void set_boundary_faces(double dt);
+  void set_boundary_faces();
   double velocity_scale() const;
 };
 
