@@ -46,11 +46,24 @@ struct ListSchedule {
   double build_seconds = 0.0;  // wall time spent binning, sorting and building lists
 };
 
+// Forces from outside the particle phase, evaluated inside the step kernels at each stage's
+// velocity (the drag of the coupling, cpp/coupling/fluid_force.hpp). The default adds nothing.
+struct NoExternalForce {
+  static constexpr bool active = false;
+  FLUIDBED_INLINE void force(index_t, const double*, double*) const {}
+  FLUIDBED_INLINE void record(index_t, const double*) const {}
+};
+
 class DemSolver {
  public:
   DemSolver(const DemSettings& settings, ParticleStore particles);
 
   void advance(std::int64_t steps);
+  // The same with an external force law: external.force(i, u[3], f[3]) gives the force on
+  // particle i moving at u; external.record(i, f) is called once per step with the force of
+  // the step's representative stage (for the two-way coupling's exchange term).
+  template <class External>
+  void advance_with(std::int64_t steps, const External& external);
   // Re-derive lists and start-of-step quantities after the state was overwritten (restart).
   void refresh();
 
@@ -70,8 +83,10 @@ class DemSolver {
   void build_lists(bool allow_sort);
   void refresh_start_of_step();
   void ensure_lists(double lookahead);
-  void step_rk2();
-  void step_verlet();
+  template <class External>
+  void step_rk2(const External& external);
+  template <class External>
+  void step_verlet(const External& external);
   void compute_forces();
   void record(double kinetic, double overlap, double max_speed_per_diameter);
 
@@ -85,3 +100,5 @@ class DemSolver {
 };
 
 }  // namespace fluidbed
+
+#include "particles/dem_steps.hpp"

@@ -11,6 +11,14 @@ void ParticleStore::resize(index_t n) {
   id.assign(static_cast<std::size_t>(n), 0);
 }
 
+void ParticleStore::enable_fluid() {
+  const auto n = static_cast<std::size_t>(count);
+  fluid.velocity.assign(3 * n, 0.0);
+  fluid.volume_fraction.assign(n, 1.0);
+  fluid.stress_force.assign(3 * n, 0.0);
+  fluid.exchange_force.assign(3 * n, 0.0);
+}
+
 ParticleView ParticleStore::view() {
   return {count,          count,          position.data(),       velocity.data(), force.data(),
           position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data()};
@@ -41,12 +49,18 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order) {
   permute_rows(inverse_mass, order, count, 1, scratch);
   std::vector<std::int64_t> id_scratch;
   permute_rows(id, order, count, 1, id_scratch);
+  if (has_fluid()) {
+    for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
+    permute_rows(fluid.volume_fraction, order, count, 1, scratch);
+  }
 }
 
 std::size_t ParticleStore::memory_bytes() const {
   std::size_t bytes = 0;
   for (const auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage, &radius,
                         &inverse_mass})
+    bytes += v->capacity() * sizeof(double);
+  for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force})
     bytes += v->capacity() * sizeof(double);
   return bytes + id.capacity() * sizeof(std::int64_t);
 }

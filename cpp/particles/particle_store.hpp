@@ -22,13 +22,24 @@ struct ParticleView {
   const double* inverse_mass;
 };
 
+// What a particle sees of the gas, sampled once per gas step (empty without a gas phase).
+struct FluidSamples {
+  std::vector<double> velocity;        // interstitial u_f at the particle (3 components)
+  std::vector<double> volume_fraction; // eps_f at the particle
+  std::vector<double> stress_force;    // V_p div(tau) [N] (Eq. 10), 3 components
+  std::vector<double> exchange_force;  // sum over steps of f_inter = V_p div(tau) + f_drag [N]
+};
+
 struct ParticleStore {
   index_t count = 0;
   std::vector<double> position, velocity, force, position_stage, velocity_stage;
   std::vector<double> radius, inverse_mass;
   std::vector<std::int64_t> id;  // stable identity; storage order changes when sorted
+  FluidSamples fluid;
 
   void resize(index_t n);
+  void enable_fluid();
+  bool has_fluid() const { return !fluid.volume_fraction.empty(); }
   index_t stride() const { return count; }
   ParticleView view();
   // Reorder every array so that new row r holds old row order[r].
