@@ -19,7 +19,9 @@ struct HaloRules {
   std::array<Halo, 3> hi{Halo::periodic, Halo::periodic, Halo::periodic};
 };
 
-inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
+// parallel = false runs the loops on the calling thread (small coarse grids, where a parallel
+// region costs more than the work).
+inline void fill_halo(double* p, const Layout& L, const HaloRules& rules, bool parallel = true) {
   for (int d = 0; d < 3; ++d) {
     if (L.g[d] == 0) continue;
     const Halo lo = rules.lo[d], hi = rules.hi[d];
@@ -28,7 +30,7 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
     const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
     const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
     const index_t origin = L.offset;
-    for_each(ea * eb, [=](index_t q) {
+    auto column = [=](index_t q) {
       double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
       switch (lo) {
         case Halo::periodic: col[-sd] = col[(n - 1) * sd]; break;
@@ -42,7 +44,11 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
         case Halo::odd: col[n * sd] = -col[(n - 1) * sd]; break;
         case Halo::keep: break;
       }
-    });
+    };
+    if (parallel)
+      for_each(ea * eb, column);
+    else
+      for (index_t q = 0; q < ea * eb; ++q) column(q);
   }
 }
 
@@ -50,7 +56,7 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules) {
 // the interior cell it was copied from, directions in reverse order, and the ghosts are zeroed.
 // Restriction in the multigrid is the adjoint of an interpolation that reads ghosts, so it needs
 // this to stay the exact transpose.
-inline void fold_halo(double* p, const Layout& L, const HaloRules& rules) {
+inline void fold_halo(double* p, const Layout& L, const HaloRules& rules, bool parallel = true) {
   for (int d = 2; d >= 0; --d) {
     if (L.g[d] == 0) continue;
     const Halo lo = rules.lo[d], hi = rules.hi[d];
@@ -58,7 +64,7 @@ inline void fold_halo(double* p, const Layout& L, const HaloRules& rules) {
     const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
     const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
     const index_t origin = L.offset;
-    for_each(ea * eb, [=](index_t q) {
+    auto column = [=](index_t q) {
       double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
       const double glo = col[-sd], ghi = col[n * sd];
       switch (lo) {
@@ -75,7 +81,11 @@ inline void fold_halo(double* p, const Layout& L, const HaloRules& rules) {
       }
       col[-sd] = 0.0;
       col[n * sd] = 0.0;
-    });
+    };
+    if (parallel)
+      for_each(ea * eb, column);
+    else
+      for (index_t q = 0; q < ea * eb; ++q) column(q);
   }
 }
 

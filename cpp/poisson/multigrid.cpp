@@ -9,6 +9,16 @@ namespace fluidbed {
 namespace {
 
 constexpr index_t kDirectCoarseCells = 512;
+constexpr index_t kSerialLevelCells = 8192;
+
+// for_each on large levels, a plain loop on small ones
+template <class Body>
+inline void level_for(bool parallel, index_t n, Body&& body) {
+  if (parallel)
+    for_each(n, body);
+  else
+    for (index_t i = 0; i < n; ++i) body(i);
+}
 
 // Directions that can be halved together: every active direction even and at least 4 cells.
 bool can_coarsen(const PoissonSpec& s) {
@@ -49,6 +59,7 @@ MultigridCG::MultigridCG(const PoissonSpec& spec) {
     lv.r.assign(lv.L.size, 0.0);
     lv.line_diag = build_line_diagonal(lv.spec, lv.end_lo, lv.end_hi);
     lv.S = make_row_stencil(lv.spec, lv.line_diag.data(), lv.end_lo, lv.end_hi);
+    lv.parallel = lv.L.interior_count() >= kSerialLevelCells;
     for (int d = 0; d < 3; ++d) {
       const index_t ext = lv.L.e[d];
       lv.tap_start[d].assign(static_cast<std::size_t>(ext), 0);
@@ -94,12 +105,12 @@ MultigridCG::MultigridCG(const PoissonSpec& spec) {
 }
 
 void MultigridCG::smooth(Level& lv, int color) {
-  fill_halo(lv.x.data(), lv.L, lv.spec.periodic_halo());
+  fill_halo(lv.x.data(), lv.L, lv.spec.periodic_halo(), lv.parallel);
   const RowStencil S = lv.S;
   double* x = lv.x.data();
   const double* b = lv.b.data();
   const index_t n = S.inner();
-  for_each(S.rows(), [=](index_t row) {
+  level_for(lv.parallel, S.rows(), [=](index_t row) {
     index_t base, parity;
     S.origin(row, base, parity);
     const double dl = S.line_diag[row];
@@ -117,14 +128,75 @@ void MultigridCG::smooth(Level& lv, int color) {
   });
 }
 
+// Both colours in one pass over memory (2-D): the rows of a chunk get the first colour in order,
+// and the second colour one row behind, once its three neighbouring rows have the first colour;
+// the two end rows of each chunk get the second colour after all chunks are through (their
+// neighbours lie in other chunks). The result is exactly the two separate colour sweeps.
+void MultigridCG::smooth_pair(Level& lv, int first) {
+  if (lv.S.three_d) {
+    smooth(lv, first);
+    smooth(lv, 1 - first);
+    return;
+  }
+  const HaloRules halo = lv.spec.periodic_halo();
+  fill_halo(lv.x.data(), lv.L, halo, lv.parallel);
+  const RowStencil S = lv.S;
+  const Layout L = lv.L;
+  double* x = lv.x.data();
+  const double* b = lv.b.data();
+  const index_t n = S.inner(), rows = S.rows();
+  const bool y_periodic = lv.spec.lo[1] == PoissonBC::periodic;
+  auto update_row = [=](index_t i, int color) {
+    const index_t base = L.at(i, 0, 0);
+    const double dl = S.line_diag[i];
+    const double inv_mid = 1.0 / dl;
+    index_t m = (i + color) & 1;
+    if (m == 0) {
+      x[base] = (b[base] + S.neighbours(x, base)) / S.diag(dl, 0, n);
+      m += 2;
+    }
+    for (; m < n - 1; m += 2) {
+      const index_t q = base + m;
+      x[q] = (b[q] + S.neighbours(x, q)) * inv_mid;
+    }
+    if (m == n - 1) x[base + m] = (b[base + m] + S.neighbours(x, base + m)) / S.diag(dl, m, n);
+    if (y_periodic) {  // this row's own ghosts, read by the other colour of the same row
+      x[base - 1] = x[base + n - 1];
+      x[base + n] = x[base];
+    }
+  };
+  const index_t chunks = lv.parallel ? std::max<index_t>(1, std::min<index_t>(max_threads(), rows / 4)) : 1;
+  const int second = 1 - first;
+  auto chunk_first = [=](index_t t) { return rows * t / chunks; };
+  auto run = [&](auto&& body) {
+    if (chunks > 1)
+      for_each(chunks, body);
+    else
+      body(0);
+  };
+  run([=](index_t t) {
+    const index_t r0 = chunk_first(t), r1 = chunk_first(t + 1);
+    for (index_t i = r0; i < r1; ++i) {
+      update_row(i, first);
+      if (i - 1 >= r0 + 1) update_row(i - 1, second);
+    }
+  });
+  fill_halo(x, L, halo, lv.parallel);
+  run([=](index_t t) {
+    const index_t r0 = chunk_first(t), r1 = chunk_first(t + 1);
+    if (r1 > r0) update_row(r0, second);
+    if (r1 - 1 > r0) update_row(r1 - 1, second);
+  });
+}
+
 void MultigridCG::residual(Level& lv) {
-  fill_halo(lv.x.data(), lv.L, lv.spec.periodic_halo());
+  fill_halo(lv.x.data(), lv.L, lv.spec.periodic_halo(), lv.parallel);
   const RowStencil S = lv.S;
   const double* x = lv.x.data();
   const double* b = lv.b.data();
   double* r = lv.r.data();
   const index_t n = S.inner();
-  for_each(S.rows(), [=](index_t row) {
+  level_for(lv.parallel, S.rows(), [=](index_t row) {
     index_t base, parity;
     S.origin(row, base, parity);
     const double dl = S.line_diag[row];
@@ -159,7 +231,7 @@ void MultigridCG::restrict_residual(const Level& fine, Level& coarse) {
     out[nc] += w * 0.125 * rf[nf - 1];
   };
   if (!three_d) {
-    for_each(Lc.e[0], [=](index_t a) {
+    level_for(fine.parallel, Lc.e[0], [=](index_t a) {
       double* out = b + Lc.at(a - Lc.g[0], 0, 0);
       for (index_t J = -1; J <= nc; ++J) out[J] = 0.0;
       for (int p = 0; p < 4; ++p) {
@@ -169,7 +241,7 @@ void MultigridCG::restrict_residual(const Level& fine, Level& coarse) {
     });
   } else {
     const index_t e1 = Lc.e[1];
-    for_each(Lc.e[0] * e1, [=](index_t ac) {
+    level_for(fine.parallel, Lc.e[0] * e1, [=](index_t ac) {
       const index_t a = ac / e1, c = ac % e1;
       double* out = b + Lc.at(a - Lc.g[0], c - Lc.g[1], 0);
       for (index_t K = -1; K <= nc; ++K) out[K] = 0.0;
@@ -183,17 +255,17 @@ void MultigridCG::restrict_residual(const Level& fine, Level& coarse) {
       }
     });
   }
-  fold_halo(b, Lc, coarse.spec.boundary_halo());
+  fold_halo(b, Lc, coarse.spec.boundary_halo(), coarse.parallel);
 }
 
 void MultigridCG::prolong_add(Level& coarse, Level& fine) {
-  fill_halo(coarse.x.data(), coarse.L, coarse.spec.boundary_halo());
+  fill_halo(coarse.x.data(), coarse.L, coarse.spec.boundary_halo(), coarse.parallel);
   const Layout Lf = fine.L, Lc = coarse.L;
   const double* xc = coarse.x.data();
   double* xf = fine.x.data();
   if (Lf.n[2] == 1) {
     const index_t n1 = Lf.n[1];
-    for_each(Lf.n[0], [=](index_t i) {
+    level_for(fine.parallel, Lf.n[0], [=](index_t i) {
       const index_t I = i >> 1, Ia = I + ((i & 1) ? 1 : -1);
       const double* c0 = xc + Lc.at(I, 0, 0);
       const double* c1 = xc + Lc.at(Ia, 0, 0);
@@ -206,7 +278,7 @@ void MultigridCG::prolong_add(Level& coarse, Level& fine) {
     return;
   }
   const index_t n1 = Lf.n[1], n2 = Lf.n[2];
-  for_each(Lf.n[0] * n1, [=](index_t line) {
+  level_for(fine.parallel, Lf.n[0] * n1, [=](index_t line) {
     const index_t i = line / n1, j = line % n1;
     const index_t I = i >> 1, Ia = I + ((i & 1) ? 1 : -1);
     const index_t J = j >> 1, Ja = J + ((j & 1) ? 1 : -1);
@@ -309,19 +381,13 @@ void MultigridCG::vcycle(std::size_t l) {
     return;
   }
   double* xl = lv.x.data();
-  for_each(lv.L.size, [=](index_t c) { xl[c] = 0.0; });
-  for (int s = 0; s < smoothing_sweeps; ++s) {
-    smooth(lv, 0);
-    smooth(lv, 1);
-  }
+  level_for(lv.parallel, lv.L.size, [=](index_t c) { xl[c] = 0.0; });
+  for (int s = 0; s < smoothing_sweeps; ++s) smooth_pair(lv, 0);
   residual(lv);
   restrict_residual(lv, levels_[l + 1]);
   vcycle(l + 1);
   prolong_add(levels_[l + 1], lv);
-  for (int s = 0; s < smoothing_sweeps; ++s) {
-    smooth(lv, 1);
-    smooth(lv, 0);
-  }
+  for (int s = 0; s < smoothing_sweeps; ++s) smooth_pair(lv, 1);
 }
 
 // z = M r, one V-cycle on level 0 run in place on the CG vectors (buffers swapped in and out,

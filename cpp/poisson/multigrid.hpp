@@ -28,6 +28,7 @@ class MultigridCG : public PoissonSolver {
     std::vector<double> x, b, r, line_diag;
     double end_lo = 0.0, end_hi = 0.0;
     RowStencil S;
+    bool parallel = true;  // false on small levels: a parallel region would cost more than the work
     // restriction into this level: per direction, for each coarse index -1..n (ghosts
     // included) the first fine index and 4 weights (1 tap along a direction not coarsened)
     std::array<std::vector<index_t>, 3> tap_start;
@@ -42,6 +43,7 @@ class MultigridCG : public PoissonSolver {
   void precondition();
   void vcycle(std::size_t l);
   void smooth(Level& lv, int color);
+  void smooth_pair(Level& lv, int first);
   void residual(Level& lv);
   void restrict_residual(const Level& fine, Level& coarse);
   void prolong_add(Level& coarse, Level& fine);
