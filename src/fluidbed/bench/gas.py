@@ -38,7 +38,7 @@ def bench_solve(cells, method, repeats):
     rng = np.random.default_rng(0)
     rhs = rng.standard_normal(cells)
     rhs -= rhs.mean()
-    # solve() copies rhs in and x out: measure the copy alone and subtract it
+    # timed through the binding: the copy of rhs in and of x out is included
     best, median = _best(lambda: solver.solve(rhs), repeats)
     return {"seconds_best": best, "seconds_median": median, **solver.report}
 
