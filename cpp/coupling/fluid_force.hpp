@@ -1,0 +1,40 @@
+// The gas force on one particle, f_inter = V_p div(tau) + f_drag (Eq. 10, drag of Eqs. 11-13),
+// from the gas quantities sampled at the particle (FluidSamples) and the particle's velocity at
+// the current stage. Plugged into the particle step kernels as their external force.
+#pragma once
+#include <cmath>
+
+#include "coupling/drag.hpp"
+#include "particles/particle_store.hpp"
+
+namespace fluidbed {
+
+struct FluidForce {
+  static constexpr bool active = true;
+  DragModel drag;
+  index_t stride;
+  const double* radius;
+  const double* fluid_velocity;   // 3 components, `stride` apart
+  const double* volume_fraction;
+  const double* stress_force;
+  double* exchange_force;         // accumulates f_inter once per step
+
+  static FluidForce of(ParticleStore& p, const DragModel& drag) {
+    return {drag, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
+            p.fluid.stress_force.data(), p.fluid.exchange_force.data()};
+  }
+
+  FLUIDBED_INLINE void force(index_t i, const double* u, double* f) const {
+    const index_t s = stride;
+    const double w[3] = {fluid_velocity[i] - u[0], fluid_velocity[s + i] - u[1], fluid_velocity[2 * s + i] - u[2]};
+    const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    const double beta = drag.beta(2.0 * radius[i], volume_fraction[i], slip);
+    for (int d = 0; d < 3; ++d) f[d] = stress_force[d * s + i] + beta * w[d];
+  }
+
+  FLUIDBED_INLINE void record(index_t i, const double* f) const {
+    for (int d = 0; d < 3; ++d) exchange_force[d * stride + i] += f[d];
+  }
+};
+
+}  // namespace fluidbed
