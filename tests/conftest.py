@@ -13,6 +13,7 @@ def small_case():
             "domain": {"dimension": 3, "length": [0.004, 0.004, 0.004], "cells": [8, 8, 8]},
             "particles": {"initial": {"kind": "lattice", "height": 0.001}},
             "physics": {"gravity": 0.0},
+            "gas": {"enabled": False},
             "time": {"end_time": 0.0},
         }
         for key, value in overrides.items():

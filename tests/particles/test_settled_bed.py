@@ -16,7 +16,7 @@ def test_settled_bed(dimension):
     case = Case.from_dict({
         "name": "settle", "domain": {"dimension": dimension, "length": length, "cells": cells},
         "particles": {"initial": {"height": 0.0092 if dimension == 2 else 0.005}},
-        "time": {"end_time": 0.15}})
+        "gas": {"enabled": False}, "time": {"end_time": 0.15}})
     sim = Simulation(case)
     rows = case.lattice_sites[0]
     sim.run(progress=False)

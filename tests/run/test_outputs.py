@@ -80,7 +80,7 @@ def test_explicit_particles_from_a_file(tmp_path, suffix):
         with h5py.File(path, "w") as f:
             g = f.create_group("particles")
             g["position"], g["velocity"], g["diameter"] = pos, vel, dia
-    case = Case.load("demo-3d", ["particles.initial.kind='file'", f"particles.initial.file='{path}'"])
+    case = Case.load("demo-3d", ["particles.initial.kind='file'", f"particles.initial.file='{path}'", "gas.enabled=false"])
     sim = Simulation(case)
     assert sim.particles.count == n
     assert np.allclose(sim.particles.sorted_by_id("position"), pos, rtol=0, atol=0)

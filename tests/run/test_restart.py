@@ -8,7 +8,7 @@ from fluidbed import _core
 
 
 def shaken_bed(integrator):
-    return Case.load("demo-2d", [f"time.integrator='{integrator}'", "numerics.sort_interval=37",
+    return Case.load("demo-2d", [f"time.integrator='{integrator}'", "numerics.sort_interval=37", "gas.enabled=false",
                                  "output.snapshot_interval=0", "output.checkpoint_interval=0"])
 
 
@@ -41,7 +41,7 @@ def test_restart_is_bit_for_bit(tmp_path, integrator):
 
 
 def test_results_do_not_depend_on_thread_count():
-    case = Case.load("demo-3d")  # 4,913 particles: enough for the kernels to run threaded
+    case = Case.load("demo-3d", ["gas.enabled=false"])  # 4,913 particles: the kernels run threaded
     threads = _core.max_threads()
     try:
         _core.set_threads(1)

@@ -37,13 +37,14 @@ def workload_case(name: str, integrator: str) -> Case:
               "time": {"time_step": DT, "integrator": integrator, "end_time": 0.0}}
     if name == "layer":
         return Case.load("R3").with_overrides([f"time.time_step={DT}", f"particles.stiffness={_stiffness()}",
-                                               f"time.integrator='{integrator}'"])
+                                               f"time.integrator='{integrator}'", "gas.enabled=false"])
     s = D * (math.pi / 2.4) ** (1 / 3)
     side = 100 * s
     height = 100 * s + 1e-12
     return Case.from_dict({"name": "bench-3d",
                            "domain": {"dimension": 3, "length": [1.1 * height, side, side], "cells": [50, 45, 45]},
                            "particles": {**common["particles"], "initial": {"height": height}},
+                           "gas": {"enabled": False},
                            "time": common["time"]})
 
 

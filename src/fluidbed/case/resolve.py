@@ -133,6 +133,16 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         init["file"] = str(path.resolve())
 
     _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
+    _require(time["particle_substeps"] >= 1, "time.particle_substeps", time["particle_substeps"], "must be >= 1")
+    _require(gas["drag_law"] in ("beetstra", "wen_yu", "gidaspow"), "gas.drag_law", gas["drag_law"],
+             "must be 'beetstra', 'wen_yu' or 'gidaspow'")
+    _require(gas["drag_reynolds"] in ("interstitial", "superficial"), "gas.drag_reynolds", gas["drag_reynolds"],
+             "must be 'interstitial' or 'superficial'")
+    _require(gas["sub_iterations"] >= 1, "gas.sub_iterations", gas["sub_iterations"], "must be >= 1")
+    _require(gas["pressure_solver"] in ("auto", "fft", "multigrid"), "gas.pressure_solver", gas["pressure_solver"],
+             "must be 'auto', 'fft' or 'multigrid'")
+    _require(0.0 < gas["volume_fraction_floor"] < 1.0, "gas.volume_fraction_floor", gas["volume_fraction_floor"],
+             "must lie in (0, 1)")
     if time["time_step"] is None:
         time["time_step"] = time["particle_cfl"] * d / time["velocity_scale"]
     if part["stiffness"] is None:

@@ -35,6 +35,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "viscosity": Key("float", 1.77e-5, "dynamic viscosity mu [Pa s] (Table 1)"),
         "inlet_velocity": Key("float", None, "superficial inlet velocity U_in [m/s]; default inlet_velocity_factor * U_mf"),
         "inlet_velocity_factor": Key("float", 5.0, "U_in / U_mf with U_mf from Eq. 22 (used when inlet_velocity is absent)"),
+        "enabled": Key("bool", True, "solve the gas phase and couple it to the particles (false: particles only)"),
+        "drag_law": Key("str", "beetstra", "'beetstra' (Eq. 12, the paper's), 'wen_yu' or 'gidaspow'"),
+        "drag_reynolds": Key("str", "interstitial", "slip in Re_p (Eq. 13): 'interstitial' |u_f - u_p| (the paper's) or 'superficial' eps_f |u_f - u_p|"),
+        "sub_iterations": Key("int", 2, "Crank-Nicolson sub-iterations per gas step (>= 2: second order)"),
+        "pressure_solver": Key("str", "auto", "'auto' (FFT when y and z are periodic), 'fft' or 'multigrid'"),
+        "volume_fraction_floor": Key("float", 0.2, "lower bound of eps_f handed to the gas (counted in the log when hit)"),
     },
     "particles": {
         "diameter": Key("float", 2.1e-4, "particle diameter d_p [m] (Table 1)"),
@@ -55,6 +61,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "particle_cfl": Key("float", 0.1, "limit of CFL_p = dt |u_p| / d_p (Eq. 20); the run warns when exceeded"),
         "velocity_scale": Key("float", 1.0, "largest particle speed expected [m/s], sets the default time step"),
         "collision_time_ratio": Key("float", 5.0, "tau_col / dt used to derive the stiffness (Eq. 21: dt <= tau_col / 5)"),
+        "particle_substeps": Key("int", 5, "particle steps per gas step (the gas step is particle_substeps * time_step)"),
         "integrator": Key("str", "rk2", "'rk2' (the paper's 2nd-order Runge-Kutta, midpoint) or 'verlet' (velocity Verlet)"),
     },
     "physics": {

@@ -20,22 +20,28 @@ def checkpoint_name(step: int) -> str:
 
 
 def write_checkpoint(path: Path, state: dict, case_toml: str) -> None:
+    """Arrays become datasets and numbers attributes; ARRAYS and SCALARS must be present."""
+    missing = [k for k in (*ARRAYS, *SCALARS) if k not in state]
+    if missing:
+        raise KeyError(f"checkpoint state lacks {missing}")
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["format"] = FORMAT
             f.attrs["case_toml"] = case_toml
-            for name in SCALARS:
-                f.attrs[name] = state[name]
-            for name in ARRAYS:
-                f.create_dataset(name, data=np.ascontiguousarray(state[name]))
+            for name, value in state.items():
+                if isinstance(value, np.ndarray):
+                    f.create_dataset(name, data=np.ascontiguousarray(value))
+                else:
+                    f.attrs[name] = value
 
 
 def read_checkpoint(path: str | Path) -> tuple[dict, str]:
     with h5py.File(path, "r") as f:
         if f.attrs.get("format") != FORMAT:
             raise ValueError(f"{path} is not a fluidbed checkpoint")
-        state = {name: f.attrs[name].item() for name in SCALARS}
-        state.update({name: f[name][...] for name in ARRAYS})
+        state = {name: value.item() if hasattr(value, "item") else value
+                 for name, value in f.attrs.items() if name not in ("format", "case_toml")}
+        state.update({name: f[name][...] for name in f})
         return state, str(f.attrs["case_toml"])
 
 

@@ -17,15 +17,16 @@ from .. import _core
 from ..case import Case, CaseError
 from ..io import DiagnosticsFile, latest_checkpoint, list_snapshots, read_checkpoint, write_checkpoint
 from ..io.checkpoints import checkpoint_name
-from ..io.diagnostics import COLUMNS
+from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS, CsvSeries
 from ..io.snapshots import read_snapshot, snapshot_name, write_snapshot, write_xdmf
+from .coupling import TwoWayCoupling
 from .initial import initial_particles
 from .particles import ParticleArrays
 from .progress import Progress
 
 log = logging.getLogger("fluidbed")
 
-RUN_FILES = ("case.toml", "diagnostics.csv", "snapshots.xdmf", "log.txt")
+RUN_FILES = ("case.toml", "diagnostics.csv", "coupling.csv", "snapshots.xdmf", "log.txt")
 RUN_FOLDERS = ("snapshots", "checkpoints", "analysis", "report")
 
 
@@ -86,12 +87,13 @@ class Simulation:
         if self.run_dir is not None:
             self._prepare_run_dir(overwrite)
         self._core = _make_core(self.case, init)
+        self.coupling = TwoWayCoupling(self.case, self._core) if self.case.gas.enabled else None
         self.particles = ParticleArrays(self._core)
-        self.fields = None
         self.grid = GridInfo.of(self.case)
         self.hooks = list(hooks) + self._analysis_hooks()
         self.hook_seconds: dict[str, float] = {}
-        self.diagnostics = {c: np.empty(0) for c in COLUMNS}
+        self._diag_parts = [{c: np.empty(0) for c in COLUMNS}]
+        self._coupling_rows: dict[str, list] = {}
         self.cfl_exceeded_steps = 0
         self._snapshots: list[tuple[str, float, int]] = []
         self._chunk = 8
@@ -107,6 +109,16 @@ class Simulation:
         return standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
 
     # state ---------------------------------------------------------------------------------
+    @property
+    def fields(self) -> dict | None:
+        """Cell-centred gas fields (volume_fraction, velocity, pressure), None without gas."""
+        if self.coupling is None:
+            return None
+        cached = getattr(self, "_fields_cache", None)
+        if cached is None or cached[0] != self.step:
+            self._fields_cache = (self.step, self.coupling.fields())
+        return self._fields_cache[1]
+
     @property
     def time(self) -> float:
         return self._core.time
@@ -148,6 +160,7 @@ class Simulation:
 
     def _open_outputs(self) -> None:
         self._diag_file = None
+        self._coupling_file = None
         if self.run_dir is None:
             return
         handler = logging.FileHandler(self.run_dir / "log.txt")
@@ -156,6 +169,8 @@ class Simulation:
         log.setLevel(logging.INFO)
         self._log_handler = handler
         self._diag_file = DiagnosticsFile(self.run_dir / "diagnostics.csv")
+        if self.coupling is not None:
+            self._coupling_file = CsvSeries(self.run_dir / "coupling.csv", COUPLING_COLUMNS)
 
     def _log_parameters(self) -> None:
         c, p = self.case, self.case.particles
@@ -195,6 +210,8 @@ class Simulation:
         state = {name: np.array(getattr(core, name)) for name in ("position", "velocity", "force", "radius", "inverse_mass", "id")}
         state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
                      steps_since_sort=core.steps_since_sort)
+        if self.coupling is not None:
+            state.update(self.coupling.state())
         return state
 
     def write_checkpoint(self) -> Path | None:
@@ -216,6 +233,8 @@ class Simulation:
         core.displacement_bound = float(state["displacement_bound"])
         core.steps_since_sort = int(state["steps_since_sort"])
         core.refresh()
+        if self.coupling is not None:
+            self.coupling.load_state(state)
 
     @classmethod
     def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
@@ -239,20 +258,23 @@ class Simulation:
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"]}
         self.run_dir = run_dir
         self._core = _make_core(case, init)
+        self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
         self._load_state(state)
         self.particles = ParticleArrays(self._core)
-        self.fields = None
         self.grid = GridInfo.of(case)
         self.hooks = list(hooks)
         if case.analysis.enabled:
             log.info("on-the-fly analyses are not resumed after a restart: "
                      "`fluidbed report` recomputes them from the snapshots")
         self.hook_seconds = {}
-        self.diagnostics = {c: np.empty(0) for c in COLUMNS}
+        self._diag_parts = [{c: np.empty(0) for c in COLUMNS}]
+        self._coupling_rows: dict[str, list] = {}
         self.cfl_exceeded_steps = 0
         self._chunk = 8
         self._open_outputs()
         self._diag_file.truncate_after(self.step)
+        if self._coupling_file is not None:
+            self._coupling_file.truncate_after(self.step)
         self._snapshots = []
         for snap in list_snapshots(run_dir):
             info = read_snapshot(snap)
@@ -263,38 +285,68 @@ class Simulation:
         self._log_parameters()
 
     # time loop -----------------------------------------------------------------------------
+    @property
+    def step_unit(self) -> int:
+        """Particle steps per call of the core: 1, or particle_substeps with a gas phase."""
+        return self.coupling.substeps if self.coupling is not None else 1
+
+    def _round_up(self, steps: int) -> int:
+        unit = self.step_unit
+        return -(-steps // unit) * unit
+
     def _target_step(self, end_time, steps) -> int:
         if steps is not None and end_time is not None:
             raise CaseError("run", f"steps={steps}, end_time={end_time}", "give steps or end_time, not both")
         if steps is not None:
             if steps < 0:
                 raise CaseError("steps", steps, "must be >= 0")
-            return self.step + int(steps)
+            return self.step + self._round_up(int(steps))
         end_time = self.case.time.end_time if end_time is None else end_time
         if end_time < 0:
             raise CaseError("end_time", end_time, "must be >= 0")
-        return max(self.step, math.ceil(end_time / self.time_step - 1e-9))
+        return max(self.step, self._round_up(math.ceil(end_time / self.time_step - 1e-9)))
 
     def _interval_steps(self, seconds: float) -> int | None:
-        return max(1, round(seconds / self.time_step)) if seconds > 0 else None
+        return self._round_up(max(1, round(seconds / self.time_step))) if seconds > 0 else None
+
+    def _periods(self) -> list[int]:
+        out = self.case.output
+        return [k for k in (self._interval_steps(out.snapshot_interval), self._interval_steps(out.checkpoint_interval),
+                            *[h.every_steps for h in self.hooks]) if k]
 
     def _next_event(self, target: int) -> int:
-        events = [target]
-        for k in (self._interval_steps(self.case.output.snapshot_interval),
-                  self._interval_steps(self.case.output.checkpoint_interval),
-                  *[h.every_steps for h in self.hooks]):
-            if k:
-                events.append((self.step // k + 1) * k)
-        return min(events)
+        return min([target] + [(self.step // k + 1) * k for k in self._periods()])
 
-    def _collect(self) -> None:
-        rec = self._core.step_diagnostics()
+    @property
+    def diagnostics(self) -> dict[str, np.ndarray]:
+        """Per-step records (every output.diagnostics_interval steps): step, time, kinetic_energy,
+        max_overlap_ratio, max_cfl."""
+        if len(self._diag_parts) > 1:
+            self._diag_parts = [{k: np.concatenate([p[k] for p in self._diag_parts]) for k in COLUMNS}]
+        return self._diag_parts[0]
+
+    @property
+    def coupling_diagnostics(self) -> dict[str, np.ndarray]:
+        """Per gas step: step, time, pressure_drop, bed_weight, bed_height, bed_volume_fraction,
+        gas_kinetic_energy, particle_kinetic_energy, exchange_x/y/z, floor_hits."""
+        return {k: np.array(v) for k, v in self._coupling_rows.items()}
+
+    def _advance(self, steps: int) -> None:
+        if self.coupling is None:
+            self._core.advance(steps)
+            self._collect(self._core.step_diagnostics())
+            return
+        for _ in range(steps // self.coupling.substeps):
+            self.coupling.step()
+            self._collect(self._core.step_diagnostics())
+            self._collect_coupling()
+
+    def _collect(self, rec: dict) -> None:
         n = len(rec["time"])
         steps = np.arange(self.step - n + 1, self.step + 1)
         keep = steps % self.case.output.diagnostics_interval == 0
         rows = {"step": steps[keep], **{k: rec[k][keep] for k in COLUMNS[1:]}}
-        for k in COLUMNS:
-            self.diagnostics[k] = np.concatenate([self.diagnostics[k], rows[k]])
+        self._diag_parts.append(rows)
         if self._diag_file is not None:
             self._diag_file.append(rows)
         exceeded = int(np.count_nonzero(rec["max_cfl"] > self.case.time.particle_cfl))
@@ -303,22 +355,44 @@ class Simulation:
                         rec["max_cfl"].max(), self.case.time.particle_cfl, self.time)
         self.cfl_exceeded_steps += exceeded
 
-    def _events(self, target: int) -> None:
+    def _collect_coupling(self) -> None:
+        c, case = self.coupling, self.case
+        x = self.particles.position[:, 0]
+        height = float(np.quantile(x, 0.99))
+        eps = c.gas.volume_fraction
+        below = (np.arange(case.cells[0]) + 0.5) * case.box_length[0] / case.cells[0] < height
+        volume = float(np.sum(c.particle_volumes()))
+        area = case.box_length[1] * case.box_length[2]
+        row = {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
+               "bed_weight": (case.particles.density - case.gas.density) * case.physics.gravity * volume / area,
+               "bed_height": height, "bed_volume_fraction": float(eps[below].mean()) if below.any() else float("nan"),
+               "gas_kinetic_energy": c.gas_kinetic_energy(), "particle_kinetic_energy": self.kinetic_energy(),
+               "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
+               "floor_hits": c.floor_hits}
+        for k, v in row.items():
+            self._coupling_rows.setdefault(k, []).append(v)
+        if self._coupling_file is not None:
+            self._coupling_file.append(row)
+
+    def _events(self, previous: int, target: int) -> None:
+        def due(k):
+            return k and self.step // k > previous // k
+
         out = self.case.output
-        k_snap, k_ckpt = self._interval_steps(out.snapshot_interval), self._interval_steps(out.checkpoint_interval)
-        if k_snap and self.step % k_snap == 0 and self.step != target:
+        if due(self._interval_steps(out.snapshot_interval)) and self.step != target:
             self.write_snapshot()
-        if k_ckpt and self.step % k_ckpt == 0 and self.step != target:
+        if due(self._interval_steps(out.checkpoint_interval)) and self.step != target:
             self.write_checkpoint()
         for hook in self.hooks:
-            if self.step % hook.every_steps == 0:
+            if due(hook.every_steps):
                 t0 = wallclock.perf_counter()
                 hook(self)
                 key = type(hook).__name__
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
 
     def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
-        """Advance to end_time (default: the case's) or by a number of steps."""
+        """Advance to end_time (default: the case's) or by a number of steps (rounded up to
+        whole gas steps when the gas phase is on)."""
         target = self._target_step(end_time, steps)
         bar = Progress(self.step, target, self.time_step, self.particles.count,
                        interval=self.case.output.progress_interval, enabled=progress)
@@ -327,19 +401,19 @@ class Simulation:
         if self.run_dir is not None and not self._snapshots:
             self.write_snapshot()
         while self.step < target:
-            chunk = min(self._next_event(target) - self.step, self._chunk)
+            chunk = self._round_up(min(self._next_event(target) - self.step, self._chunk))
+            previous = self.step
             t0 = wallclock.perf_counter()
-            self._core.advance(chunk)
+            self._advance(chunk)
             self._adapt_chunk(chunk, wallclock.perf_counter() - t0)
-            self._collect()
-            self._events(target)
+            self._events(previous, target)
             bar.update(self.step)
         bar.close(self.step)
         self._finish()
 
     def _adapt_chunk(self, chunk: int, seconds: float) -> None:
         """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress."""
-        if chunk == self._chunk:
+        if chunk >= self._chunk:
             rate = chunk / max(seconds, 1e-9)
             self._chunk = int(min(max(1, 0.2 * rate), 4 * self._chunk, 100_000))
 

@@ -1,0 +1,136 @@
+"""Two-way coupling of the particles and the gas (paper §2.3, §3.2, §3.3).
+
+One gas step of size particle_substeps * dt_p:
+1. the gas velocity, eps_f and V_p div(tau) are interpolated to the particles (trilinear);
+2. the particles advance particle_substeps steps with collisions, gravity and the gas force
+   f_inter = V_p div(tau) + f_drag (Eqs. 6, 10-13), evaluated at every stage's velocity, each
+   particle accumulating the force it received;
+3. the solid volume and the step-averaged force are mollified onto the grid (Eqs. 17-19),
+   giving eps_f^{n+1} and F_inter (Eq. 7), which the gas receives with the opposite sign;
+4. the gas advances from eps_f^n to eps_f^{n+1}.
+The coupling is first order in time, as in the paper: the gas is frozen during the substeps.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from .. import _core
+from ..gas import GasSolver
+
+log = logging.getLogger("fluidbed")
+
+
+def cell_to_faces(force_cells: np.ndarray, component: int, periodic: bool) -> np.ndarray:
+    """Face values of a cell-centred force density along one direction, conserving the total.
+
+    Periodic: face i (low side of cell i) gets the mean of cells i-1 and i. Bounded: the
+    boundary faces carry nothing (their velocity is set by the boundary condition) and the outer
+    halves of the first and last cells go to the nearest interior face, so the interior faces
+    sum to the cells' total.
+    """
+    f = np.moveaxis(force_cells, component, 0)
+    if periodic:
+        faces = 0.5 * (f + np.roll(f, 1, axis=0))
+    else:
+        faces = np.zeros((f.shape[0] + 1,) + f.shape[1:])
+        faces[1:-1] = 0.5 * (f[:-1] + f[1:])
+        if f.shape[0] > 1:
+            faces[1] += 0.5 * f[0]
+            faces[-2] += 0.5 * f[-1]
+    return np.moveaxis(faces, 0, component)
+
+
+class TwoWayCoupling:
+    def __init__(self, case, dem):
+        g, t = case.gas, case.time
+        self.case, self.dem = case, dem
+        self.cells = tuple(case.cells)
+        self.length = tuple(case.box_length)
+        self.periodic = tuple(case.periodic)
+        self.substeps = t.particle_substeps
+        self.gas_time_step = t.particle_substeps * t.time_step
+        lo = tuple("periodic" if p else k for p, k in zip(self.periodic, ("inflow", "slip_wall", "slip_wall")))
+        hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", "slip_wall", "slip_wall")))
+        self.gas = GasSolver(cells=self.cells, length=self.length, boundary_lo=lo, boundary_hi=hi,
+                             density=g.density, viscosity=g.viscosity, gravity=(-case.physics.gravity, 0.0, 0.0),
+                             inflow_velocity=g.inlet_velocity, sub_iterations=g.sub_iterations,
+                             pressure_solver=g.pressure_solver)
+        self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
+        self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
+                                         self.length[0] / self.cells[0])
+        self.drag = (g.drag_law, g.drag_reynolds, g.density, g.viscosity)
+        self.floor = g.volume_fraction_floor
+        self.floor_hits = 0
+        self.exchange_total = np.zeros(3)  # sum over particles of f_inter, last gas step [N]
+        dem.enable_fluid()
+        eps = self.gas_fraction()
+        self.gas.volume_fraction[...] = eps
+        self.gas.volume_fraction_next[...] = eps
+        self.gas.refresh()
+
+    def particle_volumes(self) -> np.ndarray:
+        return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
+
+    def gas_fraction(self) -> np.ndarray:
+        """eps_f = 1 - mollified solid volume per cell volume, bounded below by the floor."""
+        solid = self.mollifier.scatter(np.asarray(self.dem.position), self.particle_volumes())
+        eps = 1.0 - solid
+        below = eps < self.floor
+        if below.any():
+            self.floor_hits += int(below.sum())
+            eps = np.maximum(eps, self.floor)
+        return eps
+
+    def step(self) -> None:
+        dem, gas = self.dem, self.gas
+        gas.stress_divergence()
+        _core.sample_gas(gas._core, dem)
+        exchange = dem.exchange_force
+        exchange[...] = 0.0
+        dem.advance_coupled(self.substeps, *self.drag)
+        mean_force = np.array(exchange) / self.substeps
+        self.exchange_total = mean_force.sum(axis=0)
+        gas.volume_fraction_next[...] = self.gas_fraction()
+        force_cells = self.mollifier.scatter3(np.asarray(dem.position), mean_force)
+        for c in range(3):
+            gas.interphase_force[c][...] = cell_to_faces(force_cells[..., c], c, self.periodic[c])
+        gas.step(self.gas_time_step)
+
+    # diagnostics --------------------------------------------------------------------------
+    def pressure_drop(self) -> float:
+        """Mean pressure of the bottom cell row minus the top row, less the gas's own hydrostatic
+        head: compare with the bed weight per area, (rho_p - rho_f) g V_solid / A."""
+        p = self.gas.pressure
+        dx = self.length[0] / self.cells[0]
+        head = self.case.gas.density * self.case.physics.gravity * (self.length[0] - dx)
+        return float(p[0].mean() - p[-1].mean() - head)
+
+    def gas_kinetic_energy(self) -> float:
+        u = self.gas.cell_velocity()
+        eps = self.gas.volume_fraction
+        return float(0.5 * self.case.gas.density * np.sum(eps[..., None] * u**2) * self.cell_volume)
+
+    def fields(self) -> dict:
+        return {"volume_fraction": np.array(self.gas.volume_fraction), "velocity": self.gas.cell_velocity(),
+                "pressure": np.array(self.gas.pressure)}
+
+    def state(self) -> dict:
+        gas = self.gas
+        out = {"gas_volume_fraction": np.array(gas.volume_fraction), "gas_pressure": np.array(gas.pressure),
+               "gas_time": gas.time, "gas_step_count": gas.step_count}
+        for c in range(3):
+            out[f"gas_superficial_velocity_{c}"] = np.array(gas.superficial_velocity[c])
+        return out
+
+    def load_state(self, state: dict) -> None:
+        gas = self.gas
+        gas.volume_fraction[...] = state["gas_volume_fraction"]
+        gas.volume_fraction_next[...] = state["gas_volume_fraction"]
+        gas.pressure[...] = state["gas_pressure"]
+        for c in range(3):
+            gas.superficial_velocity[c][...] = state[f"gas_superficial_velocity_{c}"]
+        gas.refresh()
