@@ -25,8 +25,9 @@ def test_cli_run_writes_a_complete_run_directory(tmp_path, capsys):
     assert "stiffness" in log and "time step" in log
     # XDMF references datasets that exist, with matching sizes
     root = ET.parse(out / "snapshots.xdmf").getroot()
-    items = root.findall(".//DataItem")
+    items = [i for i in root.findall(".//DataItem") if i.attrib.get("Format") == "HDF"]
     assert len(items) >= 3
+    assert any("/paraview/volume_fraction" in i.text for i in items)  # gas fields beside the particles
     for item in items:
         file, dataset = item.text.split(":")
         with h5py.File(out / file) as f:

@@ -34,8 +34,11 @@ def write_snapshot(path: Path, *, time: float, step: int, case_toml: str, partic
                 gg.attrs[name] = np.asarray(grid[name])
             if fields:
                 fg = f.create_group("fields")
+                pv = f.create_group("paraview")  # the same fields with x fastest, for XDMF readers
                 for name, value in fields.items():
                     fg.create_dataset(name, data=np.ascontiguousarray(value))
+                    axes = (2, 1, 0, 3) if value.ndim == 4 else (2, 1, 0)
+                    pv.create_dataset(name, data=np.ascontiguousarray(np.transpose(value, axes)))
 
 
 def read_snapshot(path: str | Path) -> dict:
@@ -46,6 +49,27 @@ def read_snapshot(path: str | Path) -> dict:
                "grid": {k: np.asarray(v) for k, v in f["grid"].attrs.items()},
                "fields": {k: f["fields"][k][...] for k in f["fields"]} if "fields" in f else {}}
     return out
+
+
+def _xdmf_gas_grid(name: str, grid: dict, field_names: list[str]) -> str:
+    """Cell data on a uniform mesh. XDMF lists dimensions, origin and spacing slowest axis first
+    (z, y, x), with x fastest: the /paraview copies are stored in that order."""
+    nx, ny, nz = (int(c) for c in grid["cells"])
+    dx, dy, dz = (float(L) / int(c) for L, c in zip(grid["length"], grid["cells"]))
+    ox, oy, oz = (float(v) for v in grid["lo"])
+    attrs = ""
+    for field in field_names:
+        vector = field == "velocity"
+        dims = f"{nz} {ny} {nx} 3" if vector else f"{nz} {ny} {nx}"
+        attrs += (f'        <Attribute Name="gas_{field}" AttributeType="{"Vector" if vector else "Scalar"}" Center="Cell">\n'
+                  f'          <DataItem Dimensions="{dims}" NumberType="Float" Precision="8" Format="HDF">'
+                  f"snapshots/{name}:/paraview/{field}</DataItem>\n        </Attribute>\n")
+    return (f'      <Grid Name="gas" GridType="Uniform">\n'
+            f'        <Topology TopologyType="3DCoRectMesh" Dimensions="{nz + 1} {ny + 1} {nx + 1}"/>\n'
+            f'        <Geometry GeometryType="ORIGIN_DXDYDZ">\n'
+            f'          <DataItem Dimensions="3" NumberType="Float" Format="XML">{oz:.12g} {oy:.12g} {ox:.12g}</DataItem>\n'
+            f'          <DataItem Dimensions="3" NumberType="Float" Format="XML">{dz:.12g} {dy:.12g} {dx:.12g}</DataItem>\n'
+            f"        </Geometry>\n{attrs}      </Grid>\n")
 
 
 def _xdmf_grid(name: str, time: float, n: int) -> str:
@@ -64,9 +88,18 @@ def _xdmf_grid(name: str, time: float, n: int) -> str:
             + "      </Grid>\n")
 
 
-def write_xdmf(run_dir: Path, entries: list[tuple[str, float, int]]) -> None:
-    """Rewrite snapshots.xdmf listing (file name, time, particle count) for every snapshot."""
-    grids = "".join(_xdmf_grid(name, t, n) for name, t, n in entries)
+def _xdmf_step(name: str, time: float, n: int, grid: dict | None, field_names) -> str:
+    if not field_names:
+        return _xdmf_grid(name, time, n)
+    particles = _xdmf_grid(name, time, n).replace(f'        <Time Value="{time:.12g}"/>\n', "")
+    return (f'      <Grid Name="step" GridType="Collection" CollectionType="Spatial">\n'
+            f'        <Time Value="{time:.12g}"/>\n{particles}{_xdmf_gas_grid(name, grid, field_names)}      </Grid>\n')
+
+
+def write_xdmf(run_dir: Path, entries: list[tuple]) -> None:
+    """Rewrite snapshots.xdmf from (file name, time, particle count[, grid, field names]) per
+    snapshot: particles as points and, when present, the gas fields on the grid."""
+    grids = "".join(_xdmf_step(*e) if len(e) > 3 else _xdmf_grid(*e) for e in entries)
     text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
             '    <Grid Name="particles over time" GridType="Collection" CollectionType="Temporal">\n'
             f"{grids}    </Grid>\n  </Domain>\n</Xdmf>\n")

@@ -198,10 +198,12 @@ class Simulation:
         if self.run_dir is None:
             return None
         name = snapshot_name(self.step)
+        fields = self.fields
         write_snapshot(self.run_dir / "snapshots" / name, time=self.time, step=self.step,
                        case_toml=self.case.to_toml(), particles=self._particle_record(),
-                       grid=self.grid_info(), fields=self.fields)
-        self._snapshots = [e for e in self._snapshots if e[0] != name] + [(name, self.time, self.particles.count)]
+                       grid=self.grid_info(), fields=fields)
+        entry = (name, self.time, self.particles.count, self.grid_info(), sorted(fields) if fields else [])
+        self._snapshots = [e for e in self._snapshots if e[0] != name] + [entry]
         write_xdmf(self.run_dir, self._snapshots)
         return self.run_dir / "snapshots" / name
 
@@ -281,7 +283,8 @@ class Simulation:
             if info["step"] > self.step:
                 snap.unlink()
             else:
-                self._snapshots.append((snap.name, info["time"], len(info["particles"]["id"])))
+                self._snapshots.append((snap.name, info["time"], len(info["particles"]["id"]), info["grid"],
+                                        sorted(info["fields"])))
         self._log_parameters()
 
     # time loop -----------------------------------------------------------------------------
