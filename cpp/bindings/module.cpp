@@ -9,4 +9,5 @@ NB_MODULE(_core, m) {
   fluidbed::bindings::bind_core(m);
   fluidbed::bindings::bind_particles(m);
   fluidbed::bindings::bind_gas(m);
+  fluidbed::bindings::bind_coupling(m);
 }

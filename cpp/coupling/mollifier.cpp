@@ -1,0 +1,494 @@
+#include "coupling/mollifier.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <string>
+
+namespace fluidbed {
+
+namespace {
+
+// Eq. 17: the quartic B-spline of the scaled distance s = |x| / delta (support s <= 2.5).
+FLUIDBED_INLINE double zeta(double s) {
+  if (s <= 0.5) {
+    const double s2 = s * s;
+    return 0.25 * s2 * s2 - 0.625 * s2 + 115.0 / 192.0;
+  }
+  if (s <= 1.5) {
+    const double s2 = s * s;
+    return -s2 * s2 / 6.0 + 5.0 / 6.0 * s2 * s - 1.25 * s2 + 5.0 / 24.0 * s + 55.0 / 96.0;
+  }
+  if (s <= 2.5) {
+    const double r = 2.5 - s;
+    const double r2 = r * r;
+    return r2 * r2 / 24.0;
+  }
+  return 0.0;
+}
+
+constexpr double kernel_support = 2.5;     // in units of delta
+constexpr double spline_knots[2] = {0.5, 1.5};  // interior knots of Eq. 17
+constexpr int max_gauss_points = 16;
+
+// Gauss-Legendre nodes and weights on [-1, 1] (Newton iteration on P_n).
+struct GaussRule {
+  int points = 0;
+  std::array<double, max_gauss_points> node{}, weight{};
+  explicit GaussRule(int n) : points(n) {
+    for (int i = 0; i < n; ++i) {
+      double x = std::cos(M_PI * (i + 0.75) / (n + 0.5));
+      double dp = 1.0;
+      for (int it = 0; it < 100; ++it) {
+        double p0 = 1.0, p1 = x;
+        for (int k = 2; k <= n; ++k) {
+          const double p2 = ((2 * k - 1) * x * p1 - (k - 1) * p0) / k;
+          p0 = p1;
+          p1 = p2;
+        }
+        if (n == 1) p1 = x, p0 = 1.0;
+        dp = n * (x * p1 - p0) / (x * x - 1.0);
+        const double step = p1 / dp;
+        x -= step;
+        if (std::abs(step) < 1e-16) break;
+      }
+      node[i] = x;
+      weight[i] = 2.0 / ((1.0 - x * x) * dp * dp);
+    }
+  }
+};
+
+// Quadrature of [lo, hi] split at the breakpoints that fall inside it (where the integrand has
+// a kink in a high derivative), each piece cut into `pieces` equal parts with `rule` on each:
+// calls visit(x, w). Breakpoints need not be sorted; at most 8.
+template <class Visit>
+FLUIDBED_INLINE void piecewise_gauss(double lo, double hi, const double* breaks, int break_count,
+                                     int pieces, const GaussRule& rule, Visit&& visit) {
+  if (!(hi > lo)) return;
+  double edge[10];
+  int edges = 0;
+  edge[edges++] = lo;
+  for (int b = 0; b < break_count; ++b)
+    if (breaks[b] > lo && breaks[b] < hi) edge[edges++] = breaks[b];
+  edge[edges++] = hi;
+  std::sort(edge + 1, edge + edges - 1);
+  for (int e = 0; e + 1 < edges; ++e) {
+    const double width = (edge[e + 1] - edge[e]) / pieces;
+    for (int q = 0; q < pieces; ++q) {
+      const double centre = edge[e] + (q + 0.5) * width;
+      for (int g = 0; g < rule.points; ++g)
+        visit(centre + 0.5 * width * rule.node[g], 0.5 * width * rule.weight[g]);
+    }
+  }
+}
+
+// Points where a line at squared distance rho2 from the particle crosses the spline knots.
+FLUIDBED_INLINE int knot_crossings(double rho2, double* out) {
+  int n = 0;
+  for (double b : spline_knots)
+    if (b * b > rho2) {
+      const double t = std::sqrt(b * b - rho2);
+      out[n++] = -t;
+      out[n++] = t;
+    }
+  return n;
+}
+
+// Cell coordinate of x along a direction with n cells of size h from lo, and the offset inside
+// the cell (in [0, 1]); periodic coordinates wrap, walled ones clamp to the box.
+FLUIDBED_INLINE std::int32_t locate(double x, double lo, double inverse_h, std::int32_t n,
+                                    bool periodic, double& offset) {
+  const double u = (x - lo) * inverse_h;
+  auto c = static_cast<std::int32_t>(std::floor(u));
+  double f = u - c;
+  if (periodic) {
+    c %= n;
+    if (c < 0) c += n;
+  } else if (c < 0) {
+    c = 0;
+    f = 0.0;
+  } else if (c >= n) {
+    c = n - 1;
+    f = 1.0;
+  }
+  offset = f < 0.0 ? 0.0 : (f > 1.0 ? 1.0 : f);
+  return c;
+}
+
+// Map a cell coordinate beyond the box into it: periodic image, or mirror cell at a wall
+// (repeated for stencils wider than the box).
+std::int32_t fold_into_box(std::int64_t m, std::int64_t n, bool periodic) {
+  if (periodic) return static_cast<std::int32_t>(((m % n) + n) % n);
+  while (m < 0 || m >= n) m = m < 0 ? -1 - m : 2 * n - 1 - m;
+  return static_cast<std::int32_t>(m);
+}
+
+}  // namespace
+
+Mollifier::Mollifier(const Grid& grid, double kernel_width)
+    : Mollifier(grid, kernel_width, MollifierSettings{}) {}
+
+Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSettings& settings)
+    : grid_(grid), kernel_width_(kernel_width), settings_(settings) {
+  if (!(kernel_width > 0.0) || !std::isfinite(kernel_width))
+    throw std::invalid_argument("kernel_width must be positive and finite, got " +
+                                std::to_string(kernel_width));
+  for (int d = 0; d < 3; ++d)
+    if (grid.cells[d] < 1 || !(grid.box.length[d] > 0.0))
+      throw std::invalid_argument("the grid needs at least one cell and a positive length along "
+                                  "every direction");
+  if (settings.outer_points < 1 || settings.outer_points > max_gauss_points ||
+      settings.inner_points < 1 || settings.inner_points > max_gauss_points ||
+      settings.outer_subintervals < 1 || settings.table_intervals < 0)
+    throw std::invalid_argument("quadrature points must lie in [1, 16], subintervals >= 1");
+
+  bool any_single = false;
+  cell_volume_ = 1.0;
+  slot_total_ = 1;
+  for (int d = 0; d < 3; ++d) {
+    const double reach = kernel_support * kernel_width / grid.spacing(d);  // in cells
+    cell_volume_ *= grid.spacing(d);
+    // Cells [a, a + 1) met by the support (g - reach, g + reach) for an offset g in [0, 1/2].
+    offset_min_[d] = static_cast<int>(std::floor(-reach - 1.0)) + 1;
+    offset_max_[d] = static_cast<int>(std::ceil(0.5 + reach)) - 1;
+    // A single cell (periodic, or between two walls) receives every image: the weight along that
+    // direction is the integral over the whole line, independent of where the particle sits.
+    folded_[d] = grid.cells[d] == 1;
+    any_single = any_single || folded_[d];
+    slots_[d] = folded_[d] ? 1 : offset_max_[d] - offset_min_[d] + 1;
+    slot_total_ *= slots_[d];
+  }
+  if (slot_total_ > mollifier_max_slots)
+    throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
+                                " reaches more than " + std::to_string(mollifier_max_slots) +
+                                " cells per particle; use a smaller kernel or coarser cells");
+  intervals_ = settings.table_intervals > 0 ? settings.table_intervals : (any_single ? 64 : 16);
+  for (int d = 0; d < 3; ++d) nodes_[d] = folded_[d] ? 1 : intervals_ + 1;
+
+  for (int d = 0; d < 3; ++d) {
+    const std::int64_t n = grid.cells[d];
+    target_[d].assign(static_cast<std::size_t>(2 * n * slots_[d]), 0);
+    for (int flip = 0; flip < 2; ++flip)
+      for (std::int64_t c = 0; c < n; ++c)
+        for (int s = 0; s < slots_[d]; ++s) {
+          const int a = folded_[d] ? 0 : offset_min_[d] + s;
+          target_[d][static_cast<std::size_t>((flip * n + c) * slots_[d] + s)] =
+              fold_into_box(c + (flip ? -a : a), n, grid.box.periodic[d]);
+        }
+  }
+
+  // Table of raw cell integrals on the lattice of in-cell offsets g in [0, 1/2]^3.
+  const auto start = std::chrono::steady_clock::now();
+  const index_t node_count = index_t(nodes_[0]) * nodes_[1] * nodes_[2];
+  table_.assign(static_cast<std::size_t>(node_count * slot_total_), 0.0);
+  table_sum_.assign(static_cast<std::size_t>(node_count), 0.0);
+  double* table = table_.data();
+  double* table_sum = table_sum_.data();
+  const index_t slots = slot_total_;
+  const std::array<int, 3> nodes = nodes_;
+  const double node_step = 0.5 / intervals_;
+  for_each(node_count, [&](index_t node) {
+    const index_t m[3] = {node / (index_t(nodes[1]) * nodes[2]), (node / nodes[2]) % nodes[1],
+                          node % nodes[2]};
+    const double g[3] = {m[0] * node_step, m[1] * node_step, m[2] * node_step};
+    double* row = table + node * slots;
+    cell_integrals(g, settings_, row);
+    double sum = 0.0;
+    for (index_t s = 0; s < slots; ++s) sum += row[s];
+    table_sum[node] = sum;
+  });
+  build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  // Tiles for the coloured scatter: tiles of equal parity are >= 2 * reach apart, so their
+  // writes never overlap. A periodic direction needs an even tile count (the last tile meets
+  // the first); the last tile absorbs the remainder.
+  std::array<int, 3> tile_count{1, 1, 1}, width{1, 1, 1};
+  for (int d = 0; d < 3; ++d) {
+    if (folded_[d]) continue;
+    const int reach = std::max(-offset_min_[d], offset_max_[d]);
+    width[d] = std::max(1, 2 * reach);
+    auto t = static_cast<int>(grid.cells[d] / width[d]);
+    if (grid.box.periodic[d] && t % 2 == 1) --t;
+    tile_count[d] = t < 2 ? 1 : t;
+  }
+  // The two directions with the most tiles; on ties prefer periodic (lateral) directions, along
+  // which a bed's particles spread evenly.
+  std::array<int, 3> order{2, 1, 0};
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    if (tile_count[a] != tile_count[b]) return tile_count[a] > tile_count[b];
+    return grid.box.periodic[a] && !grid.box.periodic[b];
+  });
+  for (int k = 0; k < 2; ++k) {
+    tile_dir_[k] = order[k];
+    tiles_[k] = tile_count[order[k]];
+    tile_width_[k] = width[order[k]];
+  }
+}
+
+void Mollifier::cell_integrals(const double g[3], const MollifierSettings& quadrature,
+                               double* slots) const {
+  const GaussRule outer(quadrature.outer_points);
+  const GaussRule inner(quadrature.inner_points);
+  const int pieces = quadrature.outer_subintervals;
+  double h[3], p[3];
+  for (int d = 0; d < 3; ++d) {
+    h[d] = grid_.spacing(d) / kernel_width_;  // cell size in units of delta
+    p[d] = folded_[d] ? 0.0 : g[d] * h[d];    // particle inside its cell, units of delta
+  }
+  // Cell range along d for slot s, relative to the particle (a folded direction: the whole line).
+  auto range = [&](int d, int s, double& lo, double& hi) {
+    if (folded_[d]) {
+      lo = -kernel_support;
+      hi = kernel_support;
+      return;
+    }
+    const int a = offset_min_[d] + s;
+    lo = a * h[d] - p[d];
+    hi = (a + 1) * h[d] - p[d];
+  };
+  const index_t total = slot_total_;
+  for (index_t s = 0; s < total; ++s) slots[s] = 0.0;
+  const double support2 = kernel_support * kernel_support;
+  const double x_breaks[4] = {-spline_knots[1], -spline_knots[0], spline_knots[0], spline_knots[1]};
+  for (int sx = 0; sx < slots_[0]; ++sx) {
+    double x_lo, x_hi;
+    range(0, sx, x_lo, x_hi);
+    x_lo = std::max(x_lo, -kernel_support);
+    x_hi = std::min(x_hi, kernel_support);
+    piecewise_gauss(x_lo, x_hi, x_breaks, 4, pieces, outer, [&](double x, double wx) {
+      const double y_max = std::sqrt(std::max(0.0, support2 - x * x));
+      double y_breaks[4];
+      const int ny = knot_crossings(x * x, y_breaks);
+      for (int sy = 0; sy < slots_[1]; ++sy) {
+        double y_lo, y_hi;
+        range(1, sy, y_lo, y_hi);
+        y_lo = std::max(y_lo, -y_max);
+        y_hi = std::min(y_hi, y_max);
+        double* row = slots + (index_t(sx) * slots_[1] + sy) * slots_[2];
+        piecewise_gauss(y_lo, y_hi, y_breaks, ny, pieces, outer, [&](double y, double wy) {
+          const double rho2 = x * x + y * y;
+          const double z_max = std::sqrt(std::max(0.0, support2 - rho2));
+          double z_breaks[4];
+          const int nz = knot_crossings(rho2, z_breaks);
+          const double wxy = wx * wy;
+          for (int sz = 0; sz < slots_[2]; ++sz) {
+            double z_lo, z_hi;
+            range(2, sz, z_lo, z_hi);
+            z_lo = std::max(z_lo, -z_max);
+            z_hi = std::min(z_hi, z_max);
+            double line = 0.0;
+            // Along z the integrand is smooth between knot crossings: Gauss is spectral there.
+            piecewise_gauss(z_lo, z_hi, z_breaks, nz, 1, inner, [&](double z, double wz) {
+              line += wz * zeta(std::sqrt(rho2 + z * z));
+            });
+            row[sz] += wxy * line;
+          }
+        });
+      }
+    });
+  }
+}
+
+template <int Components>
+void Mollifier::scatter_components(index_t count, const double* position, index_t stride,
+                                   const double* quantity, double* out) const {
+  const index_t cells = grid_.cell_count();
+  // Plain views for the kernels (design §3).
+  const double* table = table_.data();
+  const double* table_sum = table_sum_.data();
+  const std::int32_t* target[3] = {target_[0].data(), target_[1].data(), target_[2].data()};
+  const std::int32_t n[3] = {static_cast<std::int32_t>(grid_.cells[0]),
+                             static_cast<std::int32_t>(grid_.cells[1]),
+                             static_cast<std::int32_t>(grid_.cells[2])};
+  const double lo[3] = {grid_.box.lo[0], grid_.box.lo[1], grid_.box.lo[2]};
+  const double inverse_h[3] = {1.0 / grid_.spacing(0), 1.0 / grid_.spacing(1),
+                               1.0 / grid_.spacing(2)};
+  const bool periodic[3] = {grid_.box.periodic[0], grid_.box.periodic[1], grid_.box.periodic[2]};
+  const bool folded[3] = {folded_[0], folded_[1], folded_[2]};
+  const int slot[3] = {slots_[0], slots_[1], slots_[2]};
+  const int node[3] = {nodes_[0], nodes_[1], nodes_[2]};
+  const index_t slots = slot_total_;
+  const double node_scale = 2.0 * intervals_;
+  const int intervals = intervals_;
+  const int tile_dir[2] = {tile_dir_[0], tile_dir_[1]};
+  const int tiles[2] = {tiles_[0], tiles_[1]};
+  const int tile_width[2] = {tile_width_[0], tile_width_[1]};
+
+  for_each(Components * cells, [&](index_t c) { out[c] = 0.0; });
+
+  // Counting sort of the particles by tile, stable in particle index: the order in which a cell
+  // receives its contributions is then fixed, whatever the thread count.
+  const index_t tile_total = index_t(tiles[0]) * tiles[1];
+  std::vector<std::int32_t> tile_of(static_cast<std::size_t>(count));
+  std::vector<std::int32_t> member(static_cast<std::size_t>(count));
+  std::vector<index_t> tile_start(static_cast<std::size_t>(tile_total + 1), 0);
+  std::int32_t* tile_of_p = tile_of.data();
+  for_each(count, [&](index_t p) {
+    std::int32_t t[2];
+    for (int k = 0; k < 2; ++k) {
+      const int d = tile_dir[k];
+      double f;
+      const std::int32_t c = locate(position[d * stride + p], lo[d], inverse_h[d], n[d],
+                                    periodic[d], f);
+      t[k] = std::min(c / tile_width[k], tiles[k] - 1);
+    }
+    tile_of_p[p] = t[0] * tiles[1] + t[1];
+  });
+  for (index_t p = 0; p < count; ++p) ++tile_start[static_cast<std::size_t>(tile_of[p]) + 1];
+  for (index_t t = 0; t < tile_total; ++t) tile_start[t + 1] += tile_start[t];
+  {
+    std::vector<index_t> fill(tile_start.begin(), tile_start.end() - 1);
+    for (index_t p = 0; p < count; ++p)
+      member[static_cast<std::size_t>(fill[static_cast<std::size_t>(tile_of[p])]++)] =
+          static_cast<std::int32_t>(p);
+  }
+  const std::int32_t* members = member.data();
+  const index_t* starts = tile_start.data();
+
+  // One particle: interpolate its row of weights from the table (multilinear in the in-cell
+  // offset, mirrored for offsets above 1/2), normalise it (Eq. 19) and add gamma * q to its cells.
+  auto deposit = [&](index_t p) {
+    std::int32_t c[3];
+    int flip[3];
+    index_t m[3];
+    double t[3];
+    for (int d = 0; d < 3; ++d) {
+      double f;
+      c[d] = locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
+      flip[d] = f > 0.5;
+      const double u = (flip[d] ? 1.0 - f : f) * node_scale;
+      index_t mi = static_cast<index_t>(u);
+      mi = mi < intervals - 1 ? mi : intervals - 1;
+      m[d] = folded[d] ? 0 : mi;
+      t[d] = folded[d] ? 0.0 : u - static_cast<double>(mi);
+    }
+    const double* corner_row[8];
+    double corner_weight[8];
+    int corners = 0;
+    double norm = 0.0;
+    for (int bit = 0; bit < 8; ++bit) {
+      const int bx = bit >> 2, by = (bit >> 1) & 1, bz = bit & 1;
+      if ((bx && folded[0]) || (by && folded[1]) || (bz && folded[2])) continue;
+      const double w = (bx ? t[0] : 1.0 - t[0]) * (by ? t[1] : 1.0 - t[1]) *
+                       (bz ? t[2] : 1.0 - t[2]);
+      const index_t k = ((m[0] + bx) * node[1] + (m[1] + by)) * node[2] + (m[2] + bz);
+      corner_row[corners] = table + k * slots;
+      corner_weight[corners] = w;
+      norm += w * table_sum[k];
+      ++corners;
+    }
+    double row[mollifier_max_slots];
+    for (index_t s = 0; s < slots; ++s) row[s] = corner_weight[0] * corner_row[0][s];
+    for (int k = 1; k < corners; ++k) {
+      const double w = corner_weight[k];
+      const double* r = corner_row[k];
+      for (index_t s = 0; s < slots; ++s) row[s] += w * r[s];
+    }
+    const double inverse_norm = 1.0 / norm;
+    double q[Components];
+    for (int comp = 0; comp < Components; ++comp)
+      q[comp] = quantity[comp * stride + p] * inverse_norm;
+    const std::int32_t* tx = target[0] + (index_t(flip[0]) * n[0] + c[0]) * slot[0];
+    const std::int32_t* ty = target[1] + (index_t(flip[1]) * n[1] + c[1]) * slot[1];
+    const std::int32_t* tz = target[2] + (index_t(flip[2]) * n[2] + c[2]) * slot[2];
+    index_t s = 0;
+    for (int sx = 0; sx < slot[0]; ++sx)
+      for (int sy = 0; sy < slot[1]; ++sy) {
+        const index_t base = (index_t(tx[sx]) * n[1] + ty[sy]) * n[2];
+        for (int sz = 0; sz < slot[2]; ++sz, ++s) {
+          const index_t cell = base + tz[sz];
+          for (int comp = 0; comp < Components; ++comp) out[comp * cells + cell] += row[s] * q[comp];
+        }
+      }
+  };
+
+  // Four colours (parity of the tile along each tiling direction); within a colour every tile
+  // writes its own cells, so the tiles run concurrently without atomics, in any order.
+  const bool parallel = count > parallel_threshold;
+  for (int colour = 0; colour < 4; ++colour) {
+    const int b0 = colour >> 1, b1 = colour & 1;
+    const index_t n0 = (tiles[0] - b0 + 1) / 2, n1 = (tiles[1] - b1 + 1) / 2;
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
+    for (index_t k = 0; k < n0 * n1; ++k) {
+      const index_t tile = (2 * (k / n1) + b0) * tiles[1] + 2 * (k % n1) + b1;
+      for (index_t i = starts[tile]; i < starts[tile + 1]; ++i) deposit(members[i]);
+    }
+  }
+
+  const double inverse_volume = 1.0 / cell_volume_;
+  for_each(Components * cells, [&](index_t c) { out[c] *= inverse_volume; });
+}
+
+void Mollifier::scatter(index_t count, const double* position, index_t stride,
+                        const double* quantity, double* out) const {
+  scatter_components<1>(count, position, stride, quantity, out);
+}
+
+void Mollifier::scatter3(index_t count, const double* position, index_t stride,
+                         const double* quantity, double* out) const {
+  scatter_components<3>(count, position, stride, quantity, out);
+}
+
+void Mollifier::weights(const double point[3], bool direct, const MollifierSettings* quadrature,
+                        std::vector<std::int64_t>& cell, std::vector<double>& gamma) const {
+  std::int32_t c[3];
+  int flip[3];
+  double g[3];
+  for (int d = 0; d < 3; ++d) {
+    double f;
+    c[d] = locate(point[d], grid_.box.lo[d], 1.0 / grid_.spacing(d),
+                  static_cast<std::int32_t>(grid_.cells[d]), grid_.box.periodic[d], f);
+    flip[d] = f > 0.5;
+    g[d] = flip[d] ? 1.0 - f : f;
+  }
+  std::vector<double> row(static_cast<std::size_t>(slot_total_), 0.0);
+  if (direct) {
+    cell_integrals(g, quadrature ? *quadrature : settings_, row.data());
+  } else {
+    index_t m[3];
+    double t[3];
+    for (int d = 0; d < 3; ++d) {
+      const double u = g[d] * 2.0 * intervals_;
+      m[d] = folded_[d] ? 0 : std::min<index_t>(static_cast<index_t>(u), intervals_ - 1);
+      t[d] = folded_[d] ? 0.0 : u - static_cast<double>(m[d]);
+    }
+    for (int bit = 0; bit < 8; ++bit) {
+      const int b[3] = {bit >> 2, (bit >> 1) & 1, bit & 1};
+      double w = 1.0;
+      bool skip = false;
+      for (int d = 0; d < 3; ++d) {
+        skip = skip || (b[d] && folded_[d]);
+        w *= b[d] ? t[d] : 1.0 - t[d];
+      }
+      if (skip) continue;
+      const index_t k = ((m[0] + b[0]) * nodes_[1] + (m[1] + b[1])) * nodes_[2] + (m[2] + b[2]);
+      for (index_t s = 0; s < slot_total_; ++s)
+        row[static_cast<std::size_t>(s)] += w * table_[static_cast<std::size_t>(k * slot_total_ + s)];
+    }
+  }
+  double norm = 0.0;
+  for (double v : row) norm += v;
+  std::map<std::int64_t, double> merged;
+  index_t s = 0;
+  for (int sx = 0; sx < slots_[0]; ++sx)
+    for (int sy = 0; sy < slots_[1]; ++sy)
+      for (int sz = 0; sz < slots_[2]; ++sz, ++s) {
+        const std::int64_t i = target_[0][(flip[0] * grid_.cells[0] + c[0]) * slots_[0] + sx];
+        const std::int64_t j = target_[1][(flip[1] * grid_.cells[1] + c[1]) * slots_[1] + sy];
+        const std::int64_t k = target_[2][(flip[2] * grid_.cells[2] + c[2]) * slots_[2] + sz];
+        merged[grid_.linear(i, j, k)] += row[static_cast<std::size_t>(s)] / norm;
+      }
+  cell.clear();
+  gamma.clear();
+  for (const auto& [index, value] : merged) {
+    if (value == 0.0) continue;
+    cell.push_back(index);
+    gamma.push_back(value);
+  }
+}
+
+}  // namespace fluidbed

@@ -1,0 +1,110 @@
+// Particle -> gas mollification (paper §3.2, Eqs. 17-19).
+//
+// A particle quantity q_p is spread over the cells around the particle with the weights
+//   gamma_i = int_{V_i} zeta(|x - x_p| / delta) dV / sum_j int_{V_j} zeta(|x - x_p| / delta) dV,
+// zeta the radial quartic B-spline of Eq. 17 (support |x| <= 2.5 delta). The denominator is
+// evaluated with the same quadrature as the numerator, so sum_i gamma_i = 1 to round-off for
+// every particle (Eq. 19): the mollified field conserves q exactly.
+//
+// Boundaries: along a periodic direction the weight of a cell beyond the box goes to its
+// periodic image; along a walled direction it goes to the mirror cell inside the box (cell -1 ->
+// 0, -2 -> 1, n -> n-1, ...), so the total stays in the domain. A periodic direction with fewer
+// cells than the kernel spans (a 2-D case: one cell along z) folds every image into its cells.
+//
+// Speed: the weights depend only on where the particle sits inside its cell, so they are
+// tabulated at construction on a lattice of sub-cell offsets (reflection symmetry about the cell
+// centre halves the range to [0, 1/2] per direction) and interpolated multilinearly; the
+// per-particle normalisation is applied to the interpolated weights, so conservation stays exact
+// and only the distribution carries the (measured, documented) interpolation error.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/grid.hpp"
+#include "core/parallel.hpp"
+
+namespace fluidbed {
+
+struct MollifierSettings {
+  // Sub-intervals of the half-cell offset range [0, 1/2] in the weight table, per direction;
+  // 0 picks the default (16 in 3-D, 64 when a direction has a single periodic cell).
+  int table_intervals = 0;
+  // Quadrature of the cell integrals of zeta (Eq. 19): Gauss-Legendre with `outer_points` nodes on
+  // each of `outer_subintervals` pieces of a cell along x and y; along z the integral is split at
+  // the kernel's spline knots (|x| = 0.5, 1.5, 2.5 delta), where zeta is smooth, and each piece
+  // takes `inner_points` Gauss nodes.
+  int outer_points = 4;
+  int outer_subintervals = 2;
+  int inner_points = 8;
+};
+
+// Largest number of cells one particle reaches (stencil slots): bounds the kernel's stack array.
+inline constexpr int mollifier_max_slots = 4096;
+
+class Mollifier {
+ public:
+  Mollifier(const Grid& grid, double kernel_width);  // grid.box.periodic says which directions wrap
+  Mollifier(const Grid& grid, double kernel_width, const MollifierSettings& settings);
+
+  // Per-unit-volume fields on the cells (size grid.cell_count(), linear index grid.linear(i,j,k)):
+  // out[c] = sum_p gamma_{p,c} q_p / V_c, so that sum_c out[c] V_c = sum_p q_p.
+  // position is component-major (x of particle p at position[p], y at position[stride + p], ...).
+  void scatter(index_t count, const double* position, index_t stride, const double* quantity,
+               double* out) const;
+  // Three components at once: quantity and out are component-major (q[d*stride + p],
+  // out[d*cells + c]).
+  void scatter3(index_t count, const double* position, index_t stride, const double* quantity,
+                double* out) const;
+
+  // Weights of one particle, duplicates (folded cells) merged: linear cell indices and gamma.
+  // direct = true evaluates the cell integrals by quadrature at the exact position (with
+  // `quadrature`, or the table's settings when null) instead of interpolating the table.
+  void weights(const double point[3], bool direct, const MollifierSettings* quadrature,
+               std::vector<std::int64_t>& cell, std::vector<double>& gamma) const;
+
+  const Grid& grid() const { return grid_; }
+  double kernel_width() const { return kernel_width_; }
+  int table_intervals() const { return intervals_; }
+  std::size_t table_bytes() const { return table_.size() * sizeof(double); }
+  index_t slot_count() const { return slot_total_; }
+  double cell_volume() const { return cell_volume_; }
+  double table_build_seconds() const { return build_seconds_; }
+
+ private:
+  // Raw cell integrals (in units of delta^3) of zeta for a particle at in-cell offset g
+  // (g_d in [0, 1/2], cell units), one value per stencil slot, slot order (x, y, z) with z fastest.
+  void cell_integrals(const double g[3], const MollifierSettings& quadrature, double* slots) const;
+  template <int Components>
+  void scatter_components(index_t count, const double* position, index_t stride,
+                          const double* quantity, double* out) const;
+
+  Grid grid_;
+  double kernel_width_;
+  MollifierSettings settings_;
+  int intervals_ = 16;
+  double cell_volume_ = 1.0;
+  double build_seconds_ = 0.0;
+
+  // Per direction: stencil offsets a (cells relative to the particle's cell) covered for an
+  // in-cell offset in [0, 1/2]; folded directions (periodic, fewer cells than the stencil) keep
+  // one slot per cell (offset class a mod n).
+  std::array<int, 3> offset_min_{}, offset_max_{};
+  std::array<bool, 3> folded_{};
+  std::array<int, 3> slots_{};   // slots along each direction
+  std::array<int, 3> nodes_{};   // table nodes along each direction (1 where a single cell folds)
+  index_t slot_total_ = 0;
+  // target_[d][((flip * n_d) + c) * slots_[d] + s]: cell coordinate receiving slot s of a particle in
+  // cell c (flip = the particle sits in the upper half and the table is read mirrored).
+  std::array<std::vector<std::int32_t>, 3> target_;
+  std::vector<double> table_;      // [node][slot], raw integrals
+  std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
+
+  // Colouring of the scatter: tiles along two directions, each at least 2 * reach cells wide, so
+  // that tiles of equal parity never write the same cell and run concurrently without atomics.
+  std::array<int, 2> tile_dir_{0, 1};
+  std::array<int, 2> tiles_{1, 1};
+  std::array<int, 2> tile_width_{1, 1};
+};
+
+}  // namespace fluidbed
