@@ -9,5 +9,6 @@ NB_MODULE(_core, m) {
   fluidbed::bindings::bind_core(m);
   fluidbed::bindings::bind_particles(m);
   fluidbed::bindings::bind_gas(m);
+  fluidbed::bindings::bind_coupling(m);
   fluidbed::bindings::bind_exchange(m);
 }
