@@ -77,7 +77,12 @@ void bind_exchange(nb::module_& m) {
         require_fluid(s);
         auto& v = s.particles().fluid.volume_fraction;
         return nb::ndarray<nb::numpy, double>(v.data(), {v.size()}, nb::find(&s));
-      });
+      })
+      .def_prop_ro("drag_coefficient", [](DemSolver& s) {
+        require_fluid(s);
+        auto& v = s.particles().fluid.drag_coefficient;
+        return nb::ndarray<nb::numpy, double>(v.data(), {v.size()}, nb::find(&s));
+      }, "Sum over the steps since the last reset of beta [kg/s] (f_drag = beta (u_f - u_p)).");
 }
 
 }  // namespace fluidbed::bindings

@@ -277,6 +277,15 @@ void bind_gas(nb::module_& m) {
             return field_view(h, s.interphase_force[c], s.face_shape(c));
           },
           nb::arg("component"), "F_inter of Eq. 2 on the faces [N/m^3]; subtracted.")
+      .def(
+          "interphase_coefficient",
+          [](nb::handle h, int c) {
+            auto& s = nb::cast<GasSolver&>(h);
+            if (c < 0 || c > 2) throw std::invalid_argument("component must be 0, 1 or 2");
+            return field_view(h, s.interphase_coefficient[c], s.face_shape(c));
+          },
+          nb::arg("component"),
+          "K [kg/m^3/s] of the implicit exchange part: the gas feels F_inter = interphase_force + K u.")
       .def("compute_stress_divergence", &GasSolver::compute_stress_divergence,
            nb::call_guard<nb::gil_scoped_release>(),
            "Fill stress_divergence with div(tau) = -grad p + div(sigma) on the interior faces.")

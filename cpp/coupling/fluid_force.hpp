@@ -18,10 +18,13 @@ struct FluidForce {
   const double* volume_fraction;
   const double* stress_force;
   double* exchange_force;         // accumulates f_inter once per step
+  double* drag_coefficient;       // accumulates beta once per step
+  double* drag_coefficient_now;   // beta of the latest evaluation, for record()
 
   static FluidForce of(ParticleStore& p, const DragModel& drag) {
     return {drag, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
-            p.fluid.stress_force.data(), p.fluid.exchange_force.data()};
+            p.fluid.stress_force.data(), p.fluid.exchange_force.data(), p.fluid.drag_coefficient.data(),
+            p.fluid.drag_coefficient_now.data()};
   }
 
   FLUIDBED_INLINE void force(index_t i, const double* u, double* f) const {
@@ -29,11 +32,13 @@ struct FluidForce {
     const double w[3] = {fluid_velocity[i] - u[0], fluid_velocity[s + i] - u[1], fluid_velocity[2 * s + i] - u[2]};
     const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
     const double beta = drag.beta(2.0 * radius[i], volume_fraction[i], slip);
+    drag_coefficient_now[i] = beta;
     for (int d = 0; d < 3; ++d) f[d] = stress_force[d * s + i] + beta * w[d];
   }
 
   FLUIDBED_INLINE void record(index_t i, const double* f) const {
     for (int d = 0; d < 3; ++d) exchange_force[d * stride + i] += f[d];
+    drag_coefficient[i] += drag_coefficient_now[i];
   }
 };
 

@@ -184,6 +184,7 @@ GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
     superficial_velocity[c] = Field(L, 0.0);
     velocity[c] = Field(L, 0.0);
     interphase_force[c] = Field(L, 0.0);
+    interphase_coefficient[c] = Field(L, 0.0);
     eps_face_old_[c] = Field(L, 1.0);
     eps_face_new_[c] = Field(L, 1.0);
     U_old_[c] = Field(L, 0.0);
@@ -542,6 +543,7 @@ void GasSolver::step(double dt) {
       const double* f0 = eps_face_old_[c].data();
       const double* f1 = eps_face_new_[c].data();
       const double* F = interphase_force[c].data();
+      const double* K = interphase_coefficient[c].data();
       const double gc = g[c];
       const index_t sc = L.s[c];
       const double ihc = 1.0 / h_[c];
@@ -550,12 +552,13 @@ void GasSolver::step(double dt) {
       for_each_range(L, lo, L.n, [=](index_t q) {
         const double eps_mid = 0.5 * (f0[q] + f1[q]);
         E1[q] = U0[q] - U[q] +
-                dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - F[q] / rho -
+                dt * (0.5 * (E0[q] + E1[q]) + eps_mid * gc - (F[q] + K[q] * U[q] / f1[q]) / rho -
                       (p[q] - p[q - sc]) * ihc / rho);
       });
       if (settings_.implicit_viscous)
         for (int d = 0; d < 3; ++d) implicit_solve(c, d, E1);
-      for_each_range(L, lo, L.n, [=](index_t q) { U[q] += E1[q]; });
+      // The implicit exchange term enters the approximate Jacobian as its diagonal.
+      for_each_range(L, lo, L.n, [=](index_t q) { U[q] += E1[q] / (1.0 + dt * K[q] / (rho * f1[q])); });
     }
 
     // Pressure increment: lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)   (Eq. 1).

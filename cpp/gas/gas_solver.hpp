@@ -77,6 +77,10 @@ class GasSolver {
   std::array<Field, 3> superficial_velocity;  // U = eps u, the state
   std::array<Field, 3> velocity;              // u = U / eps_face at t^{n+1}
   std::array<Field, 3> interphase_force;      // F_inter of Eq. 2 [N/m^3], subtracted
+  // Linear part of the exchange, F_inter = interphase_force + K u (K [kg/m^3/s] >= 0: the drag
+  // coefficients of the particles), treated implicitly so that dense beds stay stable when the
+  // gas step exceeds the drag relaxation time rho eps / K.
+  std::array<Field, 3> interphase_coefficient;
   Field continuity_residual;                  // (eps^{n+1}-eps^n)/dt + div U^{n+1} of the last step
   std::array<Field, 3> stress_divergence;     // div(tau) on the faces, see compute_stress_divergence
 

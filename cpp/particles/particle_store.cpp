@@ -17,6 +17,8 @@ void ParticleStore::enable_fluid() {
   fluid.volume_fraction.assign(n, 1.0);
   fluid.stress_force.assign(3 * n, 0.0);
   fluid.exchange_force.assign(3 * n, 0.0);
+  fluid.drag_coefficient.assign(n, 0.0);
+  fluid.drag_coefficient_now.assign(n, 0.0);
 }
 
 ParticleView ParticleStore::view() {
@@ -51,7 +53,8 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order) {
   permute_rows(id, order, count, 1, id_scratch);
   if (has_fluid()) {
     for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
-    permute_rows(fluid.volume_fraction, order, count, 1, scratch);
+    for (auto* v : {&fluid.volume_fraction, &fluid.drag_coefficient, &fluid.drag_coefficient_now})
+      permute_rows(*v, order, count, 1, scratch);
   }
 }
 
@@ -60,7 +63,8 @@ std::size_t ParticleStore::memory_bytes() const {
   for (const auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage, &radius,
                         &inverse_mass})
     bytes += v->capacity() * sizeof(double);
-  for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force})
+  for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
+                        &fluid.drag_coefficient, &fluid.drag_coefficient_now})
     bytes += v->capacity() * sizeof(double);
   return bytes + id.capacity() * sizeof(std::int64_t);
 }

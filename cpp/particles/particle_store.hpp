@@ -28,6 +28,8 @@ struct FluidSamples {
   std::vector<double> volume_fraction; // eps_f at the particle
   std::vector<double> stress_force;    // V_p div(tau) [N] (Eq. 10), 3 components
   std::vector<double> exchange_force;  // sum over steps of f_inter = V_p div(tau) + f_drag [N]
+  std::vector<double> drag_coefficient;      // sum over steps of beta [kg/s] (f_drag = beta (u_f - u_p))
+  std::vector<double> drag_coefficient_now;  // beta of the latest force evaluation
 };
 
 struct ParticleStore {

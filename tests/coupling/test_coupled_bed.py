@@ -24,9 +24,13 @@ def test_coupled_step_conserves_particles_gas_mass_and_exchanged_momentum():
     cell_volume = sim.coupling.cell_volume
     for _ in range(40):
         sim.run(steps=sim.step_unit, progress=False)
-        # the force the gas receives is the force the particles received (Eq. 7), to round-off
+        # the gas receives what the particles received (Eq. 7), to round-off: the explicit part
+        # of the force and the drag coefficients (the gas multiplies these by its new velocity)
         to_gas = np.array([gas.interphase_force[c].sum() * cell_volume for c in range(3)])
-        assert np.allclose(to_gas, sim.coupling.exchange_total, rtol=1e-12, atol=1e-12 * np.abs(sim.coupling.exchange_total).max())
+        scale = np.abs(sim.coupling.explicit_total).max()
+        assert np.allclose(to_gas, sim.coupling.explicit_total, rtol=0, atol=1e-12 * scale)
+        for c in range(2):  # y is periodic, x bounded: both conserve the total
+            assert gas.interphase_coefficient[c].sum() * cell_volume == pytest.approx(sim.coupling.coefficient_total, rel=1e-12)
         # gas volume: inflow = outflow + storage (the particles' volume change), to round-off
         assert abs(gas.inflow_rate - gas.outflow_rate - gas.storage_rate) < 1e-12 * gas.inflow_rate
     assert sim.particles.count == n0

@@ -96,7 +96,7 @@ def test_explicit_particles_outside_the_box_are_refused():
 def test_python_api_runs_to_end_time():
     sim = Simulation(Case.load("demo-2d"))
     sim.run(end_time=0.002, progress=False)
-    assert sim.time == pytest.approx(0.002, abs=sim.time_step)
+    assert sim.time == pytest.approx(0.002, abs=sim.step_unit * sim.time_step)  # whole gas steps
     assert sim.particles.position.shape == (1066, 3) and sim.particles.velocity.shape == (1066, 3)
     # zero-copy views: writing through numpy changes the core's state
     sim.particles.velocity[:, 1] = 0.0

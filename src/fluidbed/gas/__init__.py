@@ -104,6 +104,8 @@ class GasSolver:
         self.superficial_velocity = tuple(self._core.superficial_velocity(c) for c in range(3))
         self.velocity = tuple(self._core.velocity(c) for c in range(3))
         self.interphase_force = tuple(self._core.interphase_force(c) for c in range(3))
+        # implicit part of the exchange: the gas feels interphase_force + K u (K: drag coefficients)
+        self.interphase_coefficient = tuple(self._core.interphase_coefficient(c) for c in range(3))
         self._stress_divergence = tuple(self._core.stress_divergence(c) for c in range(3))
         log.info("gas solver: %s cells, pressure solver %s", self.cells, self.pressure_solver)
 

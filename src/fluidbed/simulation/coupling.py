@@ -89,15 +89,24 @@ class TwoWayCoupling:
         dem, gas = self.dem, self.gas
         gas.stress_divergence()
         _core.sample_gas(gas._core, dem)
-        exchange = dem.exchange_force
+        exchange, beta = dem.exchange_force, dem.drag_coefficient
         exchange[...] = 0.0
+        beta[...] = 0.0
         dem.advance_coupled(self.substeps, *self.drag)
         mean_force = np.array(exchange) / self.substeps
+        mean_beta = np.array(beta) / self.substeps
         self.exchange_total = mean_force.sum(axis=0)
+        # f_p = S_p + beta_p u_f: the gas takes S_p explicitly and beta_p u_f implicitly, with its
+        # own new velocity (stable when the gas step exceeds the drag relaxation time)
+        explicit = mean_force - mean_beta[:, None] * np.asarray(dem.fluid_velocity)
+        self.explicit_total, self.coefficient_total = explicit.sum(axis=0), mean_beta.sum()
+        position = np.asarray(dem.position)
         gas.volume_fraction_next[...] = self.gas_fraction()
-        force_cells = self.mollifier.scatter3(np.asarray(dem.position), mean_force)
+        force_cells = self.mollifier.scatter3(position, explicit)
+        coefficient_cells = self.mollifier.scatter(position, mean_beta)
         for c in range(3):
             gas.interphase_force[c][...] = cell_to_faces(force_cells[..., c], c, self.periodic[c])
+            gas.interphase_coefficient[c][...] = cell_to_faces(coefficient_cells, c, self.periodic[c])
         gas.step(self.gas_time_step)
 
     # diagnostics --------------------------------------------------------------------------
