@@ -52,20 +52,22 @@ def _paper_case(name: str) -> dict:
 
 
 def _demo(name: str, dimension: int) -> dict:
-    """A small bed that settles in under a minute on a laptop."""
+    """A small fluidized bed that runs in under a minute on a laptop; its lattice is jittered so
+    that the flow does not stay laterally uniform (an exact lattice lifts as a plug)."""
     if dimension == 2:
-        domain = {"dimension": 2, "length": [0.012, 0.0096], "cells": [30, 24], "periodic": [False, True, True]}
-        what = "small 2-D layer (about 1,000 particles) settling under gravity"
+        domain = {"dimension": 2, "length": [0.03, 0.0096], "cells": [76, 24], "periodic": [False, True, True]}
+        what = "small 2-D fluidized bed (about 1,000 particles) at 5 U_mf"
     else:
-        domain = {"dimension": 3, "length": [0.008, 0.004, 0.004], "cells": [20, 10, 10], "periodic": [False, True, True]}
-        what = "small 3-D bed (about 5,000 particles) settling under gravity"
+        domain = {"dimension": 3, "length": [0.016, 0.004, 0.004], "cells": [40, 10, 10], "periodic": [False, True, True]}
+        what = "small 3-D fluidized bed (about 5,000 particles) at 5 U_mf"
     return {
         "name": name,
         "description": what,
         "domain": domain,
-        "particles": {"initial": {"kind": "lattice", "solid_fraction": 0.4, "height": 0.006 if dimension == 2 else 0.004}},
-        "time": {"end_time": 0.05},
-        "output": {"snapshot_interval": 0.005, "checkpoint_interval": 0.025},
+        "particles": {"initial": {"kind": "lattice", "solid_fraction": 0.4, "height": 0.006 if dimension == 2 else 0.004,
+                                  "jitter": 0.5}},
+        "time": {"end_time": 0.15},
+        "output": {"snapshot_interval": 0.005, "checkpoint_interval": 0.05},
     }
 
 

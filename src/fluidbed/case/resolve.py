@@ -118,6 +118,7 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         dx = lengths[i] / cells[i]
         _require(dx >= contact_size, "domain.cells", sections["domain"]["cells"],
                  f"cell size along axis {i} is {dx:.6g} m, smaller than d_p + force_range = {contact_size:.6g} m")
+    _require(0.0 <= init["jitter"] <= 1.0, "particles.initial.jitter", init["jitter"], "must lie in [0, 1]")
     _require(init["kind"] in ("lattice", "file"), "particles.initial.kind", init["kind"], "must be 'lattice' or 'file'")
     if init["kind"] == "lattice":
         H0 = init["height"]

@@ -53,6 +53,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "kind": Key("str", "lattice", "'lattice' (simple cubic from the bottom) or 'file' (explicit particles)"),
         "solid_fraction": Key("float", 0.4, "solid fraction of the simple-cubic lattice, at most pi/6"),
         "height": Key("float", 0.075, "initial bed height H0 [m]: lattice rows fill [0, height]"),
+        "jitter": Key("float", 0.0, "random displacement of lattice sites, as a fraction of half the gap s - d_p - force_range (0: the exact lattice)"),
+        "seed": Key("int", 0, "seed of the jitter's random numbers"),
         "file": Key("str", "", "kind = 'file': .npz, .csv or fluidbed snapshot .h5 with position [, velocity, diameter]"),
     },
     "time": {

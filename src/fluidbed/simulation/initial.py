@@ -17,6 +17,12 @@ def lattice_particles(case: Case) -> dict:
     nx, ny, nz = case.lattice_sites
     i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
     position = (np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1) + 0.5) * s
+    jitter = case.particles.initial.jitter
+    if jitter > 0:
+        # displacements below half the gap keep every pair and the walls out of contact
+        gap = s - case.particles.diameter - case.particles.force_range
+        rng = np.random.default_rng(case.particles.initial.seed)
+        position += rng.uniform(-1.0, 1.0, position.shape) * 0.5 * jitter * gap
     if case.dimension == 2:
         position[:, 2] = 0.5 * case.box_length[2]  # centred in the layer
     n = len(position)
