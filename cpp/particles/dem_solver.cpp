@@ -26,7 +26,11 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
 }
 
 void DemSolver::refresh() {
+  // An extra build that the uninterrupted run did not make: keep the travel bound, so the next
+  // rebuild (and re-sort) happens at the same step as it would have.
+  const double bound = schedule_.displacement_bound;
   build_lists(false);
+  schedule_.displacement_bound = bound;
   refresh_start_of_step();
 }
 

@@ -53,3 +53,23 @@ def test_results_do_not_depend_on_thread_count():
     finally:
         _core.set_threads(threads)
     assert np.array_equal(by_id(one, "position"), by_id(two, "position"))
+
+
+def test_coupled_restart_is_bit_for_bit(tmp_path):
+    """With the gas phase: particles and gas continue exactly (gas state in the checkpoint)."""
+    case = Case.load("demo-2d", ["output.snapshot_interval=0", "output.checkpoint_interval=0", "analysis.enabled=false"])
+    whole = Simulation(case, run_dir=tmp_path / "whole")
+    whole.run(steps=300, progress=False)
+    first = Simulation(case, run_dir=tmp_path / "split")
+    first.run(steps=150, progress=False)
+    first.close()
+    second = Simulation.restart(tmp_path / "split")
+    second.run(steps=150, progress=False)
+    assert second.step == whole.step == 300
+    for name in ("position", "velocity"):
+        assert np.array_equal(by_id(second, name), by_id(whole, name))
+    for c in range(2):
+        assert np.array_equal(second.coupling.gas.superficial_velocity[c], whole.coupling.gas.superficial_velocity[c])
+    assert np.array_equal(second.coupling.gas.pressure, whole.coupling.gas.pressure)
+    whole.close()
+    second.close()
