@@ -17,7 +17,7 @@ enum class SlipReynolds { interstitial, superficial };
 // Beetstra, van der Hoef & Kuipers (2007), Eq. 12. The inertial term tends to zero like
 // Re^0.657 as Re -> 0, so it is skipped below Re = 1e-12 (where 0 * inf would appear).
 FLUIDBED_INLINE double beetstra_coefficient(double eps, double re) {
-  const double phi = 1.0 - eps;
+  const double phi = max_of(0.0, 1.0 - eps);  // interpolation can give eps a rounding above 1
   const double viscous = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(phi));
   if (re < 1e-12) return viscous;
   const double numerator = 1.0 / eps + 3.0 * eps * phi + 8.4 * std::pow(re, -0.343);
@@ -36,7 +36,7 @@ FLUIDBED_INLINE double wen_yu_coefficient(double eps, double re) {
 // Gidaspow (1994): Ergun for eps < 0.8, Wen-Yu above.
 FLUIDBED_INLINE double gidaspow_coefficient(double eps, double re) {
   if (eps >= 0.8) return wen_yu_coefficient(eps, re);
-  const double phi = 1.0 - eps;
+  const double phi = max_of(0.0, 1.0 - eps);
   // beta_Ergun = 150 phi^2 mu / (eps d^2) + 1.75 phi rho |w| / d per unit volume; per particle
   // divide by n = phi / V_p and by 3 pi mu d eps: F = (150 phi + 1.75 eps Re) / (18 eps^2).
   return (150.0 * phi + 1.75 * eps * re) / (18.0 * eps * eps);

@@ -9,6 +9,7 @@ from fluidbed import _core
 
 @pytest.mark.parametrize("law", ["beetstra", "wen_yu", "gidaspow"])
 def test_isolated_sphere_in_stokes_flow_has_unit_coefficient(law):
+    assert math.isfinite(_core.drag_coefficient(law, 1.0 + 1e-15, 10.0))  # eps a rounding above 1
     assert _core.drag_coefficient(law, 1.0, 0.0) == pytest.approx(1.0, abs=1e-12)
     assert _core.drag_coefficient(law, 1.0, 1e-10) == pytest.approx(1.0, abs=1e-6)
 

@@ -36,6 +36,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "inlet_velocity": Key("float", None, "superficial inlet velocity U_in [m/s]; default inlet_velocity_factor * U_mf"),
         "inlet_velocity_factor": Key("float", 5.0, "U_in / U_mf with U_mf from Eq. 22 (used when inlet_velocity is absent)"),
         "enabled": Key("bool", True, "solve the gas phase and couple it to the particles (false: particles only)"),
+        "coupling": Key("str", "two_way", "'two_way' (the paper's) or 'one_way' (the gas ignores the particles: eps_f = 1, no exchange force)"),
         "drag_law": Key("str", "beetstra", "'beetstra' (Eq. 12, the paper's), 'wen_yu' or 'gidaspow'"),
         "drag_reynolds": Key("str", "interstitial", "slip in Re_p (Eq. 13): 'interstitial' |u_f - u_p| (the paper's) or 'superficial' eps_f |u_f - u_p|"),
         "sub_iterations": Key("int", 2, "Crank-Nicolson sub-iterations per gas step (>= 2: second order)"),

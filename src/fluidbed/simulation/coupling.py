@@ -64,6 +64,7 @@ class TwoWayCoupling:
                                          self.length[0] / self.cells[0])
         self.drag = (g.drag_law, g.drag_reynolds, g.density, g.viscosity)
         self.floor = g.volume_fraction_floor
+        self.two_way = g.coupling == "two_way"
         self.floor_hits = 0
         self.exchange_total = np.zeros(3)  # sum over particles of f_inter, last gas step [N]
         dem.enable_fluid()
@@ -76,7 +77,10 @@ class TwoWayCoupling:
         return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
 
     def gas_fraction(self) -> np.ndarray:
-        """eps_f = 1 - mollified solid volume per cell volume, bounded below by the floor."""
+        """eps_f = 1 - mollified solid volume per cell volume, bounded below by the floor
+        (1 everywhere with one-way coupling)."""
+        if not self.two_way:
+            return np.ones(self.cells)
         solid = self.mollifier.scatter(np.asarray(self.dem.position), self.particle_volumes())
         eps = 1.0 - solid
         below = eps < self.floor
@@ -102,6 +106,9 @@ class TwoWayCoupling:
         self.explicit_total, self.coefficient_total = explicit.sum(axis=0), mean_beta.sum()
         position = np.asarray(dem.position)
         gas.volume_fraction_next[...] = self.gas_fraction()
+        if not self.two_way:
+            gas.step(self.gas_time_step)
+            return
         force_cells = self.mollifier.scatter3(position, explicit)
         coefficient_cells = self.mollifier.scatter(position, mean_beta)
         for c in range(3):
