@@ -358,7 +358,18 @@ class Simulation:
                         rec["max_cfl"].max(), self.case.time.particle_cfl, self.time)
         self.cfl_exceeded_steps += exceeded
 
+    def coupling_diagnostics_now(self) -> dict:
+        """The coupled diagnostics of the current state (one row), without advancing."""
+        return self._coupling_row()
+
     def _collect_coupling(self) -> None:
+        row = self._coupling_row()
+        for k, v in row.items():
+            self._coupling_rows.setdefault(k, []).append(v)
+        if self._coupling_file is not None:
+            self._coupling_file.append(row)
+
+    def _coupling_row(self) -> dict:
         c, case = self.coupling, self.case
         x = self.particles.position[:, 0]
         height = float(np.quantile(x, 0.99))
@@ -366,16 +377,12 @@ class Simulation:
         below = (np.arange(case.cells[0]) + 0.5) * case.box_length[0] / case.cells[0] < height
         volume = float(np.sum(c.particle_volumes()))
         area = case.box_length[1] * case.box_length[2]
-        row = {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
+        return {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
                "bed_weight": (case.particles.density - case.gas.density) * case.physics.gravity * volume / area,
                "bed_height": height, "bed_volume_fraction": float(eps[below].mean()) if below.any() else float("nan"),
                "gas_kinetic_energy": c.gas_kinetic_energy(), "particle_kinetic_energy": self.kinetic_energy(),
                "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
                "floor_hits": c.floor_hits}
-        for k, v in row.items():
-            self._coupling_rows.setdefault(k, []).append(v)
-        if self._coupling_file is not None:
-            self._coupling_file.append(row)
 
     def _events(self, previous: int, target: int) -> None:
         def due(k):
