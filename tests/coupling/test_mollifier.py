@@ -1,0 +1,278 @@
+"""Particle -> gas mollification (Eqs. 17-19): exact normalisation, conservation, folding at
+periodic and wall boundaries, tabulation error against direct quadrature, determinism."""
+import itertools
+
+import numpy as np
+import pytest
+
+from fluidbed import Case, _core
+from fluidbed.simulation.initial import lattice_particles
+
+DX = 2.0**-10        # grid spacing [m] (~1 mm), a power of 2: cell centres and faces are exact
+LAYER = 2.297e-4     # 2-D layer thickness (one lattice spacing) [m], smaller than DX
+# Tolerances on max |gamma_table - gamma_reference| (docs/coupling.md, "Mollification").
+TABLE_TOLERANCE_3D = 2e-4    # 16 intervals per half cell (measured ~9e-5)
+TABLE_TOLERANCE_2D = 2e-5    # 64 intervals per half cell (measured ~7e-6)
+QUADRATURE_TOLERANCE = 2e-6  # default quadrature against a high-order one (measured ~1e-6)
+REFERENCE = dict(direct=True, outer_points=12, outer_subintervals=6, inner_points=12)
+
+
+def grid_3d(cells=12, **kw):
+    return _core.Mollifier((cells, cells, cells), (0.0, 0.0, 0.0), (cells * DX,) * 3,
+                           (False, True, True), DX, **kw)
+
+
+def grid_2d(cells=16, **kw):
+    return _core.Mollifier((cells, cells, 1), (0.0, 0.0, 0.0), (cells * DX, cells * DX, LAYER),
+                           (False, True, True), DX, **kw)
+
+
+@pytest.fixture(scope="module")
+def mollifier_3d():
+    return grid_3d()
+
+
+@pytest.fixture(scope="module")
+def mollifier_2d():
+    return grid_2d()
+
+
+def dense(m, point, **kw):
+    idx, gamma = m.weights(np.asarray(point, dtype=float), **kw)
+    return {tuple(int(v) for v in i): g for i, g in zip(idx, gamma)}
+
+
+def max_difference(a, b):
+    return max(abs(a.get(k, 0.0) - b.get(k, 0.0)) for k in set(a) | set(b))
+
+
+def special_points(cells, lengths):
+    """Cell centres, faces, edges, corners, near periodic edges and near (and on) the walls."""
+    h = np.array(lengths) / np.array(cells)
+    out = []
+    for frac in itertools.product((0.0, 0.5, 1.0), repeat=3):    # centres, faces, edges, corners
+        out.append((np.array(cells) // 2 + np.array(frac)) * h)
+    for x in (0.0, 1e-9, 0.3 * h[0], lengths[0] - 0.2 * h[0], lengths[0]):   # at the walls
+        for y in (0.0, 1e-12, 0.5 * h[1], lengths[1] - 1e-12):              # periodic edges
+            out.append(np.array([x, y, 0.999999 * lengths[2]]))
+    return out
+
+
+@pytest.mark.parametrize("which", ["3d", "2d"])
+def test_weights_sum_to_one_everywhere(which, mollifier_3d, mollifier_2d):
+    m = mollifier_3d if which == "3d" else mollifier_2d
+    cells, lengths = ((12, 12, 12), (12 * DX,) * 3) if which == "3d" else \
+        ((16, 16, 1), (16 * DX, 16 * DX, LAYER))
+    worst = 0.0
+    for point in special_points(cells, lengths):
+        for direct in (False, True):
+            idx, gamma = m.weights(point, direct=direct)
+            assert np.all(idx >= 0) and np.all(idx < np.array(cells))   # nothing leaves the box
+            assert np.all(gamma >= 0.0)
+            worst = max(worst, abs(gamma.sum() - 1.0))
+    print(f"{which}: max |sum gamma - 1| = {worst:.2e}")
+    assert worst <= 1e-12
+
+
+def test_tabulated_weights_agree_with_direct_quadrature(mollifier_3d, mollifier_2d):
+    rng = np.random.default_rng(7)
+    report = {}
+    for name, m, lengths, tolerance in (
+            ("3d", mollifier_3d, np.array([DX, DX, DX]), TABLE_TOLERANCE_3D),
+            ("2d", mollifier_2d, np.array([DX, DX, LAYER]), TABLE_TOLERANCE_2D)):
+        table_error = quadrature_error = 0.0
+        for _ in range(12):
+            point = (np.array([5.0, 5.0, 0.0]) + rng.random(3)) * lengths
+            reference = dense(m, point, **REFERENCE)
+            table_error = max(table_error, max_difference(dense(m, point), reference))
+            quadrature_error = max(quadrature_error,
+                                   max_difference(dense(m, point, direct=True), reference))
+        report[name] = (table_error, quadrature_error)
+        assert table_error <= tolerance, (name, table_error)
+        assert quadrature_error <= QUADRATURE_TOLERANCE, (name, quadrature_error)
+    print("max |gamma - reference| (table, default quadrature):", report)
+
+
+def test_quadrature_converges():
+    """The direct quadrature itself: refining it changes the weights by less than 1e-8."""
+    m = grid_3d(table_intervals=1)
+    point = np.array([6.31, 6.17, 6.73]) * DX
+    fine = dense(m, point, direct=True, outer_points=16, outer_subintervals=8, inner_points=16)
+    assert max_difference(dense(m, point, **REFERENCE), fine) < 1e-8
+
+
+def test_centred_particle_spreads_symmetrically(mollifier_3d, mollifier_2d):
+    g = dense(mollifier_3d, np.array([6.5, 6.5, 6.5]) * DX)
+    for (i, j, k), value in g.items():
+        a, b, c = i - 6, j - 6, k - 6
+        for mirrored in itertools.product((a, -a), (b, -b), (c, -c)):
+            # mirror images: the same Gauss nodes, mirrored, so equal to round-off
+            assert abs(g[(6 + mirrored[0], 6 + mirrored[1], 6 + mirrored[2])] - value) <= 1e-15
+            for perm in itertools.permutations(mirrored):   # cubic cells: axes interchangeable
+                # x, y and z are integrated differently (outer Gauss / inner split at the knots):
+                # equal to the quadrature error
+                assert abs(g[(6 + perm[0], 6 + perm[1], 6 + perm[2])] - value) <= QUADRATURE_TOLERANCE
+    g2 = dense(mollifier_2d, np.array([8.5 * DX, 8.5 * DX, 0.5 * LAYER]))
+    for (i, j, _), value in g2.items():
+        a, b = i - 8, j - 8
+        for p, q in ((a, b), (-a, b), (a, -b), (-a, -b)):
+            assert abs(g2[(8 + p, 8 + q, 0)] - value) <= 1e-15
+        assert abs(g2[(8 + b, 8 + a, 0)] - value) <= QUADRATURE_TOLERANCE
+
+
+def test_reach_and_27_cell_fraction(mollifier_3d, mollifier_2d):
+    fractions = {}
+    for label, offset in (("centre", 0.5), ("face", (0.0, 0.5, 0.5)), ("corner", 0.0)):
+        point = (np.array([6.0, 6.0, 6.0]) + offset) * DX
+        g = dense(mollifier_3d, point)
+        centre = np.floor(point / DX).astype(int)
+        near = sum(v for k, v in g.items() if np.max(np.abs(np.array(k) - centre)) <= 1)
+        fractions[label] = (near, len(g))
+        reach = max(np.max(np.abs(np.array(k) - centre)) for k in g)
+        assert reach == 3 if label != "centre" else reach == 2   # up to 2.5 dx: 3 cells off
+    # uniformly placed particles: the mean share of the 27 cells around the particle's cell
+    rng = np.random.default_rng(5)
+    shares = []
+    for _ in range(60):
+        point = (np.array([6.0, 6.0, 6.0]) + rng.random(3)) * DX
+        shares.append(sum(v for k, v in dense(mollifier_3d, point).items()
+                          if np.max(np.abs(np.array(k) - 6)) <= 1))
+    fractions["uniform mean"] = (float(np.mean(shares)), None)
+    print("3-D fraction of weight in the 27 cells around the particle's cell, cells reached:",
+          fractions)
+    assert 0.96 < fractions["centre"][0] < 0.97 and fractions["centre"][1] == 117
+    assert 0.92 < fractions["face"][0] < 0.93
+    assert 0.84 < fractions["corner"][0] < 0.85 and fractions["corner"][1] == 160
+    assert 0.90 < fractions["uniform mean"][0] < 0.94
+    g2 = dense(mollifier_2d, np.array([8.5 * DX, 8.5 * DX, 0.5 * LAYER]))
+    near2 = sum(v for (i, j, _), v in g2.items() if abs(i - 8) <= 1 and abs(j - 8) <= 1)
+    print(f"2-D fraction in the nearest 9 columns: {near2:.4f}, columns reached: {len(g2)}")
+
+
+def test_wall_folds_weights_into_mirror_cells():
+    """Next to a wall, the weights equal those of the same particle in an unbounded grid with
+    the cells beyond the wall added to their mirror cells."""
+    walled = _core.Mollifier((12, 8, 8), (0.0, 0.0, 0.0), (12 * DX, 8 * DX, 8 * DX),
+                             (False, True, True), DX, table_intervals=4)
+    open_grid = _core.Mollifier((24, 8, 8), (-6 * DX, 0.0, 0.0), (24 * DX, 8 * DX, 8 * DX),
+                                (True, True, True), DX, table_intervals=4)
+    for x in (0.0, 0.2 * DX, 1.7 * DX, 12 * DX - 0.4 * DX, 12 * DX):
+        point = np.array([x, 3.3 * DX, 4.6 * DX])
+        expected = {}
+        for (i, j, k), v in dense(open_grid, point).items():
+            m = i - 6                                  # cell index in the walled grid
+            m = -1 - m if m < 0 else (23 - m if m >= 12 else m)
+            expected[(m, j, k)] = expected.get((m, j, k), 0.0) + v
+        assert max_difference(dense(walled, point), expected) <= 1e-15
+
+
+def test_single_periodic_cell_collects_every_image():
+    """2-D: one z cell thinner than dx; its weights equal a 3-D grid's summed over z."""
+    thin = _core.Mollifier((10, 10, 1), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, LAYER),
+                           (False, True, True), DX, table_intervals=2)
+    layered = _core.Mollifier((10, 10, 24), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, 24 * LAYER),
+                              (False, True, True), DX, table_intervals=1)
+    point = np.array([4.3 * DX, 5.8 * DX, 0.7 * LAYER])
+    summed = {}
+    fine = dict(direct=True, outer_points=8, outer_subintervals=4, inner_points=12)
+    for (i, j, _), v in dense(layered, point, **fine).items():
+        summed[(i, j, 0)] = summed.get((i, j, 0), 0.0) + v
+    # the two evaluate the same integrals with different quadrature splits
+    assert max_difference(dense(thin, point, **fine), summed) <= 1e-7
+
+
+def test_narrow_periodic_direction_wraps_repeatedly():
+    """A periodic direction with fewer cells than the kernel spans still sums to one and
+    matches a wide periodic grid folded by hand."""
+    narrow = _core.Mollifier((8, 8, 3), (0, 0, 0), (8 * DX, 8 * DX, 3 * DX), (False, True, True),
+                             DX, table_intervals=4)
+    wide = _core.Mollifier((8, 8, 12), (0, 0, 0), (8 * DX, 8 * DX, 12 * DX), (False, True, True),
+                           DX, table_intervals=4)
+    point = np.array([3.2 * DX, 2.9 * DX, 1.4 * DX])
+    folded = {}
+    for (i, j, k), v in dense(wide, point).items():
+        folded[(i, j, k % 3)] = folded.get((i, j, k % 3), 0.0) + v
+    got = dense(narrow, point)
+    assert abs(sum(got.values()) - 1.0) <= 1e-12
+    assert max_difference(got, folded) <= 1e-15
+
+
+@pytest.fixture(scope="module")
+def r3():
+    case = Case.load("R3")
+    particles = lattice_particles(case)
+    m = _core.Mollifier(tuple(case.cells), (0.0, 0.0, 0.0), tuple(case.box_length),
+                        tuple(case.periodic), case.box_length[0] / case.cells[0])
+    return case, particles, m
+
+
+def test_solid_volume_is_conserved_and_initial_bed_is_at_0_4(r3):
+    case, particles, m = r3
+    position, diameter = particles["position"], particles["diameter"]
+    volume = np.pi / 6.0 * diameter**3
+    solid_fraction = m.scatter(position, volume)
+    assert solid_fraction.shape == tuple(case.cells)
+    total = solid_fraction.sum() * m.cell_volume
+    error = abs(total - volume.sum()) / volume.sum()
+    print(f"R3 lattice: relative error of the total solid volume {error:.1e}")
+    assert error <= 1e-12
+    # 2-D: the layer thickness is the lattice spacing, so inside the bed eps_s = 0.4 (away from
+    # the periodic edges, where the lattice leaves a gap of almost one spacing, 0.15 m - 652 s).
+    bed = solid_fraction[20:150, 10:-10, 0]
+    assert abs(bed.mean() - 0.4) < 2e-3 and bed.max() - bed.min() < 0.02, (bed.mean(), np.ptp(bed))
+
+
+def test_random_particles_conserve_volume_and_momentum_3d():
+    rng = np.random.default_rng(3)
+    m = grid_3d(cells=16, table_intervals=4)
+    n = 6000
+    position = rng.random((n, 3)) * 16 * DX
+    position[:50, 0] = 0.0                       # on the walls
+    position[50:100, 0] = 16 * DX
+    volume = np.pi / 6.0 * (rng.uniform(0.5, 1.0, n) * 5e-4) ** 3
+    total = m.scatter(position, volume).sum() * m.cell_volume
+    assert abs(total - volume.sum()) <= 1e-12 * volume.sum()
+    # A force handed to the gas with the opposite sign conserves momentum to round-off.
+    force = rng.normal(size=(n, 3)) * 1e-6
+    gas_force = -m.scatter3(position, force)
+    assert gas_force.shape == (16, 16, 16, 3)
+    for d in range(3):
+        imbalance = force[:, d].sum() + gas_force[..., d].sum() * m.cell_volume
+        assert abs(imbalance) <= 1e-12 * np.abs(force[:, d]).sum(), (d, imbalance)
+    # scatter3 of one component equals scatter
+    assert np.array_equal(m.scatter3(position, np.stack([volume] * 3, 1))[..., 1],
+                          m.scatter(position, volume))
+
+
+@pytest.mark.parametrize("which", ["2d", "3d"])
+def test_result_independent_of_thread_count(which):
+    rng = np.random.default_rng(11)
+    if which == "2d":
+        m = grid_2d(cells=48, table_intervals=8)
+        lengths = np.array([48 * DX, 48 * DX, LAYER])
+    else:
+        m = grid_3d(cells=24, table_intervals=2)
+        lengths = np.array([24 * DX] * 3)
+    n = 20000                                    # well above the serial threshold (4096)
+    position = rng.random((n, 3)) * lengths
+    quantity = rng.random((n, 3))
+    previous = _core.max_threads()
+    try:
+        results = []
+        for threads in (1, 2):
+            _core.set_threads(threads)
+            results.append((m.scatter(position, quantity[:, 0]), m.scatter3(position, quantity)))
+    finally:
+        _core.set_threads(previous)
+    assert np.array_equal(results[0][0], results[1][0])
+    assert np.array_equal(results[0][1], results[1][1])
+
+
+def test_rejects_bad_arguments():
+    with pytest.raises(ValueError, match="kernel_width"):
+        _core.Mollifier((4, 4, 4), (0, 0, 0), (1, 1, 1), (False, True, True), -1.0)
+    with pytest.raises(ValueError, match="kernel_width"):
+        _core.Mollifier((64, 64, 64), (0, 0, 0), (1, 1, 1), (False, True, True), 0.2)
+    m = grid_2d(cells=8, table_intervals=2)
+    with pytest.raises(ValueError, match="quantity"):
+        m.scatter(np.zeros((3, 3)), np.zeros(2))
