@@ -61,13 +61,16 @@ void bind_exchange(nb::module_& m) {
   nb::class_<DemSolver> cls = nb::borrow<nb::class_<DemSolver>>(m.attr("DemSolver"));
   cls.def("advance_coupled",
           [](DemSolver& s, std::int64_t steps, const std::string& law, const std::string& reynolds, double density,
-             double viscosity) {
+             double viscosity, bool frozen) {
             require_fluid(s);
             const DragModel drag = drag_model(law, reynolds, density, viscosity);
             nb::gil_scoped_release release;
-            s.advance_with(steps, FluidForce::of(s.particles(), drag));
+            const FluidForce force = FluidForce::of(s.particles(), drag, frozen);
+            if (frozen) force.freeze(s.particles().velocity.data());
+            s.advance_with(steps, force);
           },
           nb::arg("steps"), nb::arg("drag_law"), nb::arg("reynolds"), nb::arg("gas_density"), nb::arg("gas_viscosity"),
+          nb::arg("frozen_coefficient") = false,
           "Advance with the gas force of the sampled fluid quantities; exchange_force accumulates f_inter per step.")
       .def("enable_fluid", [](DemSolver& s) { require_fluid(s); })
       .def_prop_ro("fluid_velocity", [](DemSolver& s) { require_fluid(s); return vector_view(s, s.particles().fluid.velocity); })

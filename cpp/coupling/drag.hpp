@@ -20,8 +20,9 @@ FLUIDBED_INLINE double beetstra_coefficient(double eps, double re) {
   const double phi = max_of(0.0, 1.0 - eps);  // interpolation can give eps a rounding above 1
   const double viscous = 10.0 * phi / (eps * eps) + eps * eps * (1.0 + 1.5 * std::sqrt(phi));
   if (re < 1e-12) return viscous;
-  const double numerator = 1.0 / eps + 3.0 * eps * phi + 8.4 * std::pow(re, -0.343);
-  const double denominator = 1.0 + std::pow(10.0, 3.0 * phi) * std::pow(re, -0.5 - 2.0 * phi);
+  const double log_re = std::log(re);  // one log and two exp instead of three pow
+  const double numerator = 1.0 / eps + 3.0 * eps * phi + 8.4 * std::exp(-0.343 * log_re);
+  const double denominator = 1.0 + std::exp(3.0 * phi * M_LN10 + (-0.5 - 2.0 * phi) * log_re);
   return viscous + 0.413 * re / (24.0 * eps * eps) * numerator / denominator;
 }
 

@@ -12,6 +12,11 @@ namespace fluidbed {
 struct FluidForce {
   static constexpr bool active = true;
   DragModel drag;
+  // Hold beta (drag_coefficient_now) from the start of the gas step instead of re-evaluating the
+  // drag law at every stage: f_drag = beta (u_f - u_p) stays exact in u_p; only the weak Re
+  // dependence of beta is frozen over the gas step, like the gas itself (first order, as the
+  // paper's coupling), and no transcendental function is left in the particle loop.
+  bool frozen_coefficient = false;
   index_t stride;
   const double* radius;
   const double* fluid_velocity;   // 3 components, `stride` apart
@@ -21,8 +26,8 @@ struct FluidForce {
   double* drag_coefficient;       // accumulates beta once per step
   double* drag_coefficient_now;   // beta of the latest evaluation, for record()
 
-  static FluidForce of(ParticleStore& p, const DragModel& drag) {
-    return {drag, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
+  static FluidForce of(ParticleStore& p, const DragModel& drag, bool frozen = false) {
+    return {drag, frozen, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
             p.fluid.stress_force.data(), p.fluid.exchange_force.data(), p.fluid.drag_coefficient.data(),
             p.fluid.drag_coefficient_now.data()};
   }
@@ -30,10 +35,27 @@ struct FluidForce {
   FLUIDBED_INLINE void force(index_t i, const double* u, double* f) const {
     const index_t s = stride;
     const double w[3] = {fluid_velocity[i] - u[0], fluid_velocity[s + i] - u[1], fluid_velocity[2 * s + i] - u[2]};
-    const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-    const double beta = drag.beta(2.0 * radius[i], volume_fraction[i], slip);
-    drag_coefficient_now[i] = beta;
+    double beta = drag_coefficient_now[i];
+    if (!frozen_coefficient) {
+      const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+      beta = drag.beta(2.0 * radius[i], volume_fraction[i], slip);
+      drag_coefficient_now[i] = beta;
+    }
     for (int d = 0; d < 3; ++d) f[d] = stress_force[d * s + i] + beta * w[d];
+  }
+
+  // beta of every particle at its current velocity (the start of a gas step).
+  void freeze(const double* velocity) const {
+    const FluidForce self = *this;
+    for_each(stride, [=](index_t i) {
+      const index_t s = self.stride;
+      double w2 = 0.0;
+      for (int d = 0; d < 3; ++d) {
+        const double w = self.fluid_velocity[d * s + i] - velocity[d * s + i];
+        w2 += w * w;
+      }
+      self.drag_coefficient_now[i] = self.drag.beta(2.0 * self.radius[i], self.volume_fraction[i], std::sqrt(w2));
+    });
   }
 
   FLUIDBED_INLINE void record(index_t i, const double* f) const {

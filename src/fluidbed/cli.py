@@ -100,8 +100,8 @@ def build_parser() -> argparse.ArgumentParser:
     cases.add_argument("--keys", action="store_true", help="list every case key with its default")
     cases.set_defaults(func=cmd_cases)
 
-    bench = sub.add_parser("bench", help="measure throughput (dem, gas)")
-    bench.add_argument("what", choices=["dem", "gas"], nargs="?", default="dem")
+    bench = sub.add_parser("bench", help="measure throughput (dem, gas, coupled)")
+    bench.add_argument("what", choices=["dem", "gas", "coupled"], nargs="?", default="dem")
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark (--help)")
     bench.set_defaults(func=cmd_bench)
 

@@ -38,6 +38,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "enabled": Key("bool", True, "solve the gas phase and couple it to the particles (false: particles only)"),
         "coupling": Key("str", "two_way", "'two_way' (the paper's) or 'one_way' (the gas ignores the particles: eps_f = 1, no exchange force)"),
         "drag_law": Key("str", "beetstra", "'beetstra' (Eq. 12, the paper's), 'wen_yu' or 'gidaspow'"),
+        "drag_update": Key("str", "gas_step", "'gas_step': beta of f_drag = beta (u_f - u_p) evaluated once per gas step (fast); 'particle_step': at every particle stage"),
         "drag_reynolds": Key("str", "interstitial", "slip in Re_p (Eq. 13): 'interstitial' |u_f - u_p| (the paper's) or 'superficial' eps_f |u_f - u_p|"),
         "sub_iterations": Key("int", 2, "Crank-Nicolson sub-iterations per gas step (>= 2: second order)"),
         "pressure_solver": Key("str", "auto", "'auto' (FFT when y and z are periodic), 'fft' or 'multigrid'"),

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import logging
 import math
+import time as wallclock
+from collections import defaultdict
 
 import numpy as np
 
@@ -62,11 +64,12 @@ class TwoWayCoupling:
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
         self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
                                          self.length[0] / self.cells[0])
-        self.drag = (g.drag_law, g.drag_reynolds, g.density, g.viscosity)
+        self.drag = (g.drag_law, g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step")
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
         self.floor_hits = 0
         self.exchange_total = np.zeros(3)  # sum over particles of f_inter, last gas step [N]
+        self.seconds = defaultdict(float)  # wall time per part of the coupled step
         dem.enable_fluid()
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
@@ -89,14 +92,22 @@ class TwoWayCoupling:
             eps = np.maximum(eps, self.floor)
         return eps
 
+    def _lap(self, part: str, start: float) -> float:
+        now = wallclock.perf_counter()
+        self.seconds[part] += now - start
+        return now
+
     def step(self) -> None:
         dem, gas = self.dem, self.gas
+        t = wallclock.perf_counter()
         gas.stress_divergence()
         _core.sample_gas(gas._core, dem)
+        t = self._lap("interpolation", t)
         exchange, beta = dem.exchange_force, dem.drag_coefficient
         exchange[...] = 0.0
         beta[...] = 0.0
         dem.advance_coupled(self.substeps, *self.drag)
+        t = self._lap("particles (collisions, drag, integration)", t)
         mean_force = np.array(exchange) / self.substeps
         mean_beta = np.array(beta) / self.substeps
         self.exchange_total = mean_force.sum(axis=0)
@@ -106,15 +117,15 @@ class TwoWayCoupling:
         self.explicit_total, self.coefficient_total = explicit.sum(axis=0), mean_beta.sum()
         position = np.asarray(dem.position)
         gas.volume_fraction_next[...] = self.gas_fraction()
-        if not self.two_way:
-            gas.step(self.gas_time_step)
-            return
-        force_cells = self.mollifier.scatter3(position, explicit)
-        coefficient_cells = self.mollifier.scatter(position, mean_beta)
-        for c in range(3):
-            gas.interphase_force[c][...] = cell_to_faces(force_cells[..., c], c, self.periodic[c])
-            gas.interphase_coefficient[c][...] = cell_to_faces(coefficient_cells, c, self.periodic[c])
+        if self.two_way:
+            force_cells = self.mollifier.scatter3(position, explicit)
+            coefficient_cells = self.mollifier.scatter(position, mean_beta)
+            for c in range(3):
+                gas.interphase_force[c][...] = cell_to_faces(force_cells[..., c], c, self.periodic[c])
+                gas.interphase_coefficient[c][...] = cell_to_faces(coefficient_cells, c, self.periodic[c])
+        t = self._lap("mollification", t)
         gas.step(self.gas_time_step)
+        self._lap("gas solver", t)
 
     # diagnostics --------------------------------------------------------------------------
     def pressure_drop(self) -> float:

@@ -1,0 +1,89 @@
+"""Coupled solver throughput: particle-steps per second and seconds per simulated second.
+
+Workloads:
+  R3        the paper's R3 bed: 212,552 particles, 384 x 384 cells, U_in = 5 U_mf
+  quasi2d   a well-known open code's quasi-2-D fluidized-bed example: 256 x 256 x 1 cells of
+            4e-4 m, 127,008 particles of 200 um, 2600 kg/m^3, simple-cubic at solid fraction 0.5
+            up to 0.0512 m, one particle thick (2.19e-4 m), e = 0.8, collision time 1.5e-4 s,
+            dt = 1e-5 s, gas 1.2 kg/m^3 and 1.8e-5 Pa s entering at 0.1 m/s
+The time in each part of the coupled step (interpolation, particles, mollification, gas) is
+reported as a share.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+from .. import _core
+from ..case import Case
+
+
+def workload_case(name: str, substeps: int) -> Case:
+    if name == "R3":
+        return Case.load("R3", [f"time.particle_substeps={substeps}", "analysis.enabled=false"])
+    d, dt = 2e-4, 1e-5
+    # stiffness from the contact duration t_c = 1.5e-4 s (e = 0.8 shortens it slightly: ignored)
+    return Case.from_dict({
+        "name": "quasi2d", "analysis": {"enabled": False},
+        "domain": {"dimension": 2, "length": [0.1024, 0.1024], "cells": [256, 256], "thickness": 2.19e-4},
+        "gas": {"density": 1.2, "viscosity": 1.8e-5, "inlet_velocity": 0.1},
+        "particles": {"diameter": d, "density": 2600.0, "restitution": 0.8,
+                      "initial": {"solid_fraction": 0.5, "height": 0.0512}},
+        "time": {"time_step": dt, "collision_time_ratio": 1.5e-4 / dt * 2 / 3.141592653589793,
+                 "particle_substeps": substeps}})
+
+
+def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int) -> dict:
+    from ..simulation import Simulation
+
+    _core.set_threads(threads)
+    sim = Simulation(workload_case(name, substeps))
+    sim.run(steps=warmup * substeps, progress=False)
+    sim.coupling.seconds.clear()
+    t0 = time.perf_counter()
+    sim.run(steps=gas_steps * substeps, progress=False)
+    seconds = time.perf_counter() - t0
+    n = sim.particles.count
+    steps = gas_steps * substeps
+    parts = dict(sim.coupling.seconds)
+    parts["other (diagnostics, Python)"] = seconds - sum(parts.values())
+    return {"workload": name, "threads": threads, "particles": n, "cells": sim.case.cells,
+            "particle_substeps": substeps, "particle_steps": steps, "seconds": seconds,
+            "particle_steps_per_second": n * steps / seconds,
+            "seconds_per_particle_step": seconds / steps,
+            "seconds_per_simulated_second": seconds / (steps * sim.time_step),
+            "share": {k: v / seconds for k, v in parts.items()},
+            "bytes_per_particle": sim.memory_bytes / n}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="fluidbed bench coupled", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d"])
+    parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
+    parser.add_argument("--substeps", nargs="+", type=int, default=[5])
+    parser.add_argument("--warmup", type=int, default=4, help="gas steps before timing")
+    parser.add_argument("--gas-steps", type=int, default=20, help="timed gas steps")
+    parser.add_argument("--json", type=Path)
+    args = parser.parse_args(argv)
+    results = []
+    for name in args.workloads:
+        for substeps in args.substeps:
+            for threads in args.threads:
+                r = measure(name, threads, substeps, args.warmup, args.gas_steps)
+                results.append(r)
+                share = ", ".join(f"{k} {100 * v:.0f} %" for k, v in r["share"].items())
+                print(f"{name:8s} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
+                      f"{r['seconds_per_particle_step']:.4f} s per particle step, "
+                      f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
+    if args.json:
+        args.json.parent.mkdir(parents=True, exist_ok=True)
+        args.json.write_text(json.dumps(results, indent=1))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
