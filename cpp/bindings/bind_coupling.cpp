@@ -40,8 +40,9 @@ nb::ndarray<nb::numpy, double> owned(std::vector<double>&& data, std::vector<std
 }
 
 MollifierSettings settings_from(int table_intervals, int outer_points, int outer_subintervals,
-                                int inner_points) {
+                                int inner_points, int mirror = -1) {
   MollifierSettings s;
+  s.mirror = mirror;
   s.table_intervals = table_intervals;
   s.outer_points = outer_points;
   s.outer_subintervals = outer_subintervals;
@@ -59,16 +60,17 @@ void bind_coupling(nb::module_& m) {
           "__init__",
           [](Mollifier* self, std::array<std::int64_t, 3> cells, std::array<double, 3> lo,
              std::array<double, 3> length, std::array<bool, 3> periodic, double kernel_width,
-             int table_intervals, int outer_points, int outer_subintervals, int inner_points) {
+             int table_intervals, int outer_points, int outer_subintervals, int inner_points,
+             int mirror) {
             Grid grid{Box{lo, length, periodic}, cells};
             nb::gil_scoped_release release;
             new (self) Mollifier(grid, kernel_width,
                                  settings_from(table_intervals, outer_points, outer_subintervals,
-                                               inner_points));
+                                               inner_points, mirror));
           },
           nb::arg("cells"), nb::arg("lo"), nb::arg("length"), nb::arg("periodic"),
           nb::arg("kernel_width"), nb::arg("table_intervals") = 0, nb::arg("outer_points") = 4,
-          nb::arg("outer_subintervals") = 2, nb::arg("inner_points") = 8)
+          nb::arg("outer_subintervals") = 2, nb::arg("inner_points") = 8, nb::arg("mirror") = -1)
       .def(
           "scatter",
           [](const Mollifier& self, Positions position, Scalars quantity) {
@@ -177,6 +179,7 @@ void bind_coupling(nb::module_& m) {
           "Seconds per particle to compute its weights by direct quadrature (one thread).")
       .def_prop_ro("table_intervals", &Mollifier::table_intervals)
       .def_prop_ro("table_bytes", &Mollifier::table_bytes)
+      .def_prop_ro("table_mirrored", &Mollifier::table_mirrored)
       .def_prop_ro("table_build_seconds", &Mollifier::table_build_seconds)
       .def_prop_ro("slot_count", &Mollifier::slot_count)
       .def_prop_ro("cell_volume", &Mollifier::cell_volume)

@@ -155,19 +155,35 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     // Cells [a, a + 1) met by the support (g - reach, g + reach) for an offset g in [0, 1/2].
     offset_min_[d] = static_cast<int>(std::floor(-reach - 1.0)) + 1;
     offset_max_[d] = static_cast<int>(std::ceil(0.5 + reach)) - 1;
-    // A single cell (periodic, or between two walls) receives every image: the weight along that
-    // direction is the integral over the whole line, independent of where the particle sits.
     folded_[d] = grid.cells[d] == 1;
     any_single = any_single || folded_[d];
+  }
+  intervals_ = settings.table_intervals > 0 ? settings.table_intervals : (any_single ? 64 : 16);
+  // Without mirroring the table spans the whole cell, [0, 1] per direction, and its rows are in
+  // stencil order (the fastest scatter); mirroring keeps it to [0, 1/2] and 1/8 of the memory in
+  // 3-D. Mirror only where the whole-cell table would exceed 16 MiB.
+  double full_bytes = sizeof(double);
+  for (int d = 0; d < 3; ++d)
+    if (!folded_[d])
+      full_bytes *= double(2 * intervals_ + 1) *
+                    double(2 * std::max(-offset_min_[d], offset_max_[d]) + 1);
+  mirrored_ = settings.mirror < 0 ? full_bytes > 16.0 * 1024 * 1024 : settings.mirror > 0;
+  for (int d = 0; d < 3; ++d) {
+    if (!mirrored_) {
+      const int reach = std::max(-offset_min_[d], offset_max_[d]);
+      offset_min_[d] = -reach;
+      offset_max_[d] = reach;
+    }
     slots_[d] = folded_[d] ? 1 : offset_max_[d] - offset_min_[d] + 1;
     slot_total_ *= slots_[d];
+    // A single cell (periodic, or between two walls) receives every image: the weight along
+    // that direction is the integral over the whole line, independent of where the particle sits.
+    nodes_[d] = folded_[d] ? 1 : (mirrored_ ? intervals_ : 2 * intervals_) + 1;
   }
   if (slot_total_ > mollifier_max_slots)
     throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
                                 " reaches more than " + std::to_string(mollifier_max_slots) +
                                 " cells per particle; use a smaller kernel or coarser cells");
-  intervals_ = settings.table_intervals > 0 ? settings.table_intervals : (any_single ? 64 : 16);
-  for (int d = 0; d < 3; ++d) nodes_[d] = folded_[d] ? 1 : intervals_ + 1;
 
   for (int d = 0; d < 3; ++d) {
     const std::int64_t n = grid.cells[d];
@@ -181,7 +197,33 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
         }
   }
 
-  // Table of raw cell integrals on the lattice of in-cell offsets g in [0, 1/2]^3.
+  index_t stencil_total = 1;
+  for (int d = 0; d < 3; ++d) {
+    const std::int64_t n = grid.cells[d];
+    reach_[d] = folded_[d] ? 0 : std::max(-offset_min_[d], offset_max_[d]);
+    span_[d] = 2 * reach_[d] + 1;
+    stencil_total *= span_[d];
+    stencil_index_[d].assign(static_cast<std::size_t>(2 * slots_[d]), 0);
+    for (int flip = 0; flip < 2; ++flip)
+      for (int s = 0; s < slots_[d]; ++s) {
+        const int a = folded_[d] ? 0 : offset_min_[d] + s;
+        stencil_index_[d][static_cast<std::size_t>(flip * slots_[d] + s)] =
+            reach_[d] + (flip ? -a : a);
+      }
+    neighbour_[d].assign(static_cast<std::size_t>(n * span_[d]), 0);
+    for (std::int64_t c = 0; c < n; ++c)
+      for (int o = 0; o < span_[d]; ++o)
+        neighbour_[d][static_cast<std::size_t>(c * span_[d] + o)] =
+            fold_into_box(c + o - reach_[d], n, grid.box.periodic[d]);
+  }
+  if (stencil_total > mollifier_max_stencil)
+    throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
+                                " reaches too many cells per particle; use a smaller kernel");
+
+  // Table of raw cell integrals on the lattice of in-cell offsets g (node spacing 1/(2 intervals)),
+  // over [0, 1/2] per direction, or over [0, 1] for the whole-cell table. A whole-cell table is
+  // filled from its half-cell nodes by the reflection W(a, g) = W(-a, 1 - g): the quadrature nodes
+  // are mirror images, so this is the same number to round-off, at 1/4 (2-D) or 1/8 (3-D) of the cost.
   const auto start = std::chrono::steady_clock::now();
   const index_t node_count = index_t(nodes_[0]) * nodes_[1] * nodes_[2];
   table_.assign(static_cast<std::size_t>(node_count * slot_total_), 0.0);
@@ -190,15 +232,46 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   double* table_sum = table_sum_.data();
   const index_t slots = slot_total_;
   const std::array<int, 3> nodes = nodes_;
+  const std::array<int, 3> slot = slots_;
+  const int half = intervals_;
   const double node_step = 0.5 / intervals_;
+  auto node_coordinates = [&](index_t node, index_t m[3]) {
+    m[0] = node / (index_t(nodes[1]) * nodes[2]);
+    m[1] = (node / nodes[2]) % nodes[1];
+    m[2] = node % nodes[2];
+  };
   for_each(node_count, [&](index_t node) {
-    const index_t m[3] = {node / (index_t(nodes[1]) * nodes[2]), (node / nodes[2]) % nodes[1],
-                          node % nodes[2]};
+    index_t m[3];
+    node_coordinates(node, m);
+    if (m[0] > half || m[1] > half || m[2] > half) return;  // filled by reflection below
     const double g[3] = {m[0] * node_step, m[1] * node_step, m[2] * node_step};
-    double* row = table + node * slots;
-    cell_integrals(g, settings_, row);
+    cell_integrals(g, settings_, table + node * slots);
+  });
+  for_each(node_count, [&](index_t node) {
+    index_t m[3];
+    node_coordinates(node, m);
+    if (!(m[0] > half || m[1] > half || m[2] > half)) return;
+    bool flip[3];
+    index_t source[3];
+    for (int d = 0; d < 3; ++d) {
+      flip[d] = m[d] > half;
+      source[d] = flip[d] ? 2 * half - m[d] : m[d];
+    }
+    const double* from = table + ((source[0] * nodes[1] + source[1]) * nodes[2] + source[2]) * slots;
+    double* to = table + node * slots;
+    index_t s = 0;
+    for (int sx = 0; sx < slot[0]; ++sx)
+      for (int sy = 0; sy < slot[1]; ++sy)
+        for (int sz = 0; sz < slot[2]; ++sz, ++s) {
+          const int fx = flip[0] ? slot[0] - 1 - sx : sx;  // offsets -R..R: a -> -a
+          const int fy = flip[1] ? slot[1] - 1 - sy : sy;
+          const int fz = flip[2] ? slot[2] - 1 - sz : sz;
+          to[s] = from[(index_t(fx) * slot[1] + fy) * slot[2] + fz];
+        }
+  });
+  for_each(node_count, [&](index_t node) {
     double sum = 0.0;
-    for (index_t s = 0; s < slots; ++s) sum += row[s];
+    for (index_t s = 0; s < slots; ++s) sum += table[node * slots + s];
     table_sum[node] = sum;
   });
   build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -300,7 +373,10 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // Plain views for the kernels (design §3).
   const double* table = table_.data();
   const double* table_sum = table_sum_.data();
-  const std::int32_t* target[3] = {target_[0].data(), target_[1].data(), target_[2].data()};
+  const std::int32_t* stencil_index[3] = {stencil_index_[0].data(), stencil_index_[1].data(),
+                                          stencil_index_[2].data()};
+  const std::int32_t* neighbour[3] = {neighbour_[0].data(), neighbour_[1].data(),
+                                      neighbour_[2].data()};
   const std::int32_t n[3] = {static_cast<std::int32_t>(grid_.cells[0]),
                              static_cast<std::int32_t>(grid_.cells[1]),
                              static_cast<std::int32_t>(grid_.cells[2])};
@@ -310,99 +386,170 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const bool periodic[3] = {grid_.box.periodic[0], grid_.box.periodic[1], grid_.box.periodic[2]};
   const bool folded[3] = {folded_[0], folded_[1], folded_[2]};
   const int slot[3] = {slots_[0], slots_[1], slots_[2]};
+  const int span[3] = {span_[0], span_[1], span_[2]};
+  const int stencil = span_[0] * span_[1] * span_[2];
   const int node[3] = {nodes_[0], nodes_[1], nodes_[2]};
   const index_t slots = slot_total_;
   const double node_scale = 2.0 * intervals_;
-  const int intervals = intervals_;
+  const index_t last_interval = (mirrored_ ? intervals_ : 2 * intervals_) - 1;
+  const bool mirrored = mirrored_;
   const int tile_dir[2] = {tile_dir_[0], tile_dir_[1]};
+  const int other_dir = 3 - tile_dir_[0] - tile_dir_[1];
   const int tiles[2] = {tiles_[0], tiles_[1]};
   const int tile_width[2] = {tile_width_[0], tile_width_[1]};
 
   for_each(Components * cells, [&](index_t c) { out[c] = 0.0; });
 
-  // Counting sort of the particles by tile, stable in particle index: the order in which a cell
+  // Counting sort of the particles by cell, stable in particle index: the order in which a cell
   // receives its contributions is then fixed, whatever the thread count.
-  const index_t tile_total = index_t(tiles[0]) * tiles[1];
-  std::vector<std::int32_t> tile_of(static_cast<std::size_t>(count));
+  std::vector<std::int32_t> cell_of(static_cast<std::size_t>(count));
   std::vector<std::int32_t> member(static_cast<std::size_t>(count));
-  std::vector<index_t> tile_start(static_cast<std::size_t>(tile_total + 1), 0);
-  std::int32_t* tile_of_p = tile_of.data();
+  std::vector<index_t> cell_start(static_cast<std::size_t>(cells + 1), 0);
+  std::int32_t* cell_of_p = cell_of.data();
   for_each(count, [&](index_t p) {
-    std::int32_t t[2];
-    for (int k = 0; k < 2; ++k) {
-      const int d = tile_dir[k];
-      double f;
-      const std::int32_t c = locate(position[d * stride + p], lo[d], inverse_h[d], n[d],
-                                    periodic[d], f);
-      t[k] = std::min(c / tile_width[k], tiles[k] - 1);
-    }
-    tile_of_p[p] = t[0] * tiles[1] + t[1];
-  });
-  for (index_t p = 0; p < count; ++p) ++tile_start[static_cast<std::size_t>(tile_of[p]) + 1];
-  for (index_t t = 0; t < tile_total; ++t) tile_start[t + 1] += tile_start[t];
-  {
-    std::vector<index_t> fill(tile_start.begin(), tile_start.end() - 1);
-    for (index_t p = 0; p < count; ++p)
-      member[static_cast<std::size_t>(fill[static_cast<std::size_t>(tile_of[p])]++)] =
-          static_cast<std::int32_t>(p);
-  }
-  const std::int32_t* members = member.data();
-  const index_t* starts = tile_start.data();
-
-  // One particle: interpolate its row of weights from the table (multilinear in the in-cell
-  // offset, mirrored for offsets above 1/2), normalise it (Eq. 19) and add gamma * q to its cells.
-  auto deposit = [&](index_t p) {
     std::int32_t c[3];
-    int flip[3];
-    index_t m[3];
-    double t[3];
     for (int d = 0; d < 3; ++d) {
       double f;
       c[d] = locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
-      flip[d] = f > 0.5;
-      const double u = (flip[d] ? 1.0 - f : f) * node_scale;
-      index_t mi = static_cast<index_t>(u);
-      mi = mi < intervals - 1 ? mi : intervals - 1;
-      m[d] = folded[d] ? 0 : mi;
-      t[d] = folded[d] ? 0.0 : u - static_cast<double>(mi);
     }
-    const double* corner_row[8];
-    double corner_weight[8];
-    int corners = 0;
-    double norm = 0.0;
-    for (int bit = 0; bit < 8; ++bit) {
-      const int bx = bit >> 2, by = (bit >> 1) & 1, bz = bit & 1;
-      if ((bx && folded[0]) || (by && folded[1]) || (bz && folded[2])) continue;
-      const double w = (bx ? t[0] : 1.0 - t[0]) * (by ? t[1] : 1.0 - t[1]) *
-                       (bz ? t[2] : 1.0 - t[2]);
-      const index_t k = ((m[0] + bx) * node[1] + (m[1] + by)) * node[2] + (m[2] + bz);
-      corner_row[corners] = table + k * slots;
-      corner_weight[corners] = w;
-      norm += w * table_sum[k];
-      ++corners;
-    }
-    double row[mollifier_max_slots];
-    for (index_t s = 0; s < slots; ++s) row[s] = corner_weight[0] * corner_row[0][s];
-    for (int k = 1; k < corners; ++k) {
-      const double w = corner_weight[k];
-      const double* r = corner_row[k];
-      for (index_t s = 0; s < slots; ++s) row[s] += w * r[s];
-    }
-    const double inverse_norm = 1.0 / norm;
-    double q[Components];
-    for (int comp = 0; comp < Components; ++comp)
-      q[comp] = quantity[comp * stride + p] * inverse_norm;
-    const std::int32_t* tx = target[0] + (index_t(flip[0]) * n[0] + c[0]) * slot[0];
-    const std::int32_t* ty = target[1] + (index_t(flip[1]) * n[1] + c[1]) * slot[1];
-    const std::int32_t* tz = target[2] + (index_t(flip[2]) * n[2] + c[2]) * slot[2];
-    index_t s = 0;
-    for (int sx = 0; sx < slot[0]; ++sx)
-      for (int sy = 0; sy < slot[1]; ++sy) {
-        const index_t base = (index_t(tx[sx]) * n[1] + ty[sy]) * n[2];
-        for (int sz = 0; sz < slot[2]; ++sz, ++s) {
-          const index_t cell = base + tz[sz];
-          for (int comp = 0; comp < Components; ++comp) out[comp * cells + cell] += row[s] * q[comp];
+    cell_of_p[p] = static_cast<std::int32_t>((index_t(c[0]) * n[1] + c[1]) * n[2] + c[2]);
+  });
+  for (index_t p = 0; p < count; ++p) ++cell_start[static_cast<std::size_t>(cell_of[p]) + 1];
+  for (index_t c = 0; c < cells; ++c) cell_start[c + 1] += cell_start[c];
+  {
+    std::vector<index_t> fill(cell_start.begin(), cell_start.end() - 1);
+    for (index_t p = 0; p < count; ++p)
+      member[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[p])]++)] =
+          static_cast<std::int32_t>(p);
+  }
+  const std::int32_t* members = member.data();
+  const index_t* starts = cell_start.data();
+
+  // Scratch per thread, allocated here and not inside the kernel (design §3): one slot row per
+  // component for each of the 8 mirror classes, and the cell's stencil.
+  const index_t class_size = Components * slots;
+  const index_t scratch_size = 8 * class_size + Components * stencil;
+  std::vector<double> scratch_buffer(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
+  double* scratch_all = scratch_buffer.data();
+
+  // One cell (i, j, k) holding particles. A particle's weights are the table rows of the 4 or 8
+  // nodes around its in-cell offset (mirrored for offsets above 1/2), combined multilinearly and
+  // normalised (Eq. 19). Particles of the cell mirrored the same way (one of 8 classes) share the
+  // slot -> cell map, so their rows are summed in slot order (contiguous axpys); each class is then
+  // mapped once onto the cell's stencil, which is added to the field once.
+  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* scratch) {
+    const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
+    const index_t first = starts[cell], last = starts[cell + 1];
+    if (first == last) return;
+    double* class_rows = scratch;
+    double* stencil_sum = scratch + 8 * class_size;
+    unsigned used = 0;
+    for (index_t member_index = first; member_index < last; ++member_index) {
+      const index_t p = members[member_index];
+      int flip[3];
+      index_t m[3];
+      double t[3];
+      for (int d = 0; d < 3; ++d) {
+        double f;
+        locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
+        flip[d] = mirrored && f > 0.5;
+        const double v = (flip[d] ? 1.0 - f : f) * node_scale;
+        index_t mi = static_cast<index_t>(v);
+        mi = mi < last_interval ? mi : last_interval;
+        m[d] = folded[d] ? 0 : mi;
+        t[d] = folded[d] ? 0.0 : v - static_cast<double>(mi);
+      }
+      const int mirror_class = flip[0] * 4 + flip[1] * 2 + flip[2];
+      // Unmirrored table: the slots are the stencil, summed in place.
+      double* rows = mirrored ? class_rows + mirror_class * class_size : stencil_sum;
+      if (!(used & (1u << mirror_class))) {
+        used |= 1u << mirror_class;
+        for (index_t s = 0; s < class_size; ++s) rows[s] = 0.0;
+      }
+      const double* corner_row[8];
+      double corner_weight[8];
+      int corners = 0;
+      double norm = 0.0;
+      for (int bit = 0; bit < 8; ++bit) {
+        const int bx = bit >> 2, by = (bit >> 1) & 1, bz = bit & 1;
+        if ((bx && folded[0]) || (by && folded[1]) || (bz && folded[2])) continue;
+        const double w = (bx ? t[0] : 1.0 - t[0]) * (by ? t[1] : 1.0 - t[1]) *
+                         (bz ? t[2] : 1.0 - t[2]);
+        const index_t key = ((m[0] + bx) * node[1] + (m[1] + by)) * node[2] + (m[2] + bz);
+        corner_row[corners] = table + key * slots;
+        corner_weight[corners] = w;
+        norm += w * table_sum[key];
+        ++corners;
+      }
+      const double inverse_norm = 1.0 / norm;
+      double q[Components];
+      for (int comp = 0; comp < Components; ++comp)
+        q[comp] = quantity[comp * stride + p] * inverse_norm;
+      // Combine the corner rows once per slot (one store per slot and component, not one per
+      // corner); 4 corners in 2-D, 8 in 3-D.
+      const double* __restrict__ r0 = corner_row[0];
+      const double* __restrict__ r1 = corner_row[1 % corners];
+      const double* __restrict__ r2 = corner_row[2 % corners];
+      const double* __restrict__ r3 = corner_row[3 % corners];
+      const double w0 = corner_weight[0], w1 = corners > 1 ? corner_weight[1] : 0.0;
+      const double w2 = corners > 2 ? corner_weight[2] : 0.0;
+      const double w3 = corners > 3 ? corner_weight[3] : 0.0;
+      double* __restrict__ row0 = rows;
+      double* __restrict__ row1 = rows + (Components > 1 ? slots : 0);
+      double* __restrict__ row2 = rows + (Components > 2 ? 2 * slots : 0);
+      if (corners <= 4) {
+        for (index_t s = 0; s < slots; ++s) {
+          const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s];
+          row0[s] += q[0] * v;
+          if constexpr (Components == 3) {
+            row1[s] += q[1] * v;
+            row2[s] += q[2] * v;
+          }
         }
+      } else {
+        const double* __restrict__ r4 = corner_row[4];
+        const double* __restrict__ r5 = corner_row[5];
+        const double* __restrict__ r6 = corner_row[6];
+        const double* __restrict__ r7 = corner_row[7];
+        const double w4 = corner_weight[4], w5 = corner_weight[5], w6 = corner_weight[6],
+                     w7 = corner_weight[7];
+        for (index_t s = 0; s < slots; ++s) {
+          const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s] + w4 * r4[s] +
+                           w5 * r5[s] + w6 * r6[s] + w7 * r7[s];
+          row0[s] += q[0] * v;
+          if constexpr (Components == 3) {
+            row1[s] += q[1] * v;
+            row2[s] += q[2] * v;
+          }
+        }
+      }
+    }
+    if (mirrored) for (index_t o = 0; o < Components * stencil; ++o) stencil_sum[o] = 0.0;
+    for (int mirror_class = 0; mirror_class < 8 && mirrored; ++mirror_class) {
+      if (!(used & (1u << mirror_class))) continue;
+      const double* rows = class_rows + mirror_class * class_size;
+      const std::int32_t* ox = stencil_index[0] + (mirror_class >> 2) * slot[0];
+      const std::int32_t* oy = stencil_index[1] + ((mirror_class >> 1) & 1) * slot[1];
+      const std::int32_t* oz = stencil_index[2] + (mirror_class & 1) * slot[2];
+      index_t s = 0;
+      for (int sx = 0; sx < slot[0]; ++sx)
+        for (int sy = 0; sy < slot[1]; ++sy) {
+          const int base = (ox[sx] * span[1] + oy[sy]) * span[2];
+          for (int sz = 0; sz < slot[2]; ++sz, ++s)
+            for (int comp = 0; comp < Components; ++comp)
+              stencil_sum[comp * stencil + base + oz[sz]] += rows[comp * slots + s];
+        }
+    }
+    const std::int32_t* tx = neighbour[0] + index_t(i) * span[0];
+    const std::int32_t* ty = neighbour[1] + index_t(j) * span[1];
+    const std::int32_t* tz = neighbour[2] + index_t(k) * span[2];
+    int o = 0;
+    for (int a = 0; a < span[0]; ++a)
+      for (int b = 0; b < span[1]; ++b) {
+        const index_t base = (index_t(tx[a]) * n[1] + ty[b]) * n[2];
+        for (int c = 0; c < span[2]; ++c, ++o)
+          for (int comp = 0; comp < Components; ++comp)
+            out[comp * cells + base + tz[c]] += stencil_sum[comp * stencil + o];
       }
   };
 
@@ -413,9 +560,19 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
     const int b0 = colour >> 1, b1 = colour & 1;
     const index_t n0 = (tiles[0] - b0 + 1) / 2, n1 = (tiles[1] - b1 + 1) / 2;
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
-    for (index_t k = 0; k < n0 * n1; ++k) {
-      const index_t tile = (2 * (k / n1) + b0) * tiles[1] + 2 * (k % n1) + b1;
-      for (index_t i = starts[tile]; i < starts[tile + 1]; ++i) deposit(members[i]);
+    for (index_t tile = 0; tile < n0 * n1; ++tile) {
+      double* scratch = scratch_all + omp_get_thread_num() * scratch_size;
+      const int t0 = static_cast<int>(2 * (tile / n1) + b0);
+      const int t1 = static_cast<int>(2 * (tile % n1) + b1);
+      const std::int32_t begin0 = t0 * tile_width[0];
+      const std::int32_t end0 = t0 == tiles[0] - 1 ? n[tile_dir[0]] : begin0 + tile_width[0];
+      const std::int32_t begin1 = t1 * tile_width[1];
+      const std::int32_t end1 = t1 == tiles[1] - 1 ? n[tile_dir[1]] : begin1 + tile_width[1];
+      std::int32_t c[3];
+      for (c[tile_dir[0]] = begin0; c[tile_dir[0]] < end0; ++c[tile_dir[0]])
+        for (c[tile_dir[1]] = begin1; c[tile_dir[1]] < end1; ++c[tile_dir[1]])
+          for (c[other_dir] = 0; c[other_dir] < n[other_dir]; ++c[other_dir])
+            deposit_cell(c[0], c[1], c[2], scratch);
     }
   }
 
@@ -442,7 +599,7 @@ void Mollifier::weights(const double point[3], bool direct, const MollifierSetti
     double f;
     c[d] = locate(point[d], grid_.box.lo[d], 1.0 / grid_.spacing(d),
                   static_cast<std::int32_t>(grid_.cells[d]), grid_.box.periodic[d], f);
-    flip[d] = f > 0.5;
+    flip[d] = mirrored_ && f > 0.5;
     g[d] = flip[d] ? 1.0 - f : f;
   }
   std::vector<double> row(static_cast<std::size_t>(slot_total_), 0.0);
@@ -453,7 +610,8 @@ void Mollifier::weights(const double point[3], bool direct, const MollifierSetti
     double t[3];
     for (int d = 0; d < 3; ++d) {
       const double u = g[d] * 2.0 * intervals_;
-      m[d] = folded_[d] ? 0 : std::min<index_t>(static_cast<index_t>(u), intervals_ - 1);
+      const index_t last = (mirrored_ ? intervals_ : 2 * intervals_) - 1;
+      m[d] = folded_[d] ? 0 : std::min<index_t>(static_cast<index_t>(u), last);
       t[d] = folded_[d] ? 0.0 : u - static_cast<double>(m[d]);
     }
     for (int bit = 0; bit < 8; ++bit) {

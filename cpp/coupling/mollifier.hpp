@@ -37,10 +37,14 @@ struct MollifierSettings {
   int outer_points = 4;
   int outer_subintervals = 2;
   int inner_points = 8;
+  // Table over the half cell read mirrored (1), over the whole cell (0), or automatic (-1):
+  // whole cell unless that table would exceed 16 MiB.
+  int mirror = -1;
 };
 
-// Largest number of cells one particle reaches (stencil slots): bounds the kernel's stack array.
+// Largest number of cells one particle may reach (a sanity bound on kernel_width / spacing).
 inline constexpr int mollifier_max_slots = 4096;
+inline constexpr int mollifier_max_stencil = 4096;
 
 class Mollifier {
  public:
@@ -66,6 +70,7 @@ class Mollifier {
   const Grid& grid() const { return grid_; }
   double kernel_width() const { return kernel_width_; }
   int table_intervals() const { return intervals_; }
+  bool table_mirrored() const { return mirrored_; }
   std::size_t table_bytes() const { return table_.size() * sizeof(double); }
   index_t slot_count() const { return slot_total_; }
   double cell_volume() const { return cell_volume_; }
@@ -83,6 +88,7 @@ class Mollifier {
   double kernel_width_;
   MollifierSettings settings_;
   int intervals_ = 16;
+  bool mirrored_ = true;  // table over [0, 1/2] read mirrored, or over the whole cell
   double cell_volume_ = 1.0;
   double build_seconds_ = 0.0;
 
@@ -97,6 +103,11 @@ class Mollifier {
   // target_[d][((flip * n_d) + c) * slots_[d] + s]: cell coordinate receiving slot s of a particle in
   // cell c (flip = the particle sits in the upper half and the table is read mirrored).
   std::array<std::vector<std::int32_t>, 3> target_;
+  // The scatter sums the particles of one cell into a stencil of span_[d] = 2 reach + 1 offsets
+  // (1 where folded) before touching the field: stencil_index_[d][flip * slots_[d] + s] is the
+  // stencil position of slot s, neighbour_[d][c * span_[d] + o] the cell receiving position o.
+  std::array<int, 3> reach_{}, span_{};
+  std::array<std::vector<std::int32_t>, 3> stencil_index_, neighbour_;
   std::vector<double> table_;      // [node][slot], raw integrals
   std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
 

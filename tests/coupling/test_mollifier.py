@@ -93,6 +93,25 @@ def test_tabulated_weights_agree_with_direct_quadrature(mollifier_3d, mollifier_
     print("max |gamma - reference| (table, default quadrature):", report)
 
 
+def test_mirrored_and_whole_cell_tables_agree():
+    """Both table layouts hold the same integrals at the same nodes: they agree to within the
+    interpolation error, exactly at the nodes, and both scatter what weights() reports."""
+    rng = np.random.default_rng(9)
+    whole = grid_2d(cells=12, table_intervals=16, mirror=0)
+    half = grid_2d(cells=12, table_intervals=16, mirror=1)
+    assert not whole.table_mirrored and half.table_mirrored
+    node = np.array([5 + 27 / 32, 6 + 3 / 32, 0.5]) * np.array([DX, DX, LAYER])
+    assert max_difference(dense(whole, node), dense(half, node)) <= 1e-15
+    for _ in range(5):
+        point = (np.array([5.0, 5.0, 0.0]) + rng.random(3)) * np.array([DX, DX, LAYER])
+        assert max_difference(dense(whole, point), dense(half, point)) <= 1e-4
+        for m in (whole, half):
+            field = m.scatter(point[None, :], np.ones(1)) * m.cell_volume
+            idx, gamma = m.weights(point)
+            assert np.allclose(field[tuple(idx.T)], gamma, rtol=1e-13, atol=1e-17)
+            assert abs(field.sum() - 1.0) <= 1e-13
+
+
 def test_quadrature_converges():
     """The direct quadrature itself: refining it changes the weights by less than 1e-8."""
     m = grid_3d(table_intervals=1)
@@ -222,9 +241,11 @@ def test_solid_volume_is_conserved_and_initial_bed_is_at_0_4(r3):
     assert abs(bed.mean() - 0.4) < 2e-3 and bed.max() - bed.min() < 0.02, (bed.mean(), np.ptp(bed))
 
 
-def test_random_particles_conserve_volume_and_momentum_3d():
+@pytest.mark.parametrize("mirror", [0, 1])
+def test_random_particles_conserve_volume_and_momentum_3d(mirror):
     rng = np.random.default_rng(3)
-    m = grid_3d(cells=16, table_intervals=4)
+    m = grid_3d(cells=16, table_intervals=4, mirror=mirror)
+    assert m.table_mirrored == bool(mirror)
     n = 6000
     position = rng.random((n, 3)) * 16 * DX
     position[:50, 0] = 0.0                       # on the walls
@@ -244,14 +265,14 @@ def test_random_particles_conserve_volume_and_momentum_3d():
                           m.scatter(position, volume))
 
 
-@pytest.mark.parametrize("which", ["2d", "3d"])
-def test_result_independent_of_thread_count(which):
+@pytest.mark.parametrize("which,mirror", [("2d", 0), ("2d", 1), ("3d", 0), ("3d", 1)])
+def test_result_independent_of_thread_count(which, mirror):
     rng = np.random.default_rng(11)
     if which == "2d":
-        m = grid_2d(cells=48, table_intervals=8)
+        m = grid_2d(cells=48, table_intervals=8, mirror=mirror)
         lengths = np.array([48 * DX, 48 * DX, LAYER])
     else:
-        m = grid_3d(cells=24, table_intervals=2)
+        m = grid_3d(cells=24, table_intervals=2, mirror=mirror)
         lengths = np.array([24 * DX] * 3)
     n = 20000                                    # well above the serial threshold (4096)
     position = rng.random((n, 3)) * lengths
