@@ -5,6 +5,10 @@ cells); plus the cost of direct quadrature per particle, which the table replace
 
     python benchmarks/mollify.py [--repeats 5] [--json out.json]
 """
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # idle BLAS threads would compete with OpenMP
+
 import argparse
 import json
 import platform
@@ -76,7 +80,7 @@ def main():
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--json", default=None)
     args = parser.parse_args()
-    results = dict(machine=platform.processor() or platform.machine(),
+    results = dict(machine=platform.processor() or platform.machine(), cpu_count=os.cpu_count(),
                    max_threads=_core.max_threads(), configurations=[])
     for build in (r3_configuration, box_configuration):
         record = measure(*build(), repeats=args.repeats)

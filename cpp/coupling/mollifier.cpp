@@ -162,7 +162,7 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   // Without mirroring the table spans the whole cell, [0, 1] per direction, and its rows are in
   // stencil order (the fastest scatter); mirroring keeps it to [0, 1/2] and 1/8 of the memory in
   // 3-D. Mirror only where the whole-cell table would exceed 16 MiB.
-  double full_bytes = sizeof(double);
+  double full_bytes = sizeof(float);
   for (int d = 0; d < 3; ++d)
     if (!folded_[d])
       full_bytes *= double(2 * intervals_ + 1) *
@@ -226,9 +226,11 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   // are mirror images, so this is the same number to round-off, at 1/4 (2-D) or 1/8 (3-D) of the cost.
   const auto start = std::chrono::steady_clock::now();
   const index_t node_count = index_t(nodes_[0]) * nodes_[1] * nodes_[2];
-  table_.assign(static_cast<std::size_t>(node_count * slot_total_), 0.0);
+  // Built in double, stored in single precision: a relative rounding of 6e-8, far below the
+  // interpolation error, and half the memory traffic of the scatter (bandwidth bound in 3-D).
+  std::vector<double> table_double(static_cast<std::size_t>(node_count * slot_total_), 0.0);
   table_sum_.assign(static_cast<std::size_t>(node_count), 0.0);
-  double* table = table_.data();
+  double* table = table_double.data();
   double* table_sum = table_sum_.data();
   const index_t slots = slot_total_;
   const std::array<int, 3> nodes = nodes_;
@@ -269,9 +271,15 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
           to[s] = from[(index_t(fx) * slot[1] + fy) * slot[2] + fz];
         }
   });
+  table_.assign(table_double.size(), 0.0f);
+  float* stored = table_.data();
+  // The Eq. 19 denominator from the stored values, so that the normalisation stays exact.
   for_each(node_count, [&](index_t node) {
     double sum = 0.0;
-    for (index_t s = 0; s < slots; ++s) sum += table[node * slots + s];
+    for (index_t s = 0; s < slots; ++s) {
+      stored[node * slots + s] = static_cast<float>(table[node * slots + s]);
+      sum += static_cast<double>(stored[node * slots + s]);
+    }
     table_sum[node] = sum;
   });
   build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -371,7 +379,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
                                    const double* quantity, double* out) const {
   const index_t cells = grid_.cell_count();
   // Plain views for the kernels (design §3).
-  const double* table = table_.data();
+  const float* table = table_.data();
   const double* table_sum = table_sum_.data();
   const std::int32_t* stencil_index[3] = {stencil_index_[0].data(), stencil_index_[1].data(),
                                           stencil_index_[2].data()};
@@ -466,7 +474,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         used |= 1u << mirror_class;
         for (index_t s = 0; s < class_size; ++s) rows[s] = 0.0;
       }
-      const double* corner_row[8];
+      const float* corner_row[8];
       double corner_weight[8];
       int corners = 0;
       double norm = 0.0;
@@ -487,10 +495,10 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         q[comp] = quantity[comp * stride + p] * inverse_norm;
       // Combine the corner rows once per slot (one store per slot and component, not one per
       // corner); 4 corners in 2-D, 8 in 3-D.
-      const double* __restrict__ r0 = corner_row[0];
-      const double* __restrict__ r1 = corner_row[1 % corners];
-      const double* __restrict__ r2 = corner_row[2 % corners];
-      const double* __restrict__ r3 = corner_row[3 % corners];
+      const float* __restrict__ r0 = corner_row[0];
+      const float* __restrict__ r1 = corner_row[1 % corners];
+      const float* __restrict__ r2 = corner_row[2 % corners];
+      const float* __restrict__ r3 = corner_row[3 % corners];
       const double w0 = corner_weight[0], w1 = corners > 1 ? corner_weight[1] : 0.0;
       const double w2 = corners > 2 ? corner_weight[2] : 0.0;
       const double w3 = corners > 3 ? corner_weight[3] : 0.0;
@@ -507,10 +515,10 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
           }
         }
       } else {
-        const double* __restrict__ r4 = corner_row[4];
-        const double* __restrict__ r5 = corner_row[5];
-        const double* __restrict__ r6 = corner_row[6];
-        const double* __restrict__ r7 = corner_row[7];
+        const float* __restrict__ r4 = corner_row[4];
+        const float* __restrict__ r5 = corner_row[5];
+        const float* __restrict__ r6 = corner_row[6];
+        const float* __restrict__ r7 = corner_row[7];
         const double w4 = corner_weight[4], w5 = corner_weight[5], w6 = corner_weight[6],
                      w7 = corner_weight[7];
         for (index_t s = 0; s < slots; ++s) {
@@ -625,7 +633,8 @@ void Mollifier::weights(const double point[3], bool direct, const MollifierSetti
       if (skip) continue;
       const index_t k = ((m[0] + b[0]) * nodes_[1] + (m[1] + b[1])) * nodes_[2] + (m[2] + b[2]);
       for (index_t s = 0; s < slot_total_; ++s)
-        row[static_cast<std::size_t>(s)] += w * table_[static_cast<std::size_t>(k * slot_total_ + s)];
+        row[static_cast<std::size_t>(s)] +=
+            w * static_cast<double>(table_[static_cast<std::size_t>(k * slot_total_ + s)]);
     }
   }
   double norm = 0.0;

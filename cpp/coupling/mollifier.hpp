@@ -71,7 +71,7 @@ class Mollifier {
   double kernel_width() const { return kernel_width_; }
   int table_intervals() const { return intervals_; }
   bool table_mirrored() const { return mirrored_; }
-  std::size_t table_bytes() const { return table_.size() * sizeof(double); }
+  std::size_t table_bytes() const { return table_.size() * sizeof(float); }
   index_t slot_count() const { return slot_total_; }
   double cell_volume() const { return cell_volume_; }
   double table_build_seconds() const { return build_seconds_; }
@@ -108,7 +108,7 @@ class Mollifier {
   // stencil position of slot s, neighbour_[d][c * span_[d] + o] the cell receiving position o.
   std::array<int, 3> reach_{}, span_{};
   std::array<std::vector<std::int32_t>, 3> stencil_index_, neighbour_;
-  std::vector<double> table_;      // [node][slot], raw integrals
+  std::vector<float> table_;       // [node][slot], raw integrals (single precision)
   std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
 
   // Colouring of the scatter: tiles along two directions, each at least 2 * reach cells wide, so
