@@ -43,6 +43,21 @@ FLUIDBED_INLINE void finish_particle(index_t i, const ParticleView& p, const Box
 
 }  // namespace dem_detail
 
+// Add the external force on particle i moving at velocity (component-major, stride s) to f;
+// record it when this evaluation is the step's representative one.
+template <class External>
+FLUIDBED_INLINE void add_external_force(const External& external, index_t i, const double* velocity, index_t s,
+                                        double f[3], bool record) {
+  if constexpr (External::active) {
+    const double u[3] = {velocity[i], velocity[s + i], velocity[2 * s + i]};
+    double fe[3];
+    external.force(i, u, fe);
+    if (record) external.record(i, fe);
+    for (int d = 0; d < 3; ++d) f[d] += fe[d];
+  }
+}
+
+
 // Explicit midpoint rule: stage 1 evaluates forces at (x_n, u_n) and writes the half-step
 // state into the stage arrays; stage 2 evaluates forces there and completes the step. Each
 // stage is one gather kernel: it reads one pair of arrays and writes the other.
@@ -63,12 +78,7 @@ void DemSolver::step_rk2(const External& external) {
   const auto first = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
     double f[3];
     acc.overlap = max_of(acc.overlap, contact_force(i, now, law, box, f));
-    if constexpr (External::active) {
-      const double u[3] = {p.velocity[i], p.velocity[s + i], p.velocity[2 * s + i]};
-      double fe[3];
-      external.force(i, u, fe);
-      for (int d = 0; d < 3; ++d) f[d] += fe[d];
-    }
+    add_external_force(external, i, p.velocity, s, f, false);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
@@ -78,13 +88,7 @@ void DemSolver::step_rk2(const External& external) {
   auto second = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
     double f[3];
     contact_force(i, half, law, box, f);
-    if constexpr (External::active) {
-      const double u[3] = {p.velocity_stage[i], p.velocity_stage[s + i], p.velocity_stage[2 * s + i]};
-      double fe[3];
-      external.force(i, u, fe);
-      external.record(i, fe);
-      for (int d = 0; d < 3; ++d) f[d] += fe[d];
-    }
+    add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.force[k] = f[d];
@@ -129,13 +133,7 @@ void DemSolver::step_verlet(const External& external) {
   const auto kick = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
     double f[3];
     acc.overlap = max_of(acc.overlap, contact_force(i, c, law, box, f));
-    if constexpr (External::active) {
-      const double u[3] = {p.velocity_stage[i], p.velocity_stage[s + i], p.velocity_stage[2 * s + i]};
-      double fe[3];
-      external.force(i, u, fe);
-      external.record(i, fe);
-      for (int d = 0; d < 3; ++d) f[d] += fe[d];
-    }
+    add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.force[k] = f[d];
