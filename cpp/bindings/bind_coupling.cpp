@@ -69,7 +69,7 @@ void bind_coupling(nb::module_& m) {
                                                inner_points, mirror));
           },
           nb::arg("cells"), nb::arg("lo"), nb::arg("length"), nb::arg("periodic"),
-          nb::arg("kernel_width"), nb::arg("table_intervals") = 0, nb::arg("outer_points") = 4,
+          nb::arg("kernel_width") = 0.0, nb::arg("table_intervals") = 0, nb::arg("outer_points") = 4,
           nb::arg("outer_subintervals") = 2, nb::arg("inner_points") = 8, nb::arg("mirror") = -1)
       .def(
           "scatter",

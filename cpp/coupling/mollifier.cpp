@@ -134,9 +134,11 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width)
 
 Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSettings& settings)
     : grid_(grid), kernel_width_(kernel_width), settings_(settings) {
+  // delta = dx, the paper's choice (§3.2), when no width is given.
+  if (kernel_width == 0.0 && grid.cells[0] >= 1) kernel_width_ = kernel_width = grid.spacing(0);
   if (!(kernel_width > 0.0) || !std::isfinite(kernel_width))
-    throw std::invalid_argument("kernel_width must be positive and finite, got " +
-                                std::to_string(kernel_width));
+    throw std::invalid_argument("kernel_width must be positive and finite (0 selects the "
+                                "spacing along x), got " + std::to_string(kernel_width));
   for (int d = 0; d < 3; ++d)
     if (grid.cells[d] < 1 || !(grid.box.length[d] > 0.0))
       throw std::invalid_argument("the grid needs at least one cell and a positive length along "

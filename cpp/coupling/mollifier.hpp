@@ -48,7 +48,8 @@ inline constexpr int mollifier_max_stencil = 4096;
 
 class Mollifier {
  public:
-  Mollifier(const Grid& grid, double kernel_width);  // grid.box.periodic says which directions wrap
+  // grid.box.periodic says which directions wrap; kernel_width = delta of Eq. 17 [m], 0 for dx.
+  Mollifier(const Grid& grid, double kernel_width);
   Mollifier(const Grid& grid, double kernel_width, const MollifierSettings& settings);
 
   // Per-unit-volume fields on the cells (size grid.cell_count(), linear index grid.linear(i,j,k)):

@@ -295,5 +295,10 @@ def test_rejects_bad_arguments():
     with pytest.raises(ValueError, match="kernel_width"):
         _core.Mollifier((64, 64, 64), (0, 0, 0), (1, 1, 1), (False, True, True), 0.2)
     m = grid_2d(cells=8, table_intervals=2)
+    assert m.kernel_width == DX
+    default = _core.Mollifier((8, 8, 1), (0, 0, 0), (8 * DX, 8 * DX, LAYER), (False, True, True),
+                              table_intervals=2)
+    assert default.kernel_width == DX                 # delta = dx by default (§3.2)
+    assert default.scatter(np.zeros((0, 3)), np.zeros(0)).sum() == 0.0
     with pytest.raises(ValueError, match="quantity"):
         m.scatter(np.zeros((3, 3)), np.zeros(2))
