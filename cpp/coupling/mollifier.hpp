@@ -12,10 +12,12 @@
 // cells than the kernel spans (a 2-D case: one cell along z) folds every image into its cells.
 //
 // Speed: the weights depend only on where the particle sits inside its cell, so they are
-// tabulated at construction on a lattice of sub-cell offsets (reflection symmetry about the cell
-// centre halves the range to [0, 1/2] per direction) and interpolated multilinearly; the
-// per-particle normalisation is applied to the interpolated weights, so conservation stays exact
-// and only the distribution carries the (measured, documented) interpolation error.
+// tabulated at construction on a lattice of in-cell offsets (over the whole cell, or over half of
+// it read mirrored where the whole-cell table would be too large) and interpolated
+// multilinearly; the per-particle normalisation is applied to the interpolated weights, so
+// conservation stays exact and only the distribution among cells carries the (measured,
+// documented: docs/coupling.md) interpolation error. The scatter is a deterministic gather per
+// cell over tiles of 4 colours: no atomics, the same bits for any thread count.
 #pragma once
 #include <array>
 #include <cstdint>
