@@ -69,13 +69,18 @@ template <class Visit>
 FLUIDBED_INLINE void piecewise_gauss(double lo, double hi, const double* breaks, int break_count,
                                      int pieces, const GaussRule& rule, Visit&& visit) {
   if (!(hi > lo)) return;
-  double edge[10];
+  double edge[10];  // lo, up to 8 breakpoints, hi
   int edges = 0;
   edge[edges++] = lo;
   for (int b = 0; b < break_count; ++b)
     if (breaks[b] > lo && breaks[b] < hi) edge[edges++] = breaks[b];
   edge[edges++] = hi;
-  std::sort(edge + 1, edge + edges - 1);
+  for (int a = 2; a < edges - 1; ++a)  // insertion sort of the (at most 8) interior edges
+    for (int b = a; b > 1 && edge[b] < edge[b - 1]; --b) {
+      const double swap = edge[b];
+      edge[b] = edge[b - 1];
+      edge[b - 1] = swap;
+    }
   for (int e = 0; e + 1 < edges; ++e) {
     const double width = (edge[e + 1] - edge[e]) / pieces;
     for (int q = 0; q < pieces; ++q) {
@@ -201,7 +206,6 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
 
   index_t stencil_total = 1;
   for (int d = 0; d < 3; ++d) {
-    const std::int64_t n = grid.cells[d];
     reach_[d] = folded_[d] ? 0 : std::max(-offset_min_[d], offset_max_[d]);
     span_[d] = 2 * reach_[d] + 1;
     stencil_total *= span_[d];
@@ -212,11 +216,6 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
         stencil_index_[d][static_cast<std::size_t>(flip * slots_[d] + s)] =
             reach_[d] + (flip ? -a : a);
       }
-    neighbour_[d].assign(static_cast<std::size_t>(n * span_[d]), 0);
-    for (std::int64_t c = 0; c < n; ++c)
-      for (int o = 0; o < span_[d]; ++o)
-        neighbour_[d][static_cast<std::size_t>(c * span_[d] + o)] =
-            fold_into_box(c + o - reach_[d], n, grid.box.periodic[d]);
   }
   if (stencil_total > mollifier_max_stencil)
     throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
@@ -385,8 +384,6 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const double* table_sum = table_sum_.data();
   const std::int32_t* stencil_index[3] = {stencil_index_[0].data(), stencil_index_[1].data(),
                                           stencil_index_[2].data()};
-  const std::int32_t* neighbour[3] = {neighbour_[0].data(), neighbour_[1].data(),
-                                      neighbour_[2].data()};
   const std::int32_t n[3] = {static_cast<std::int32_t>(grid_.cells[0]),
                              static_cast<std::int32_t>(grid_.cells[1]),
                              static_cast<std::int32_t>(grid_.cells[2])};
@@ -438,7 +435,24 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // Scratch per thread, allocated here and not inside the kernel (design §3): one slot row per
   // component for each of the 8 mirror classes, and the cell's stencil.
   const index_t class_size = Components * slots;
-  const index_t scratch_size = 8 * class_size + Components * stencil;
+  // Tile buffer: the tile's cells and the stencil's overhang, unfolded (extent[d] cells along d);
+  // the whole extent along the untiled direction.
+  index_t extent[3];
+  std::vector<std::int32_t> unfold_map[3];  // unfolded coordinate + reach -> cell in the box
+  for (int d = 0; d < 3; ++d) {
+    index_t length = n[d];
+    for (int k = 0; k < 2; ++k)
+      if (tile_dir[k] == d && tiles[k] > 1)
+        length = std::max<index_t>(tile_width[k], n[d] - index_t(tiles[k] - 1) * tile_width[k]);
+    extent[d] = length + 2 * reach_[d];
+    unfold_map[d].resize(static_cast<std::size_t>(n[d] + 2 * reach_[d]));
+    for (index_t u = 0; u < n[d] + 2 * reach_[d]; ++u)
+      unfold_map[d][static_cast<std::size_t>(u)] = fold_into_box(u - reach_[d], n[d], periodic[d]);
+  }
+  const int reach[3] = {reach_[0], reach_[1], reach_[2]};
+  const std::int32_t* unfold[3] = {unfold_map[0].data(), unfold_map[1].data(), unfold_map[2].data()};
+  const index_t buffer_cells = extent[0] * extent[1] * extent[2];
+  const index_t scratch_size = 8 * class_size + Components * stencil + Components * buffer_cells;
   std::vector<double> scratch_buffer(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
   double* scratch_all = scratch_buffer.data();
 
@@ -447,7 +461,8 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // normalised (Eq. 19). Particles of the cell mirrored the same way (one of 8 classes) share the
   // slot -> cell map, so their rows are summed in slot order (contiguous axpys); each class is then
   // mapped once onto the cell's stencil, which is added to the field once.
-  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* scratch) {
+  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* scratch,
+                          double* buffer, const std::int32_t origin[3]) {
     const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
     const index_t first = starts[cell], last = starts[cell + 1];
     if (first == last) return;
@@ -550,16 +565,15 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
               stencil_sum[comp * stencil + base + oz[sz]] += rows[comp * slots + s];
         }
     }
-    const std::int32_t* tx = neighbour[0] + index_t(i) * span[0];
-    const std::int32_t* ty = neighbour[1] + index_t(j) * span[1];
-    const std::int32_t* tz = neighbour[2] + index_t(k) * span[2];
+    // Onto the tile buffer: stencil position o along d is buffer cell (c_d - origin_d) + o.
+    const index_t li = i - origin[0], lj = j - origin[1], lk = k - origin[2];
     int o = 0;
     for (int a = 0; a < span[0]; ++a)
       for (int b = 0; b < span[1]; ++b) {
-        const index_t base = (index_t(tx[a]) * n[1] + ty[b]) * n[2];
+        double* line = buffer + ((li + a) * extent[1] + (lj + b)) * extent[2] + lk;
         for (int c = 0; c < span[2]; ++c, ++o)
           for (int comp = 0; comp < Components; ++comp)
-            out[comp * cells + base + tz[c]] += stencil_sum[comp * stencil + o];
+            line[comp * buffer_cells + c] += stencil_sum[comp * stencil + o];
       }
   };
 
@@ -578,11 +592,35 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       const std::int32_t end0 = t0 == tiles[0] - 1 ? n[tile_dir[0]] : begin0 + tile_width[0];
       const std::int32_t begin1 = t1 * tile_width[1];
       const std::int32_t end1 = t1 == tiles[1] - 1 ? n[tile_dir[1]] : begin1 + tile_width[1];
+      double* buffer = scratch + 8 * class_size + Components * stencil;
+      std::int32_t origin[3] = {0, 0, 0};
+      origin[tile_dir[0]] = begin0;
+      origin[tile_dir[1]] = begin1;
+      for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
       std::int32_t c[3];
       for (c[tile_dir[0]] = begin0; c[tile_dir[0]] < end0; ++c[tile_dir[0]])
         for (c[tile_dir[1]] = begin1; c[tile_dir[1]] < end1; ++c[tile_dir[1]])
           for (c[other_dir] = 0; c[other_dir] < n[other_dir]; ++c[other_dir])
-            deposit_cell(c[0], c[1], c[2], scratch);
+            deposit_cell(c[0], c[1], c[2], scratch, buffer, origin);
+      // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
+      // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
+      std::int32_t last[3] = {end0, end1, n[other_dir]};
+      index_t span_of[3];
+      span_of[tile_dir[0]] = last[0] - begin0 + 2 * reach[tile_dir[0]];
+      span_of[tile_dir[1]] = last[1] - begin1 + 2 * reach[tile_dir[1]];
+      span_of[other_dir] = last[2] + 2 * reach[other_dir];
+      for (index_t a = 0; a < span_of[0]; ++a) {
+        const index_t ci = unfold[0][origin[0] + a];
+        for (index_t b = 0; b < span_of[1]; ++b) {
+          const index_t base = (ci * n[1] + unfold[1][origin[1] + b]) * n[2];
+          const double* line = buffer + (a * extent[1] + b) * extent[2];
+          for (index_t z = 0; z < span_of[2]; ++z) {
+            const index_t cell = base + unfold[2][origin[2] + z];
+            for (int comp = 0; comp < Components; ++comp)
+              out[comp * cells + cell] += line[comp * buffer_cells + z];
+          }
+        }
+      }
     }
   }
 

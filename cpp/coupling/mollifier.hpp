@@ -107,10 +107,10 @@ class Mollifier {
   // cell c (flip = the particle sits in the upper half and the table is read mirrored).
   std::array<std::vector<std::int32_t>, 3> target_;
   // The scatter sums the particles of one cell into a stencil of span_[d] = 2 reach + 1 offsets
-  // (1 where folded) before touching the field: stencil_index_[d][flip * slots_[d] + s] is the
-  // stencil position of slot s, neighbour_[d][c * span_[d] + o] the cell receiving position o.
+  // (1 where folded), then onto a buffer of its tile, which is folded into the field once:
+  // stencil_index_[d][flip * slots_[d] + s] is the stencil position of slot s.
   std::array<int, 3> reach_{}, span_{};
-  std::array<std::vector<std::int32_t>, 3> stencil_index_, neighbour_;
+  std::array<std::vector<std::int32_t>, 3> stencil_index_;
   std::vector<float> table_;       // [node][slot], raw integrals (single precision)
   std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
 
