@@ -433,7 +433,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const index_t* starts = cell_start.data();
 
   // Scratch per thread, allocated here and not inside the kernel (design §3): one slot row per
-  // component for each of the 8 mirror classes, and the cell's stencil.
+  // component for each of the 8 mirror classes, the cell's stencil, and the tile's buffer.
   const index_t class_size = Components * slots;
   // Tile buffer: the tile's cells and the stencil's overhang, unfolded (extent[d] cells along d);
   // the whole extent along the untiled direction.
@@ -460,12 +460,17 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // nodes around its in-cell offset (mirrored for offsets above 1/2), combined multilinearly and
   // normalised (Eq. 19). Particles of the cell mirrored the same way (one of 8 classes) share the
   // slot -> cell map, so their rows are summed in slot order (contiguous axpys); each class is then
-  // mapped once onto the cell's stencil, which is added to the field once.
+  // mapped once onto the cell's stencil, which is added to the tile's buffer (zeroed on the
+  // tile's first occupied cell, so that empty tiles cost nothing).
   auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* scratch,
-                          double* buffer, const std::int32_t origin[3]) {
+                          double* buffer, const std::int32_t origin[3], bool& touched) {
     const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
     const index_t first = starts[cell], last = starts[cell + 1];
     if (first == last) return;
+    if (!touched) {
+      for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
+      touched = true;
+    }
     double* class_rows = scratch;
     double* stencil_sum = scratch + 8 * class_size;
     unsigned used = 0;
@@ -596,12 +601,13 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       std::int32_t origin[3] = {0, 0, 0};
       origin[tile_dir[0]] = begin0;
       origin[tile_dir[1]] = begin1;
-      for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
+      bool touched = false;
       std::int32_t c[3];
       for (c[tile_dir[0]] = begin0; c[tile_dir[0]] < end0; ++c[tile_dir[0]])
         for (c[tile_dir[1]] = begin1; c[tile_dir[1]] < end1; ++c[tile_dir[1]])
           for (c[other_dir] = 0; c[other_dir] < n[other_dir]; ++c[other_dir])
-            deposit_cell(c[0], c[1], c[2], scratch, buffer, origin);
+            deposit_cell(c[0], c[1], c[2], scratch, buffer, origin, touched);
+      if (!touched) continue;
       // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
       // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
       std::int32_t last[3] = {end0, end1, n[other_dir]};

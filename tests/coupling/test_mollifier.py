@@ -276,6 +276,8 @@ def test_result_independent_of_thread_count(which, mirror):
         lengths = np.array([24 * DX] * 3)
     n = 20000                                    # well above the serial threshold (4096)
     position = rng.random((n, 3)) * lengths
+    position[: n // 2, 0] *= 0.4                 # a denser bottom, and empty tiles at the top
+    position[n // 2:, 0] *= 0.6
     quantity = rng.random((n, 3))
     previous = _core.max_threads()
     try:
