@@ -572,6 +572,15 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
     }
     // Onto the tile buffer: stencil position o along d is buffer cell (c_d - origin_d) + o.
     const index_t li = i - origin[0], lj = j - origin[1], lk = k - origin[2];
+    if (span[2] == 1 && extent[2] == 1) {  // one cell along z (2-D): rows contiguous along y
+      for (int a = 0; a < span[0]; ++a)
+        for (int comp = 0; comp < Components; ++comp) {
+          double* __restrict__ line = buffer + comp * buffer_cells + (li + a) * extent[1] + lj;
+          const double* __restrict__ from = stencil_sum + comp * stencil + a * span[1];
+          for (int b = 0; b < span[1]; ++b) line[b] += from[b];
+        }
+      return;
+    }
     int o = 0;
     for (int a = 0; a < span[0]; ++a)
       for (int b = 0; b < span[1]; ++b) {
