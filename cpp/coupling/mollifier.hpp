@@ -29,13 +29,14 @@
 namespace fluidbed {
 
 struct MollifierSettings {
-  // Sub-intervals of the half-cell offset range [0, 1/2] in the weight table, per direction;
-  // 0 picks the default (16 in 3-D, 64 when a direction has a single periodic cell).
+  // Table resolution: node spacing 1/(2 table_intervals) of a cell along each direction (the
+  // number of intervals over half a cell); 0 picks the default (16, or 64 when a direction has a
+  // single cell, as in 2-D).
   int table_intervals = 0;
-  // Quadrature of the cell integrals of zeta (Eq. 19): Gauss-Legendre with `outer_points` nodes on
-  // each of `outer_subintervals` pieces of a cell along x and y; along z the integral is split at
-  // the kernel's spline knots (|x| = 0.5, 1.5, 2.5 delta), where zeta is smooth, and each piece
-  // takes `inner_points` Gauss nodes.
+  // Quadrature of the cell integrals of zeta (Eq. 19): each cell range along x and y is split where
+  // it crosses the spline knots (|x| = 0.5, 1.5 delta) and clipped to the support, each piece cut
+  // into `outer_subintervals` parts with `outer_points` Gauss-Legendre nodes; along z the pieces
+  // between knot crossings, where zeta is smooth, take `inner_points` nodes each.
   int outer_points = 4;
   int outer_subintervals = 2;
   int inner_points = 8;
@@ -44,7 +45,8 @@ struct MollifierSettings {
   int mirror = -1;
 };
 
-// Largest number of cells one particle may reach (a sanity bound on kernel_width / spacing).
+// Largest number of cells one particle may reach (a bound on kernel_width / spacing: beyond it
+// the table and the per-thread scratch would grow without bound).
 inline constexpr int mollifier_max_slots = 4096;
 inline constexpr int mollifier_max_stencil = 4096;
 
@@ -81,7 +83,8 @@ class Mollifier {
 
  private:
   // Raw cell integrals (in units of delta^3) of zeta for a particle at in-cell offset g
-  // (g_d in [0, 1/2], cell units), one value per stencil slot, slot order (x, y, z) with z fastest.
+  // (cell units, in [0, 1/2] for the mirrored table, [0, 1] otherwise), one value per stencil
+  // slot, slot order (x, y, z) with z fastest.
   void cell_integrals(const double g[3], const MollifierSettings& quadrature, double* slots) const;
   template <int Components>
   void scatter_components(index_t count, const double* position, index_t stride,
@@ -95,9 +98,9 @@ class Mollifier {
   double cell_volume_ = 1.0;
   double build_seconds_ = 0.0;
 
-  // Per direction: stencil offsets a (cells relative to the particle's cell) covered for an
-  // in-cell offset in [0, 1/2]; folded directions (periodic, fewer cells than the stencil) keep
-  // one slot per cell (offset class a mod n).
+  // Per direction: stencil offsets a (cells relative to the particle's cell) in [offset_min_,
+  // offset_max_], those met by the support for an in-cell offset in [0, 1/2] (mirrored table) or
+  // [0, 1] (whole-cell table: -reach .. reach); a folded direction (a single cell) has one slot.
   std::array<int, 3> offset_min_{}, offset_max_{};
   std::array<bool, 3> folded_{};
   std::array<int, 3> slots_{};   // slots along each direction
