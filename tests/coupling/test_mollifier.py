@@ -276,6 +276,8 @@ def test_result_independent_of_thread_count(which, mirror):
         lengths = np.array([24 * DX] * 3)
     n = 20000                                    # well above the serial threshold (4096)
     position = rng.random((n, 3)) * lengths
+    position[: n // 2, 0] *= 0.4                 # a denser bottom, and empty tiles at the top
+    position[n // 2:, 0] *= 0.6
     quantity = rng.random((n, 3))
     previous = _core.max_threads()
     try:
@@ -295,5 +297,10 @@ def test_rejects_bad_arguments():
     with pytest.raises(ValueError, match="kernel_width"):
         _core.Mollifier((64, 64, 64), (0, 0, 0), (1, 1, 1), (False, True, True), 0.2)
     m = grid_2d(cells=8, table_intervals=2)
+    assert m.kernel_width == DX
+    default = _core.Mollifier((8, 8, 1), (0, 0, 0), (8 * DX, 8 * DX, LAYER), (False, True, True),
+                              table_intervals=2)
+    assert default.kernel_width == DX                 # delta = dx by default (§3.2)
+    assert default.scatter(np.zeros((0, 3)), np.zeros(0)).sum() == 0.0
     with pytest.raises(ValueError, match="quantity"):
         m.scatter(np.zeros((3, 3)), np.zeros(2))
