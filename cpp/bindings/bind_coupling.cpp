@@ -22,6 +22,15 @@ using Scalars = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device:
 using Point = nb::ndarray<const double, nb::shape<3>, nb::device::cpu>;
 
 // (n, 3) row-major -> component-major, the particle store's layout.
+std::vector<double> component_major_k(const Positions& a, std::size_t k, const char* name) {
+  if (a.shape(1) != k) throw std::invalid_argument(std::string(name) + " must have shape (n, " + std::to_string(k) + ")");
+  const auto n = a.shape(0);
+  std::vector<double> out(k * n);
+  for (std::size_t p = 0; p < n; ++p)
+    for (std::size_t d = 0; d < k; ++d) out[d * n + p] = a(p, d);
+  return out;
+}
+
 std::vector<double> component_major(const Positions& a, const char* name) {
   if (a.shape(1) != 3) throw std::invalid_argument(std::string(name) + " must have shape (n, 3)");
   const auto n = a.shape(0);
@@ -90,6 +99,27 @@ void bind_coupling(nb::module_& m) {
           },
           nb::arg("position"), nb::arg("quantity"),
           "Per-unit-volume field sum_p gamma_pc q_p / V_c, shape cells.")
+      .def(
+          "scatter5",
+          [](const Mollifier& self, Positions position, Positions quantity) {
+            const auto n = static_cast<index_t>(position.shape(0));
+            if (static_cast<index_t>(quantity.shape(0)) != n)
+              throw std::invalid_argument("quantity must have shape (n, 5) matching position");
+            std::vector<double> x = component_major(position, "position");
+            std::vector<double> q = component_major_k(quantity, 5, "quantity");
+            const auto& c = self.grid().cells;
+            const index_t cells = self.grid().cell_count();
+            std::vector<double> out(static_cast<std::size_t>(5 * cells));
+            {
+              nb::gil_scoped_release release;
+              self.scatter5(n, x.data(), n, q.data(), out.data());
+            }
+            return owned(std::move(out),
+                         {std::size_t(c[0]), std::size_t(c[1]), std::size_t(c[2]), 5},
+                         {c[1] * c[2], c[2], 1, cells});
+          },
+          nb::arg("position"), nb::arg("quantity"),
+          "Five components at once (shared weights): quantity (n, 5) -> field of shape cells + (5,).")
       .def(
           "scatter3",
           [](const Mollifier& self, Positions position, Positions quantity) {

@@ -524,17 +524,12 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       const double w0 = corner_weight[0], w1 = corners > 1 ? corner_weight[1] : 0.0;
       const double w2 = corners > 2 ? corner_weight[2] : 0.0;
       const double w3 = corners > 3 ? corner_weight[3] : 0.0;
-      double* __restrict__ row0 = rows;
-      double* __restrict__ row1 = rows + (Components > 1 ? slots : 0);
-      double* __restrict__ row2 = rows + (Components > 2 ? 2 * slots : 0);
+      double* __restrict__ comp_rows[Components];
+      for (int comp = 0; comp < Components; ++comp) comp_rows[comp] = rows + comp * slots;
       if (corners <= 4) {
         for (index_t s = 0; s < slots; ++s) {
           const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s];
-          row0[s] += q[0] * v;
-          if constexpr (Components == 3) {
-            row1[s] += q[1] * v;
-            row2[s] += q[2] * v;
-          }
+          for (int comp = 0; comp < Components; ++comp) comp_rows[comp][s] += q[comp] * v;
         }
       } else {
         const float* __restrict__ r4 = corner_row[4];
@@ -546,11 +541,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         for (index_t s = 0; s < slots; ++s) {
           const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s] + w4 * r4[s] +
                            w5 * r5[s] + w6 * r6[s] + w7 * r7[s];
-          row0[s] += q[0] * v;
-          if constexpr (Components == 3) {
-            row1[s] += q[1] * v;
-            row2[s] += q[2] * v;
-          }
+          for (int comp = 0; comp < Components; ++comp) comp_rows[comp][s] += q[comp] * v;
         }
       }
     }
@@ -651,6 +642,11 @@ void Mollifier::scatter(index_t count, const double* position, index_t stride,
 void Mollifier::scatter3(index_t count, const double* position, index_t stride,
                          const double* quantity, double* out) const {
   scatter_components<3>(count, position, stride, quantity, out);
+}
+
+void Mollifier::scatter5(index_t count, const double* position, index_t stride,
+                         const double* quantity, double* out) const {
+  scatter_components<5>(count, position, stride, quantity, out);
 }
 
 void Mollifier::weights(const double point[3], bool direct, const MollifierSettings* quadrature,

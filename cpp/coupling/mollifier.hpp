@@ -63,6 +63,10 @@ class Mollifier {
                double* out) const;
   // Three components at once: quantity and out are component-major (q[d*stride + p],
   // out[d*cells + c]).
+  // Five components in one pass (the coupled step's solid volume, drag coefficient and the
+  // three components of the explicit force share the weights).
+  void scatter5(index_t count, const double* position, index_t stride, const double* quantity,
+                double* out) const;
   void scatter3(index_t count, const double* position, index_t stride, const double* quantity,
                 double* out) const;
 

@@ -85,7 +85,9 @@ class TwoWayCoupling:
         if not self.two_way:
             return np.ones(self.cells)
         solid = self.mollifier.scatter(np.asarray(self.dem.position), self.particle_volumes())
-        eps = 1.0 - solid
+        return self._bounded(1.0 - solid)
+
+    def _bounded(self, eps: np.ndarray) -> np.ndarray:
         below = eps < self.floor
         if below.any():
             self.floor_hits += int(below.sum())
@@ -116,13 +118,14 @@ class TwoWayCoupling:
         explicit = mean_force - mean_beta[:, None] * np.asarray(dem.fluid_velocity)
         self.explicit_total, self.coefficient_total = explicit.sum(axis=0), mean_beta.sum()
         position = np.asarray(dem.position)
-        gas.volume_fraction_next[...] = self.gas_fraction()
         if self.two_way:
-            force_cells = self.mollifier.scatter3(position, explicit)
-            coefficient_cells = self.mollifier.scatter(position, mean_beta)
+            # one pass for the five quantities that share the weights (Eqs. 18-19)
+            quantities = np.column_stack([self.particle_volumes(), mean_beta, explicit])
+            fields = self.mollifier.scatter5(position, quantities)
+            gas.volume_fraction_next[...] = self._bounded(1.0 - fields[..., 0])
             for c in range(3):
-                gas.interphase_force[c][...] = cell_to_faces(force_cells[..., c], c, self.periodic[c])
-                gas.interphase_coefficient[c][...] = cell_to_faces(coefficient_cells, c, self.periodic[c])
+                gas.interphase_force[c][...] = cell_to_faces(fields[..., 2 + c], c, self.periodic[c])
+                gas.interphase_coefficient[c][...] = cell_to_faces(fields[..., 1], c, self.periodic[c])
         t = self._lap("mollification", t)
         gas.step(self.gas_time_step)
         self._lap("gas solver", t)
