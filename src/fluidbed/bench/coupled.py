@@ -21,9 +21,10 @@ from .. import _core
 from ..case import Case
 
 
-def workload_case(name: str, substeps: int) -> Case:
+def workload_case(name: str, substeps: int, integrator: str = "rk2") -> Case:
     if name == "R3":
-        return Case.load("R3", [f"time.particle_substeps={substeps}", "analysis.enabled=false"])
+        return Case.load("R3", [f"time.particle_substeps={substeps}", "analysis.enabled=false",
+                                f"time.integrator='{integrator}'"])
     d, dt = 2e-4, 1e-5
     # stiffness from the contact duration t_c = 1.5e-4 s (e = 0.8 shortens it slightly: ignored)
     return Case.from_dict({
@@ -33,14 +34,14 @@ def workload_case(name: str, substeps: int) -> Case:
         "particles": {"diameter": d, "density": 2600.0, "restitution": 0.8,
                       "initial": {"solid_fraction": 0.5, "height": 0.0512}},
         "time": {"time_step": dt, "collision_time_ratio": 1.5e-4 / dt * 2 / 3.141592653589793,
-                 "particle_substeps": substeps}})
+                 "particle_substeps": substeps, "integrator": integrator}})
 
 
-def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int) -> dict:
+def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int, integrator: str = "rk2") -> dict:
     from ..simulation import Simulation
 
     _core.set_threads(threads)
-    sim = Simulation(workload_case(name, substeps))
+    sim = Simulation(workload_case(name, substeps, integrator))
     sim.run(steps=warmup * substeps, progress=False)
     sim.coupling.seconds.clear()
     t0 = time.perf_counter()
@@ -50,7 +51,7 @@ def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int)
     steps = gas_steps * substeps
     parts = dict(sim.coupling.seconds)
     parts["other (diagnostics, Python)"] = seconds - sum(parts.values())
-    return {"workload": name, "threads": threads, "particles": n, "cells": sim.case.cells,
+    return {"workload": name, "integrator": integrator, "threads": threads, "particles": n, "cells": sim.case.cells,
             "particle_substeps": substeps, "particle_steps": steps, "seconds": seconds,
             "particle_steps_per_second": n * steps / seconds,
             "seconds_per_particle_step": seconds / steps,
@@ -65,6 +66,7 @@ def main(argv=None) -> int:
     parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d"])
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--substeps", nargs="+", type=int, default=[5])
+    parser.add_argument("--integrators", nargs="+", default=["rk2"], choices=["rk2", "verlet"])
     parser.add_argument("--warmup", type=int, default=4, help="gas steps before timing")
     parser.add_argument("--gas-steps", type=int, default=20, help="timed gas steps")
     parser.add_argument("--json", type=Path)
@@ -72,11 +74,12 @@ def main(argv=None) -> int:
     results = []
     for name in args.workloads:
         for substeps in args.substeps:
+          for integrator in args.integrators:
             for threads in args.threads:
-                r = measure(name, threads, substeps, args.warmup, args.gas_steps)
+                r = measure(name, threads, substeps, args.warmup, args.gas_steps, integrator)
                 results.append(r)
                 share = ", ".join(f"{k} {100 * v:.0f} %" for k, v in r["share"].items())
-                print(f"{name:8s} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
+                print(f"{name:8s} {integrator:6s} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
                       f"{r['seconds_per_particle_step']:.4f} s per particle step, "
                       f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
     if args.json:
