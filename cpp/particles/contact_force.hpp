@@ -41,11 +41,13 @@ FLUIDBED_INLINE double contact_force(index_t i, const ContactView& p, const Spri
     const double d2 = dx * dx + dy * dy + dz * dz;
     if (d2 >= range * range || d2 == 0.0) continue;
     const double d = std::sqrt(d2);
-    const double nx = dx / d, ny = dy / d, nz = dz / d;  // from j towards i
+    const double inv_d = 1.0 / d;
+    const double nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;  // from j towards i
     const double vn = (ui - p.velocity[j]) * nx + (vi - p.velocity[s + j]) * ny +
                       (wi - p.velocity[2 * s + j]) * nz;
-    const double reduced_mass = 1.0 / (inv_mi + p.inverse_mass[j]);
-    const double magnitude = law.normal_force(range - d, vn, reduced_mass);
+    const double magnitude =
+        law.uniform_mass ? law.normal_force_with(range - d, vn, law.pair_damping)
+                         : law.normal_force(range - d, vn, 1.0 / (inv_mi + p.inverse_mass[j]));
     fx += magnitude * nx;
     fy += magnitude * ny;
     fz += magnitude * nz;
@@ -54,18 +56,18 @@ FLUIDBED_INLINE double contact_force(index_t i, const ContactView& p, const Spri
   double acc[3] = {fx, fy, fz};
   const double coord[3] = {xi, yi, zi};
   const double vel[3] = {ui, vi, wi};
-  const double mass = 1.0 / inv_mi;
+  const double wall_eta = law.uniform_mass ? law.wall_damping : law.damping_factor * std::sqrt(law.stiffness / inv_mi);
   for (int d = 0; d < 3; ++d) {
     if (!box.wall[d]) continue;
     const double range = ri + law.force_range;
     const double gap_lo = coord[d] - box.lo[d];
     if (gap_lo < range) {
-      acc[d] += law.normal_force(range - gap_lo, vel[d], mass);
+      acc[d] += law.normal_force_with(range - gap_lo, vel[d], wall_eta);
       max_overlap = max_of(max_overlap, (range - gap_lo) / (2.0 * ri));
     }
     const double gap_hi = box.hi[d] - coord[d];
     if (gap_hi < range) {
-      acc[d] -= law.normal_force(range - gap_hi, -vel[d], mass);
+      acc[d] -= law.normal_force_with(range - gap_hi, -vel[d], wall_eta);
       max_overlap = max_of(max_overlap, (range - gap_hi) / (2.0 * ri));
     }
   }

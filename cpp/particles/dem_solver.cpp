@@ -18,6 +18,9 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   double max_radius = 0.0;
   for (double r : particles_.radius) max_radius = std::max(max_radius, r);
+  const auto& inv_m = particles_.inverse_mass;
+  if (!inv_m.empty() && std::all_of(inv_m.begin(), inv_m.end(), [&](double v) { return v == inv_m[0]; }))
+    settings_.contact.set_uniform_mass(1.0 / inv_m[0]);
   bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
   build_lists(true);
