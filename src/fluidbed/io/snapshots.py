@@ -51,6 +51,15 @@ def read_snapshot(path: str | Path) -> dict:
     return out
 
 
+def snapshot_info(path: str | Path) -> dict:
+    """time, step, particle count, grid and field names of a snapshot, without reading arrays."""
+    with h5py.File(path, "r") as f:
+        return {"time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
+                "count": int(f["particles/id"].shape[0]),
+                "grid": {k: np.asarray(v) for k, v in f["grid"].attrs.items()},
+                "fields": sorted(f["fields"]) if "fields" in f else []}
+
+
 def _xdmf_gas_grid(name: str, grid: dict, field_names: list[str]) -> str:
     """Cell data on a uniform mesh. XDMF lists dimensions, origin and spacing slowest axis first
     (z, y, x), with x fastest: the /paraview copies are stored in that order."""

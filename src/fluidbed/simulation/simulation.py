@@ -16,9 +16,10 @@ import numpy as np
 from .. import _core
 from ..case import Case, CaseError
 from ..io import DiagnosticsFile, latest_checkpoint, list_snapshots, read_checkpoint, write_checkpoint
+from ..io.atomic import write_text_atomic
 from ..io.checkpoints import checkpoint_name
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS, CsvSeries
-from ..io.snapshots import read_snapshot, snapshot_name, write_snapshot, write_xdmf
+from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
 from .coupling import TwoWayCoupling
 from .initial import initial_particles
 from .particles import ParticleArrays
@@ -69,6 +70,20 @@ def contact_duration(stiffness: float, reduced_mass: float, restitution: float) 
     return math.pi / math.sqrt(stiffness / reduced_mass - (eta / (2.0 * reduced_mass)) ** 2)
 
 
+def _prepare_run_dir(case: Case, d: Path, overwrite: bool) -> None:
+    """Refuse to overwrite a run unless asked; write the resolved case."""
+    existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in RUN_FOLDERS if (d / s).exists()]
+    if existing and not overwrite:
+        raise CaseError("output.directory", str(d),
+                        f"already holds a run ({', '.join(existing)}): continue it with `fluidbed run --restart {d}`, "
+                        "replace it with --overwrite, or choose another with --out")
+    for name in existing:
+        path = d / name
+        shutil.rmtree(path) if path.is_dir() else path.unlink()
+    d.mkdir(parents=True, exist_ok=True)
+    write_text_atomic(d / "case.toml", case.to_toml())
+
+
 class Simulation:
     """A particle bed advancing in time.
 
@@ -79,26 +94,32 @@ class Simulation:
 
     def __init__(self, case: Case | str | Path, run_dir: str | Path | None = None,
                  particles: dict | None = None, hooks=(), overwrite: bool = False):
-        self.case = case if isinstance(case, Case) else Case.load(case)
-        if self.case.numerics.threads > 0:
-            _core.set_threads(self.case.numerics.threads)
-        init = initial_particles(self.case, particles)
-        self.run_dir = Path(run_dir) if run_dir is not None else None
-        if self.run_dir is not None:
-            self._prepare_run_dir(overwrite)
-        self._core = _make_core(self.case, init)
-        self.coupling = TwoWayCoupling(self.case, self._core) if self.case.gas.enabled else None
-        self.particles = ParticleArrays(self._core)
-        self.grid = GridInfo.of(self.case)
+        case = case if isinstance(case, Case) else Case.load(case)
+        run_dir = Path(run_dir) if run_dir is not None else None
+        init = initial_particles(case, particles)
+        if run_dir is not None:
+            _prepare_run_dir(case, run_dir, overwrite)
+        self._build(case, run_dir, init)
         self.hooks = list(hooks) + self._analysis_hooks()
+        self._open_outputs()
+        self._log_parameters()
+
+    def _build(self, case: Case, run_dir: Path | None, init: dict) -> None:
+        """The state both a new run and a restart start from (before their own outputs)."""
+        self.case = case
+        if case.numerics.threads > 0:
+            _core.set_threads(case.numerics.threads)
+        self.run_dir = run_dir
+        self._core = _make_core(case, init)
+        self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
+        self.particles = ParticleArrays(self._core)
+        self.grid = GridInfo.of(case)
         self.hook_seconds: dict[str, float] = {}
         self._diag_parts = [{c: np.empty(0) for c in COLUMNS}]
         self._coupling_rows: dict[str, list] = {}
         self.cfl_exceeded_steps = 0
-        self._snapshots: list[tuple[str, float, int]] = []
+        self._snapshots: list[tuple] = []
         self._chunk = 8
-        self._open_outputs()
-        self._log_parameters()
 
     def _analysis_hooks(self) -> list:
         a = self.case.analysis
@@ -144,20 +165,6 @@ class Simulation:
         self.hooks.append(hook)
 
     # run directory -------------------------------------------------------------------------
-    def _prepare_run_dir(self, overwrite: bool) -> None:
-        d = self.run_dir
-        existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in RUN_FOLDERS if (d / s).exists()]
-        if existing and not overwrite:
-            raise CaseError("output.directory", str(d),
-                            f"already holds a run ({', '.join(existing)}): continue it with `fluidbed run --restart {d}`, "
-                            "replace it with --overwrite, or choose another with --out")
-        for name in existing:
-            path = d / name
-            shutil.rmtree(path) if path.is_dir() else path.unlink()
-        d.mkdir(parents=True, exist_ok=True)
-        from ..io.atomic import write_text_atomic
-        write_text_atomic(d / "case.toml", self.case.to_toml())
-
     def _open_outputs(self) -> None:
         self._diag_file = None
         self._coupling_file = None
@@ -254,37 +261,23 @@ class Simulation:
         return sim
 
     def _init_restart(self, case, run_dir, state, hooks) -> None:
-        self.case = case
-        if case.numerics.threads > 0:
-            _core.set_threads(case.numerics.threads)
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"]}
-        self.run_dir = run_dir
-        self._core = _make_core(case, init)
-        self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
+        self._build(case, run_dir, init)
         self._load_state(state)
-        self.particles = ParticleArrays(self._core)
-        self.grid = GridInfo.of(case)
         self.hooks = list(hooks)
         if case.analysis.enabled:
             log.info("on-the-fly analyses are not resumed after a restart: "
                      "`fluidbed report` recomputes them from the snapshots")
-        self.hook_seconds = {}
-        self._diag_parts = [{c: np.empty(0) for c in COLUMNS}]
-        self._coupling_rows: dict[str, list] = {}
-        self.cfl_exceeded_steps = 0
-        self._chunk = 8
         self._open_outputs()
         self._diag_file.truncate_after(self.step)
         if self._coupling_file is not None:
             self._coupling_file.truncate_after(self.step)
-        self._snapshots = []
         for snap in list_snapshots(run_dir):
-            info = read_snapshot(snap)
+            info = snapshot_info(snap)
             if info["step"] > self.step:
                 snap.unlink()
             else:
-                self._snapshots.append((snap.name, info["time"], len(info["particles"]["id"]), info["grid"],
-                                        sorted(info["fields"])))
+                self._snapshots.append((snap.name, info["time"], info["count"], info["grid"], info["fields"]))
         self._log_parameters()
 
     # time loop -----------------------------------------------------------------------------
