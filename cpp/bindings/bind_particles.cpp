@@ -129,14 +129,17 @@ void bind_particles(nb::module_& m) {
       .def("kinetic_energy", &DemSolver::kinetic_energy)
       .def("neighbor_list", [](DemSolver& s) {
         const auto& list = s.neighbor_list();
-        auto copy = [](const std::vector<std::int32_t>& v) {
-          auto* data = new std::int32_t[v.size()];
+        auto copy = [](const auto& v) {
+          using T = typename std::decay_t<decltype(v)>::value_type;
+          auto* data = new T[v.size()];
           std::copy(v.begin(), v.end(), data);
-          nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::int32_t*>(p); });
-          return nb::ndarray<nb::numpy, std::int32_t>(data, {v.size()}, owner);
+          nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
+          return nb::ndarray<nb::numpy, T>(data, {v.size()}, owner);
         };
-        return nb::make_tuple(copy(list.row_start), copy(list.partner));
-      }, "Copies of the CSR neighbour list (row_start, partner), rows in storage order.")
+        return nb::make_tuple(copy(list.row_start), copy(list.partner), copy(list.image));
+      }, "Copies of the half neighbour list (row_start, partner, image): row i lists its partners j > i, "
+         "rows in storage order; image k_d in {-1, 0, 1} is coded 9 (k_x + 1) + 3 (k_y + 1) + k_z + 1 "
+         "and places the partner at x_j + k L.")
       .def("step_diagnostics", [](DemSolver& s) {
         const auto& d = s.diagnostics();
         nb::dict out;

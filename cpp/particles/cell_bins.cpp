@@ -20,6 +20,21 @@ void CellBins::setup(const Box& b, double minimum_bin_size) {
       row[3] = stencil(d, c, row);
     }
   }
+  z_runs.assign(static_cast<std::size_t>(5 * bins[2]), 0);
+  for (std::int32_t c = 0; c < bins[2]; ++c) {
+    const std::int32_t* row = neighbours_of[2].data() + 4 * c;
+    std::int32_t sorted[3] = {row[0], row[1], row[2]};
+    std::sort(sorted, sorted + row[3]);
+    std::int32_t* runs = z_runs.data() + 5 * c;
+    for (int q = 0; q < row[3]; ++q) {
+      if (runs[0] > 0 && runs[2 * runs[0]] == sorted[q] - 1) {
+        runs[2 * runs[0]] = sorted[q];  // extends the current run
+      } else {
+        ++runs[0];
+        runs[2 * runs[0] - 1] = runs[2 * runs[0]] = sorted[q];
+      }
+    }
+  }
 }
 
 std::int32_t CellBins::bin_coordinate(int d, double x) const {

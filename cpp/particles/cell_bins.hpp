@@ -31,6 +31,9 @@ struct CellBins {
   int stencil(int d, std::int32_t c, std::int32_t out[3]) const;
   // The same, tabulated at setup: neighbours_of[d][4 c + q] for q < neighbours_of[d][4 c + 3].
   std::array<std::vector<std::int32_t>, 3> neighbours_of;
+  // The stencil's bins along the last (fastest) direction merged into runs of consecutive
+  // bins, whose members are contiguous in `members`: z_runs[5 c] runs, then (first, last) pairs.
+  std::vector<std::int32_t> z_runs;
   std::size_t memory_bytes() const;
 };
 

@@ -1,6 +1,6 @@
-// Collision force on one particle (Eq. 16): sum of the spring-dashpot forces from its listed
-// partners, plus the walls, which act as partners of infinite mass and zero radius (§2.4).
-// A pure function of plain views, callable from any kernel (CPU loop now, device lambda later).
+// Collision forces (Eq. 16): the spring-dashpot force of one listed pair, and of the walls,
+// which act as partners of infinite mass and zero radius (§2.4). Pure functions of plain
+// views, callable from any kernel (CPU loop now, device lambda later).
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -11,70 +11,76 @@
 
 namespace fluidbed {
 
-struct ContactView {
-  const double* position;  // component-major, `stride` apart
+// The particle arrays a force evaluation reads (component-major, `stride` apart).
+struct PairView {
+  const double* position;
   const double* velocity;
   index_t stride;
   const double* radius;
   const double* inverse_mass;
-  const std::int32_t* row_start;
-  const std::int32_t* partner;
 };
 
-// Writes the force on i into f[3]; returns the largest spring compression delta of Eq. 14
-// (the overlap measured from the force range: r_a + r_b + lambda - d_ab) divided by the
-// contact diameter (r_a + r_b for a pair, 2 r for a wall), or 0 without contact.
-FLUIDBED_INLINE double contact_force(index_t i, const ContactView& p, const SpringDashpot& law,
-                            const BoxView& box, double f[3]) {
-  const index_t s = p.stride;
-  const double xi = p.position[i], yi = p.position[s + i], zi = p.position[2 * s + i];
-  const double ui = p.velocity[i], vi = p.velocity[s + i], wi = p.velocity[2 * s + i];
-  const double ri = p.radius[i], inv_mi = p.inverse_mass[i];
-  double fx = 0.0, fy = 0.0, fz = 0.0, max_overlap = 0.0;
-  for (std::int32_t m = p.row_start[i]; m < p.row_start[i + 1]; ++m) {
-    const std::int32_t j = p.partner[m];
-    const double dx = box.separation(0, xi, p.position[j]);
-    const double dy = box.separation(1, yi, p.position[s + j]);
-    const double dz = box.separation(2, zi, p.position[2 * s + j]);
-    const double contact = ri + p.radius[j];
-    const double range = contact + law.force_range;
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    if (d2 >= range * range || d2 == 0.0) continue;
-    const double d = std::sqrt(d2);
-    const double inv_d = 1.0 / d;
-    const double nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;  // from j towards i
-    const double vn = (ui - p.velocity[j]) * nx + (vi - p.velocity[s + j]) * ny +
-                      (wi - p.velocity[2 * s + j]) * nz;
-    const double magnitude =
-        law.uniform_mass ? law.normal_force_with(range - d, vn, law.pair_damping)
-                         : law.normal_force(range - d, vn, 1.0 / (inv_mi + p.inverse_mass[j]));
-    fx += magnitude * nx;
-    fy += magnitude * ny;
-    fz += magnitude * nz;
-    max_overlap = max_of(max_overlap, (range - d) / contact);
+// One particle's state, loaded once per row.
+struct ContactBody {
+  double x[3], u[3], radius, inverse_mass;
+  FLUIDBED_INLINE static ContactBody load(const PairView& p, index_t i) {
+    const index_t s = p.stride;
+    return {{p.position[i], p.position[s + i], p.position[2 * s + i]},
+            {p.velocity[i], p.velocity[s + i], p.velocity[2 * s + i]},
+            p.radius[i],
+            p.inverse_mass[i]};
   }
-  double acc[3] = {fx, fy, fz};
-  const double coord[3] = {xi, yi, zi};
-  const double vel[3] = {ui, vi, wi};
-  const double wall_eta = law.uniform_mass ? law.wall_damping : law.damping_factor * std::sqrt(law.stiffness / inv_mi);
+};
+
+// Force on a from partner j seen through image `code` (Eq. 14-15) into c[3]; false when the
+// pair is outside the force range (c untouched). `overlap` is raised to the spring compression
+// delta = r_a + r_b + lambda - d_ab divided by the contact diameter r_a + r_b.
+FLUIDBED_INLINE bool pair_force(const ContactBody& a, std::int32_t j, std::uint8_t code, const PairView& p,
+                                const SpringDashpot& law, const BoxView& box, double c[3], double& overlap) {
+  const index_t s = p.stride;
+  double dx = a.x[0] - p.position[j], dy = a.x[1] - p.position[s + j], dz = a.x[2] - p.position[2 * s + j];
+  if (code != same_image) {
+    dx -= box.image_shift[code][0];
+    dy -= box.image_shift[code][1];
+    dz -= box.image_shift[code][2];
+  }
+  const double contact = a.radius + p.radius[j];
+  const double range = contact + law.force_range;
+  const double d2 = dx * dx + dy * dy + dz * dz;
+  if (d2 >= range * range || d2 == 0.0) return false;
+  const double d = std::sqrt(d2);
+  const double inv_d = 1.0 / d;
+  const double nx = dx * inv_d, ny = dy * inv_d, nz = dz * inv_d;  // from j towards a
+  const double vn = (a.u[0] - p.velocity[j]) * nx + (a.u[1] - p.velocity[s + j]) * ny +
+                    (a.u[2] - p.velocity[2 * s + j]) * nz;
+  const double magnitude =
+      law.uniform_mass ? law.normal_force_with(range - d, vn, law.pair_damping)
+                       : law.normal_force(range - d, vn, 1.0 / (a.inverse_mass + p.inverse_mass[j]));
+  c[0] = magnitude * nx;
+  c[1] = magnitude * ny;
+  c[2] = magnitude * nz;
+  overlap = max_of(overlap, (range - d) / contact);
+  return true;
+}
+
+// Adds the force of the walls (bottom and top of each walled direction) on a to f[3].
+FLUIDBED_INLINE void add_wall_force(const ContactBody& a, const SpringDashpot& law, const BoxView& box, double f[3],
+                                    double& overlap) {
+  const double eta = law.uniform_mass ? law.wall_damping : law.damping_factor * std::sqrt(law.stiffness / a.inverse_mass);
+  const double range = a.radius + law.force_range;
   for (int d = 0; d < 3; ++d) {
     if (!box.wall[d]) continue;
-    const double range = ri + law.force_range;
-    const double gap_lo = coord[d] - box.lo[d];
+    const double gap_lo = a.x[d] - box.lo[d];
     if (gap_lo < range) {
-      acc[d] += law.normal_force_with(range - gap_lo, vel[d], wall_eta);
-      max_overlap = max_of(max_overlap, (range - gap_lo) / (2.0 * ri));
+      f[d] += law.normal_force_with(range - gap_lo, a.u[d], eta);
+      overlap = max_of(overlap, (range - gap_lo) / (2.0 * a.radius));
     }
-    const double gap_hi = box.hi[d] - coord[d];
+    const double gap_hi = box.hi[d] - a.x[d];
     if (gap_hi < range) {
-      acc[d] -= law.normal_force_with(range - gap_hi, -vel[d], wall_eta);
-      max_overlap = max_of(max_overlap, (range - gap_hi) / (2.0 * ri));
+      f[d] -= law.normal_force_with(range - gap_hi, -a.u[d], eta);
+      overlap = max_of(overlap, (range - gap_hi) / (2.0 * a.radius));
     }
   }
-  f[0] = acc[0];
-  f[1] = acc[1];
-  f[2] = acc[2];
-  return max_overlap;
 }
 
 }  // namespace fluidbed

@@ -7,7 +7,6 @@
 #include <omp.h>
 
 #include "core/reduce.hpp"
-#include "particles/contact_force.hpp"
 
 namespace fluidbed {
 
@@ -19,8 +18,16 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   double max_radius = 0.0;
   for (double r : particles_.radius) max_radius = std::max(max_radius, r);
   const auto& inv_m = particles_.inverse_mass;
-  if (!inv_m.empty() && std::all_of(inv_m.begin(), inv_m.end(), [&](double v) { return v == inv_m[0]; }))
+  if (!inv_m.empty() && std::all_of(inv_m.begin(), inv_m.end(), [&](double v) { return v == inv_m[0]; })) {
     settings_.contact.set_uniform_mass(1.0 / inv_m[0]);
+    uniformity_.mass = true;
+    uniformity_.mass_value = 1.0 / inv_m[0];
+  }
+  const auto& r = particles_.radius;
+  if (!r.empty() && std::all_of(r.begin(), r.end(), [&](double v) { return v == r[0]; })) {
+    uniformity_.diameter = true;
+    uniformity_.diameter_value = 2.0 * r[0];
+  }
   bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
   build_lists(true);
@@ -39,14 +46,17 @@ void DemSolver::refresh() {
 
 void DemSolver::refresh_start_of_step() {
   ParticleView p = particles_.view();
-  max_speed_ = for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
-                 acc.speed = max_of(acc.speed, dem_detail::norm3(p.velocity, p.stride, i));
-               }).speed;
+  max_speed_ = std::sqrt(for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
+                           acc.speed2 = max_of(acc.speed2, dem_detail::norm2(p.velocity, p.stride, i));
+                         }).speed2);
 }
 
+// A scheduled build (allow_sort) first wraps positions into the box: between builds they may
+// pass a periodic side by up to half the skin, and the list's images account for that.
 void DemSolver::build_lists(bool allow_sort) {
   const double start = omp_get_wtime();
   ParticleView p = particles_.view();
+  if (allow_sort) wrap_positions();
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
     bins_.assign(p.position, p.stride, p.count);
     particles_.permute(bins_.members);
@@ -55,7 +65,7 @@ void DemSolver::build_lists(bool allow_sort) {
   }
   bins_.assign(p.position, p.stride, p.count);
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, BoxView::from(settings_.box),
-                   settings_.contact.force_range + settings_.skin);
+                   settings_.contact.force_range + settings_.skin, omp_get_max_threads());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
   schedule_.build_seconds += omp_get_wtime() - start;
@@ -67,17 +77,32 @@ void DemSolver::ensure_lists(double lookahead) {
   if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true);
 }
 
+void DemSolver::wrap_positions() {
+  ParticleView p = particles_.view();
+  const BoxView box = BoxView::from(settings_.box);
+  for_each(p.count, [=](index_t i) {
+    for (int d = 0; d < 3; ++d)
+      if (!box.wall[d]) p.position[d * p.stride + i] = wrap_periodic(p.position[d * p.stride + i], box.lo[d], box.length[d]);
+  });
+}
+
 void DemSolver::compute_forces() {
   ParticleView p = particles_.view();
-  const ContactView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass,
-                      neighbors_.row_start.data(), neighbors_.partner.data()};
-  const BoxView box = BoxView::from(settings_.box);
-  const SpringDashpot law = settings_.contact;
-  for_each(p.count, [=](index_t i) {
-    double f[3];
-    contact_force(i, c, law, box, f);
-    for (int d = 0; d < 3; ++d) p.force[d * p.stride + i] = f[d];
-  });
+  const PairView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass};
+  const index_t s = p.stride;
+  sweep_contacts<dem_detail::StepReduction>(c, neighbors_, settings_.contact, BoxView::from(settings_.box), p.force,
+                                            cross_value_, true, [=](index_t i, double f[3], dem_detail::StepReduction&) {
+                                              for (int d = 0; d < 3; ++d) p.force[d * s + i] = f[d];
+                                            });
+}
+
+void DemSolver::finish_step(const dem_detail::StepReduction& r) {
+  schedule_.displacement_bound += settings_.time_step * std::sqrt(r.travel_speed2);
+  max_speed_ = std::sqrt(r.speed2);
+  const double kinetic = 0.5 * r.kinetic * (uniformity_.mass ? uniformity_.mass_value : 1.0);
+  const double speed_per_diameter = uniformity_.diameter ? max_speed_ / uniformity_.diameter_value
+                                                         : std::sqrt(r.speed2_per_diameter2);
+  record(kinetic, r.overlap, speed_per_diameter);
 }
 
 void DemSolver::record(double kinetic, double overlap, double max_speed_per_diameter) {
@@ -100,7 +125,8 @@ double DemSolver::kinetic_energy() const {
 }
 
 std::size_t DemSolver::memory_bytes() const {
-  return particles_.memory_bytes() + bins_.memory_bytes() + neighbors_.memory_bytes();
+  return particles_.memory_bytes() + bins_.memory_bytes() + neighbors_.memory_bytes() +
+         cross_value_.capacity() * sizeof(double);
 }
 
 }  // namespace fluidbed

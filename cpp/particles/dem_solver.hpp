@@ -54,6 +54,17 @@ struct NoExternalForce {
   FLUIDBED_INLINE void record(index_t, const double*) const {}
 };
 
+// Whether every particle has the same mass and diameter (the paper's beds): the per-step
+// bookkeeping then needs no division per particle.
+struct Uniformity {
+  bool mass = false, diameter = false;
+  double mass_value = 0.0, diameter_value = 0.0;
+};
+
+namespace dem_detail {
+struct StepReduction;
+}
+
 class DemSolver {
  public:
   DemSolver(const DemSettings& settings, ParticleStore particles);
@@ -76,7 +87,7 @@ class DemSolver {
 
   double kinetic_energy() const;
   std::size_t memory_bytes() const;
-  std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }
+  std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }  // listed pairs (half list)
   const NeighborList& neighbor_list() const { return neighbors_; }
 
  private:
@@ -87,7 +98,9 @@ class DemSolver {
   void step_rk2(const External& external);
   template <class External>
   void step_verlet(const External& external);
+  void wrap_positions();
   void compute_forces();
+  void finish_step(const dem_detail::StepReduction& r);
   void record(double kinetic, double overlap, double max_speed_per_diameter);
 
   DemSettings settings_;
@@ -97,6 +110,8 @@ class DemSolver {
   ListSchedule schedule_;
   StepDiagnostics diagnostics_;
   double max_speed_ = 0.0;  // max |v| at the start of the next step
+  Uniformity uniformity_;
+  std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
 };
 
 }  // namespace fluidbed

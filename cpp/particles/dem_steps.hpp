@@ -4,41 +4,39 @@
 #include <cmath>
 
 #include "core/reduce.hpp"
-#include "particles/contact_force.hpp"
+#include "particles/contact_sweep.hpp"
 
 namespace fluidbed {
 
 namespace dem_detail {
 
+// Squared speeds are reduced and the square roots taken once per step.
 struct StepReduction {
-  double kinetic = 0.0;
+  double kinetic = 0.0;            // sum of v^2 (uniform mass) or m v^2
   double overlap = 0.0;
-  double travel_speed = 0.0;          // max |velocity that moved the particle this step|
-  double speed = 0.0;                 // max |v| at the end of the step
-  double speed_per_diameter = 0.0;    // max |v| / d_p, for CFL_p (Eq. 20)
+  double travel_speed2 = 0.0;      // max |velocity that moved the particle this step|^2
+  double speed2 = 0.0;             // max |v|^2 at the end of the step
+  double speed2_per_diameter2 = 0.0;  // max (|v| / d_p)^2, for CFL_p (Eq. 20); polydisperse only
   void merge(const StepReduction& o) {
     kinetic += o.kinetic;
     overlap = max_of(overlap, o.overlap);
-    travel_speed = max_of(travel_speed, o.travel_speed);
-    speed = max_of(speed, o.speed);
-    speed_per_diameter = max_of(speed_per_diameter, o.speed_per_diameter);
+    travel_speed2 = max_of(travel_speed2, o.travel_speed2);
+    speed2 = max_of(speed2, o.speed2);
+    speed2_per_diameter2 = max_of(speed2_per_diameter2, o.speed2_per_diameter2);
   }
 };
 
-FLUIDBED_INLINE double norm3(const double* a, index_t s, index_t i) {
-  return std::sqrt(a[i] * a[i] + a[s + i] * a[s + i] + a[2 * s + i] * a[2 * s + i]);
+FLUIDBED_INLINE double norm2(const double* a, index_t s, index_t i) {
+  return a[i] * a[i] + a[s + i] * a[s + i] + a[2 * s + i] * a[2 * s + i];
 }
 
-// End-of-step bookkeeping for particle i: kinetic energy, speeds, wrapping into the box.
-FLUIDBED_INLINE void finish_particle(index_t i, const ParticleView& p, const BoxView& box,
-                            StepReduction& acc) {
-  const index_t s = p.stride;
-  const double speed = norm3(p.velocity, s, i);
-  acc.kinetic += 0.5 * speed * speed / p.inverse_mass[i];
-  acc.speed = max_of(acc.speed, speed);
-  acc.speed_per_diameter = max_of(acc.speed_per_diameter, speed / (2.0 * p.radius[i]));
-  for (int d = 0; d < 3; ++d)
-    if (!box.wall[d]) p.position[d * s + i] = wrap_periodic(p.position[d * s + i], box.lo[d], box.length[d]);
+// End-of-step bookkeeping for particle i: kinetic energy and speeds. With one mass and one
+// diameter for all particles (the paper's beds) no division is needed per particle.
+FLUIDBED_INLINE void finish_particle(index_t i, const ParticleView& p, const Uniformity& same, StepReduction& acc) {
+  const double v2 = norm2(p.velocity, p.stride, i);
+  acc.kinetic += same.mass ? v2 : v2 / p.inverse_mass[i];
+  acc.speed2 = max_of(acc.speed2, v2);
+  if (!same.diameter) acc.speed2_per_diameter2 = max_of(acc.speed2_per_diameter2, v2 / (4.0 * p.radius[i] * p.radius[i]));
 }
 
 }  // namespace dem_detail
@@ -57,10 +55,9 @@ FLUIDBED_INLINE void add_external_force(const External& external, index_t i, con
   }
 }
 
-
 // Explicit midpoint rule: stage 1 evaluates forces at (x_n, u_n) and writes the half-step
 // state into the stage arrays; stage 2 evaluates forces there and completes the step. Each
-// stage is one gather kernel: it reads one pair of arrays and writes the other.
+// stage is one sweep: it reads one pair of arrays and writes the other.
 template <class External>
 void DemSolver::step_rk2(const External& external) {
   const double dt = settings_.time_step;
@@ -70,14 +67,13 @@ void DemSolver::step_rk2(const External& external) {
   const BoxView box = BoxView::from(settings_.box);
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
-  const std::int32_t* rows = neighbors_.row_start.data();
-  const std::int32_t* partners = neighbors_.partner.data();
-  const ContactView now{p.position, p.velocity, s, p.radius, p.inverse_mass, rows, partners};
-  const ContactView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass, rows, partners};
+  const Uniformity same = uniformity_;
+  const PairView now{p.position, p.velocity, s, p.radius, p.inverse_mass};
+  const PairView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass};
+  using Reduction = dem_detail::StepReduction;
 
-  const auto first = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
-    double f[3];
-    acc.overlap = max_of(acc.overlap, contact_force(i, now, law, box, f));
+  const auto first = sweep_contacts<Reduction>(now, neighbors_, law, box, p.force, cross_value_, true,
+                                               [=](index_t i, double f[3], Reduction&) {
     add_external_force(external, i, p.velocity, s, f, false);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
@@ -85,9 +81,8 @@ void DemSolver::step_rk2(const External& external) {
       p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
   });
-  auto second = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
-    double f[3];
-    contact_force(i, half, law, box, f);
+  auto second = sweep_contacts<Reduction>(half, neighbors_, law, box, p.force, cross_value_, false,
+                                          [=](index_t i, double f[3], Reduction& acc) {
     add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
@@ -95,18 +90,17 @@ void DemSolver::step_rk2(const External& external) {
       p.position[k] += dt * p.velocity_stage[k];
       p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
-    acc.travel_speed = max_of(acc.travel_speed, dem_detail::norm3(p.velocity_stage, s, i));
-    dem_detail::finish_particle(i, p, box, acc);
+    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
+    dem_detail::finish_particle(i, p, same, acc);
   });
   second.overlap = first.overlap;
-  schedule_.displacement_bound += dt * second.travel_speed;
-  max_speed_ = second.speed;
-  record(second.kinetic, second.overlap, second.speed_per_diameter);
+  finish_step(second);
 }
 
 // Velocity Verlet (kick-drift-kick), one force evaluation per step; the dashpot sees the
-// half-step velocity, as in most DEM codes. Kernel A drifts into `position` and keeps u_{n+1/2} in velocity_stage;
-// kernel B reads those and writes force and velocity.
+// half-step velocity, as in most DEM codes. Kernel A drifts `position` and keeps u_{n+1/2} in
+// velocity_stage (and clears force for the sweep); the sweep reads those and writes force and
+// velocity.
 template <class External>
 void DemSolver::step_verlet(const External& external) {
   const double dt = settings_.time_step;
@@ -115,34 +109,34 @@ void DemSolver::step_verlet(const External& external) {
   const BoxView box = BoxView::from(settings_.box);
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
+  const Uniformity same = uniformity_;
+  using Reduction = dem_detail::StepReduction;
 
-  const auto drift = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
+  const auto drift = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (p.force[k] * p.inverse_mass[i] + g[d]);
       p.position[k] += dt * p.velocity_stage[k];
-      if (!box.wall[d]) p.position[k] = wrap_periodic(p.position[k], box.lo[d], box.length[d]);
+      p.force[k] = 0.0;  // the sweep below accumulates into it
     }
-    acc.travel_speed = max_of(acc.travel_speed, dem_detail::norm3(p.velocity_stage, s, i));
+    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
   });
-  schedule_.displacement_bound += dt * drift.travel_speed;
+  schedule_.displacement_bound += dt * std::sqrt(drift.travel_speed2);
   ensure_lists(0.0);
   p = particles_.view();
-  const ContactView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass,
-                      neighbors_.row_start.data(), neighbors_.partner.data()};
-  const auto kick = for_each_reduce<dem_detail::StepReduction>(p.count, [=](index_t i, dem_detail::StepReduction& acc) {
-    double f[3];
-    acc.overlap = max_of(acc.overlap, contact_force(i, c, law, box, f));
+  const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass};
+  auto kick = sweep_contacts<Reduction>(c, neighbors_, law, box, p.force, cross_value_, false,
+                                        [=](index_t i, double f[3], Reduction& acc) {
     add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
       p.force[k] = f[d];
       p.velocity[k] = p.velocity_stage[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
-    dem_detail::finish_particle(i, p, box, acc);
+    dem_detail::finish_particle(i, p, same, acc);
   });
-  max_speed_ = kick.speed;
-  record(kick.kinetic, kick.overlap, kick.speed_per_diameter);
+  kick.travel_speed2 = 0.0;  // already counted after the drift
+  finish_step(kick);
 }
 
 template <class External>

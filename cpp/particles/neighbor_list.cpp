@@ -3,90 +3,154 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <cstring>
 
 namespace fluidbed {
 
 namespace {
 
-// Partners of particle i among the particles of the stencil bins around its home bin.
-// Appends them to `out` (unsorted) and returns how many.
+struct Candidate {
+  const double* x;
+  const double* y;
+  const double* z;
+  const double* radius;
+};
+
+// Partners j > i of particle i among the particles of the stencil bins around its home bin,
+// appended to the buffers (unsorted); returns how many. Separations use the minimum image,
+// since positions may lie slightly outside a periodic side between list builds.
 FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t* sx, const std::int32_t* sy,
-                                              const std::int32_t* sz, const double* x, const double* y,
-                                              const double* z, const double* radius, const CellBins& bins,
-                                              const BoxView& box, double reach, std::vector<std::int32_t>& out) {
+                                              const std::int32_t* z_runs, const Candidate& c, const CellBins& bins,
+                                              const BoxView& box, double reach, std::vector<std::int32_t>& partners,
+                                              std::vector<std::uint8_t>& images) {
   std::int32_t found = 0;
+  const double xi[3] = {c.x[i], c.y[i], c.z[i]};
+  const double reach_i = c.radius[i] + reach;
+  const std::int32_t* start = bins.bin_start.data();
   for (int p = 0; p < sx[3]; ++p)
-    for (int q = 0; q < sy[3]; ++q)
-      for (int r = 0; r < sz[3]; ++r) {
-        const std::int32_t bin = bins.linear(sx[p], sy[q], sz[r]);
-        for (std::int32_t t = bins.bin_start[bin]; t < bins.bin_start[bin + 1]; ++t) {
+    for (int q = 0; q < sy[3]; ++q) {
+      const std::int32_t column = bins.linear(sx[p], sy[q], 0);
+      for (int run = 0; run < z_runs[0]; ++run) {
+        const std::int32_t end = start[column + z_runs[2 * run + 2] + 1];
+        for (std::int32_t t = start[column + z_runs[2 * run + 1]]; t < end; ++t) {
           const std::int32_t j = bins.members[t];
-          const double dx = box.separation(0, x[i], x[j]);
-          const double dy = box.separation(1, y[i], y[j]);
-          const double dz = box.separation(2, z[i], z[j]);
-          const double range = radius[i] + radius[j] + reach;
-          if (j != i && dx * dx + dy * dy + dz * dz < range * range) {
-            out.push_back(j);
+          if (j <= i) continue;
+          const double dx = box.separation(0, xi[0], c.x[j]);
+          const double dy = box.separation(1, xi[1], c.y[j]);
+          const double dz = box.separation(2, xi[2], c.z[j]);
+          const double range = reach_i + c.radius[j];
+          if (dx * dx + dy * dy + dz * dz < range * range) {
+            const double xj[3] = {c.x[j], c.y[j], c.z[j]};
+            partners.push_back(j);
+            images.push_back(box.image_of(xi, xj));
             ++found;
           }
         }
       }
+    }
   return found;
 }
 
 // Small rows (a handful of partners): insertion sort beats std::sort.
-FLUIDBED_INLINE void sort_row(std::int32_t* row, std::int32_t n) {
+FLUIDBED_INLINE void sort_row(std::int32_t* row, std::uint8_t* image, std::int32_t n) {
   for (std::int32_t a = 1; a < n; ++a) {
     const std::int32_t v = row[a];
+    const std::uint8_t w = image[a];
     std::int32_t b = a - 1;
-    for (; b >= 0 && row[b] > v; --b) row[b + 1] = row[b];
+    for (; b >= 0 && row[b] > v; --b) {
+      row[b + 1] = row[b];
+      image[b + 1] = image[b];
+    }
     row[b + 1] = v;
+    image[b + 1] = w;
   }
 }
 
 }  // namespace
 
-// One search pass: each thread takes an equal share of the particles in bin order and appends
-// their partners to a buffer of its own, noting where each particle's partners begin; then the rows
-// are laid out in storage order (prefix sum) and copied into place, sorted.
+// One search pass: thread t takes the rows of block t (storage order, which the periodic sort
+// keeps close to bin order) and appends their partners to buffers of its own; the row offsets
+// are then a prefix sum and each buffer is copied into place as one piece.
 void NeighborList::build(const double* position, const double* radius, index_t stride,
-                         index_t count, const CellBins& bins, const BoxView& box, double reach) {
-  const double* x = position;
-  const double* y = position + stride;
-  const double* z = position + 2 * stride;
-  const int threads = count > parallel_threshold ? omp_get_max_threads() : 1;
-  std::vector<std::vector<std::int32_t>> found(static_cast<std::size_t>(threads));
-  std::vector<std::int32_t> local_start(static_cast<std::size_t>(count));
-  std::vector<std::uint16_t> owner(static_cast<std::size_t>(count));
-  row_start.assign(static_cast<std::size_t>(count + 1), 0);
+                         index_t count, const CellBins& bins, const BoxView& box, double reach,
+                         int threads) {
+  blocks = count > parallel_threshold ? std::max(1, threads) : 1;
+  block_start.resize(static_cast<std::size_t>(blocks + 1));
+  for (int b = 0; b <= blocks; ++b) block_start[static_cast<std::size_t>(b)] = static_cast<std::int32_t>(count * b / blocks);
+  found_partner_.resize(static_cast<std::size_t>(blocks));
+  found_image_.resize(static_cast<std::size_t>(blocks));
+  row_start.resize(static_cast<std::size_t>(count + 1));
+  row_start[0] = 0;
   std::int32_t* start = row_start.data();
+  const Candidate c{position, position + stride, position + 2 * stride, radius};
   const std::int32_t by = bins.bins[1], bz = bins.bins[2];
-  // Particles in bin order, split evenly between threads (bins are not: a bed fills the bottom).
-#pragma omp parallel num_threads(threads)
+  std::vector<std::int32_t> block_entries(static_cast<std::size_t>(blocks + 1), 0);
+#pragma omp parallel num_threads(blocks)
   {
-    const int t = omp_get_thread_num();
-    std::vector<std::int32_t>& mine = found[static_cast<std::size_t>(t)];
-    mine.reserve(static_cast<std::size_t>(8 * count / threads + 64));
-#pragma omp for schedule(static)
-    for (index_t m = 0; m < count; ++m) {
-      const std::int32_t i = bins.members[m];
-      const std::int32_t home = bins.bin_of[i];
-      const std::int32_t a = home / (by * bz), b = (home / bz) % by, c = home % bz;
-      local_start[i] = static_cast<std::int32_t>(mine.size());
-      owner[i] = static_cast<std::uint16_t>(t);
-      start[i + 1] = collect_partners(i, bins.neighbours_of[0].data() + 4 * a, bins.neighbours_of[1].data() + 4 * b,
-                                      bins.neighbours_of[2].data() + 4 * c, x, y, z, radius, bins, box, reach, mine);
+    const int b = omp_get_thread_num();
+    auto& partners = found_partner_[static_cast<std::size_t>(b)];
+    auto& images = found_image_[static_cast<std::size_t>(b)];
+    partners.clear();
+    images.clear();
+    for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < block_start[static_cast<std::size_t>(b) + 1]; ++i) {
+      const std::int32_t home = bins.bin_of[static_cast<std::size_t>(i)];
+      const std::int32_t a = home / (by * bz), q = (home / bz) % by, r = home % bz;
+      const auto before = static_cast<std::int32_t>(partners.size());
+      const std::int32_t n = collect_partners(i, bins.neighbours_of[0].data() + 4 * a, bins.neighbours_of[1].data() + 4 * q,
+                                              bins.z_runs.data() + 5 * r, c, bins, box, reach, partners, images);
+      sort_row(partners.data() + before, images.data() + before, n);
+      start[i + 1] = n;
     }
+    block_entries[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(partners.size());
   }
+  for (int b = 0; b < blocks; ++b) block_entries[static_cast<std::size_t>(b) + 1] += block_entries[static_cast<std::size_t>(b)];
   for (index_t i = 0; i < count; ++i) start[i + 1] += start[i];
   partner.resize(static_cast<std::size_t>(start[count]));
-  std::int32_t* out = partner.data();
-  for_each(count, [&](index_t i) {
-    const std::int32_t* from = found[owner[i]].data() + local_start[i];
-    const std::int32_t n = start[i + 1] - start[i];
-    std::copy(from, from + n, out + start[i]);
-    sort_row(out + start[i], n);
-  });
+  image.resize(static_cast<std::size_t>(start[count]));
+#pragma omp parallel num_threads(blocks)
+  {
+    const auto b = static_cast<std::size_t>(omp_get_thread_num());
+    const auto& partners = found_partner_[b];
+    std::memcpy(partner.data() + block_entries[b], partners.data(), partners.size() * sizeof(std::int32_t));
+    std::memcpy(image.data() + block_entries[b], found_image_[b].data(), partners.size());
+  }
+  find_cross_entries();
+}
+
+// Cross entries of each block in entry order; then, per block, the cross entries that point
+// into it, in the same (ascending-row) order.
+void NeighborList::find_cross_entries() {
+  cross_start.assign(static_cast<std::size_t>(blocks + 1), 0);
+  cross_entry.clear();
+  cross_row.clear();
+  for (int b = 0; b < blocks; ++b) {
+    const std::int32_t end = block_start[static_cast<std::size_t>(b) + 1];
+    for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < end; ++i)
+      for (std::int32_t m = row_start[static_cast<std::size_t>(i)]; m < row_start[static_cast<std::size_t>(i) + 1]; ++m)
+        if (partner[static_cast<std::size_t>(m)] >= end) {
+          cross_entry.push_back(m);
+          cross_row.push_back(i);
+        }
+    cross_start[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(cross_entry.size());
+  }
+  incoming_start.assign(static_cast<std::size_t>(blocks + 1), 0);
+  incoming.clear();
+  for (int b = 1; b < blocks; ++b) {
+    const std::int32_t lo = block_start[static_cast<std::size_t>(b)], hi = block_start[static_cast<std::size_t>(b) + 1];
+    for (std::int32_t k = 0; k < cross_start[static_cast<std::size_t>(b)]; ++k) {
+      const std::int32_t j = partner[static_cast<std::size_t>(cross_entry[static_cast<std::size_t>(k)])];
+      if (j >= lo && j < hi) incoming.push_back(k);
+    }
+    incoming_start[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(incoming.size());
+  }
+}
+
+std::size_t NeighborList::memory_bytes() const {
+  std::size_t bytes = (row_start.capacity() + partner.capacity()) * sizeof(std::int32_t) + image.capacity();
+  bytes += (cross_entry.capacity() + cross_row.capacity() + incoming.capacity()) * sizeof(std::int32_t);
+  for (const auto& v : found_partner_) bytes += v.capacity() * sizeof(std::int32_t);
+  for (const auto& v : found_image_) bytes += v.capacity();
+  return bytes;
 }
 
 }  // namespace fluidbed

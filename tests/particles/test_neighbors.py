@@ -17,9 +17,21 @@ def brute_force_pairs(position, radius, length, periodic, reach):
     return {(i, j) for i, j in zip(*np.nonzero(within))}
 
 
-def listed_pairs(core):
-    row_start, partner = core.neighbor_list()
-    return {(i, int(j)) for i in range(core.count) for j in partner[row_start[i]:row_start[i + 1]]}
+def listed_pairs(core, length, periodic):
+    """Both orientations of every listed pair; checks that each row is ascending, holds only
+    partners j > i, and records the minimum image of its partner."""
+    row_start, partner, image = core.neighbor_list()
+    position = np.array(core.position)
+    pairs = set()
+    for i in range(core.count):
+        row = partner[row_start[i]:row_start[i + 1]]
+        assert np.all(np.diff(row) > 0) and np.all(row > i)
+        codes = image[row_start[i]:row_start[i + 1]].astype(int)
+        k = np.stack([codes // 9, codes // 3 % 3, codes % 3], axis=1) - 1
+        expected = np.rint((position[i] - position[row]) / length) * np.array(periodic)
+        assert np.array_equal(k, expected)
+        pairs |= {(i, int(j)) for j in row} | {(int(j), i) for j in row}
+    return pairs
 
 
 @pytest.mark.parametrize("periodic", [[False, True, True], [True, True, True], [False, False, True]])
@@ -38,7 +50,7 @@ def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisper
     stored = np.array(core.position)  # storage order after the initial sort by bin
     expected = brute_force_pairs(stored, np.array(core.radius), length, periodic, force_range + skin)
     assert len(expected) > 100
-    assert listed_pairs(core) == expected
+    assert listed_pairs(core, length, periodic) == expected
 
 
 def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
@@ -54,5 +66,5 @@ def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
     for _ in range(20):
         core.advance(7)
         contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, [True] * 3, 0.0)
-        assert contacts <= listed_pairs(core)
+        assert contacts <= listed_pairs(core, length, [True] * 3)
     assert core.list_builds > 2

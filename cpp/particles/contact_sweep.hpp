@@ -1,0 +1,96 @@
+// The collision force of every particle from the half neighbour list, with Newton's third
+// law, in a fixed summation order (neighbor_list.hpp): each pair is evaluated once, and
+// particle i's force is complete when its row is reached, so the integrator's update of i runs
+// in the same pass (fused kernels, one read of the particle data per stage).
+//
+// Order of the sum on i: partners in ascending index. Contributions from rows j < i arrive
+// first (row j adds -c to i when it is swept, rows ascending; those of earlier blocks come from
+// the cross entries, evaluated before the sweep), then i's own row adds its partners j > i.
+// This is the order of a full list with sorted rows, for any number of blocks.
+//
+// A GPU build would use the same pair_force over a full list instead (one thread per row).
+#pragma once
+#include <omp.h>
+
+#include <vector>
+
+#include "particles/contact_force.hpp"
+#include "particles/neighbor_list.hpp"
+
+namespace fluidbed {
+
+// finish(i, f[3], acc) receives the complete collision force on particle i (pairs, then
+// walls). `accumulate` (3 * stride) holds the partial sums: it must be zero on entry unless
+// clear_first, each entry is zeroed again once its particle is finished, and finish may then
+// write it (the step kernels store the final force there).
+// Acc is a reduction record with merge(); returns the merged partials.
+template <class Acc, class Finish>
+Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDashpot& law, const BoxView& box,
+                   double* accumulate, std::vector<double>& cross_value, bool clear_first, Finish&& finish) {
+  const index_t s = p.stride;
+  const int blocks = list.blocks;
+  cross_value.resize(3 * list.cross_entries());
+  double* cv = cross_value.data();
+  const std::int32_t* rows = list.row_start.data();
+  const std::int32_t* partner = list.partner.data();
+  const std::uint8_t* image = list.image.data();
+  std::vector<Acc> partial(static_cast<std::size_t>(blocks));
+#pragma omp parallel num_threads(blocks) if (blocks > 1)
+  {
+    const int team = omp_get_num_threads();
+    // Cross entries first: pairs whose partner is swept by a later block.
+    for (int b = omp_get_thread_num(); b < blocks; b += team) {
+      Acc& acc = partial[static_cast<std::size_t>(b)];
+      for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
+        const std::int32_t m = list.cross_entry[k];
+        const ContactBody a = ContactBody::load(p, list.cross_row[k]);
+        double c[3] = {0.0, 0.0, 0.0};
+        pair_force(a, partner[m], image[m], p, law, box, c, acc.overlap);
+        for (int d = 0; d < 3; ++d) cv[3 * k + d] = c[d];
+      }
+    }
+#pragma omp barrier
+    for (int b = omp_get_thread_num(); b < blocks; b += team) {
+      Acc& acc = partial[static_cast<std::size_t>(b)];
+      const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
+      if (clear_first)
+        for (int d = 0; d < 3; ++d)
+          for (std::int32_t i = first; i < end; ++i) accumulate[d * s + i] = 0.0;
+      for (std::int32_t q = list.incoming_start[b]; q < list.incoming_start[b + 1]; ++q) {
+        const std::int32_t k = list.incoming[q];
+        const std::int32_t j = partner[list.cross_entry[k]];
+        for (int d = 0; d < 3; ++d) accumulate[d * s + j] -= cv[3 * k + d];
+      }
+      std::int32_t next_cross = list.cross_start[b];
+      for (std::int32_t i = first; i < end; ++i) {
+        const ContactBody a = ContactBody::load(p, i);
+        double f[3];
+        for (int d = 0; d < 3; ++d) {
+          f[d] = accumulate[d * s + i];
+          accumulate[d * s + i] = 0.0;
+        }
+        for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
+          const std::int32_t j = partner[m];
+          if (j >= end) {  // a cross entry (the row's last partners): already evaluated
+            for (int d = 0; d < 3; ++d) f[d] += cv[3 * next_cross + d];
+            ++next_cross;
+            continue;
+          }
+          double c[3];
+          if (!pair_force(a, j, image[m], p, law, box, c, acc.overlap)) continue;
+          for (int d = 0; d < 3; ++d) {
+            f[d] += c[d];
+            accumulate[d * s + j] -= c[d];
+          }
+        }
+        add_wall_force(a, law, box, f, acc.overlap);
+        finish(static_cast<index_t>(i), f, acc);
+      }
+    }
+  }
+  Acc total{};
+  for (const Acc& a : partial) total.merge(a);
+  return total;
+}
+
+}  // namespace fluidbed
