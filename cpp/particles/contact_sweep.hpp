@@ -39,8 +39,10 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
   {
     const int team = omp_get_num_threads();
     // Cross entries first: pairs whose partner is swept by a later block.
+    // Each block reduces into a local record (the shared array would put two threads' records
+    // in one cache line) and stores it once.
     for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc& acc = partial[static_cast<std::size_t>(b)];
+      Acc acc{};
       for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
         const std::int32_t m = list.cross_entry[k];
         const ContactBody a = ContactBody::load(p, list.cross_row[k]);
@@ -48,10 +50,11 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
         pair_force(a, partner[m], image[m], p, law, box, c, acc.overlap);
         for (int d = 0; d < 3; ++d) cv[3 * k + d] = c[d];
       }
+      partial[static_cast<std::size_t>(b)] = acc;
     }
 #pragma omp barrier
     for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc& acc = partial[static_cast<std::size_t>(b)];
+      Acc acc = partial[static_cast<std::size_t>(b)];
       const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
       if (clear_first)
         for (int d = 0; d < 3; ++d)
@@ -86,6 +89,7 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
         add_wall_force(a, law, box, f, acc.overlap);
         finish(static_cast<index_t>(i), f, acc);
       }
+      partial[static_cast<std::size_t>(b)] = acc;
     }
   }
   Acc total{};

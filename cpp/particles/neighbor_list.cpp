@@ -88,8 +88,10 @@ void NeighborList::build(const double* position, const double* radius, index_t s
 #pragma omp parallel num_threads(blocks)
   {
     const int b = omp_get_thread_num();
-    auto& partners = found_partner_[static_cast<std::size_t>(b)];
-    auto& images = found_image_[static_cast<std::size_t>(b)];
+    // Work on local vectors: the buffers' own bookkeeping sits side by side in memory, and
+    // appending through it from two threads would share a cache line on every push_back.
+    std::vector<std::int32_t> partners = std::move(found_partner_[static_cast<std::size_t>(b)]);
+    std::vector<std::uint8_t> images = std::move(found_image_[static_cast<std::size_t>(b)]);
     partners.clear();
     images.clear();
     for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < block_start[static_cast<std::size_t>(b) + 1]; ++i) {
@@ -102,6 +104,8 @@ void NeighborList::build(const double* position, const double* radius, index_t s
       start[i + 1] = n;
     }
     block_entries[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(partners.size());
+    found_partner_[static_cast<std::size_t>(b)] = std::move(partners);
+    found_image_[static_cast<std::size_t>(b)] = std::move(images);
   }
   for (int b = 0; b < blocks; ++b) block_entries[static_cast<std::size_t>(b) + 1] += block_entries[static_cast<std::size_t>(b)];
   for (index_t i = 0; i < count; ++i) start[i + 1] += start[i];
