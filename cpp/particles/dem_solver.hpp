@@ -97,7 +97,7 @@ class DemSolver {
   template <class External>
   void step_rk2(const External& external);
   template <class External>
-  void step_verlet(const External& external);
+  void step_verlet(const External& external, bool drifted, bool drift_next);
   void wrap_positions();
   void compute_forces();
   void finish_step(const dem_detail::StepReduction& r);
@@ -111,6 +111,7 @@ class DemSolver {
   StepDiagnostics diagnostics_;
   double max_speed_ = 0.0;  // max |v| at the start of the next step
   Uniformity uniformity_;
+  double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2}|^2 of a drift done in the last sweep
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
 };
 

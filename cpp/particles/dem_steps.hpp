@@ -98,11 +98,14 @@ void DemSolver::step_rk2(const External& external) {
 }
 
 // Velocity Verlet (kick-drift-kick), one force evaluation per step; the dashpot sees the
-// half-step velocity, as in most DEM codes. Kernel A drifts `position` and keeps u_{n+1/2} in
-// velocity_stage (and clears force for the sweep); the sweep reads those and writes force and
-// velocity.
+// half-step velocity, as in most DEM codes. The drift kernel moves `position` and keeps
+// u_{n+1/2} in velocity_stage (clearing force for the sweep); the sweep reads those, completes
+// the kick into velocity and, within one advance(), drifts each particle for the next step as
+// soon as its force is known (nothing later in the sweep reads it, contact_sweep.hpp). That
+// saves a pass over the particles per step; the arithmetic is the same as the separate kernels,
+// which the first step of each advance() uses, and the last step stores force instead.
 template <class External>
-void DemSolver::step_verlet(const External& external) {
+void DemSolver::step_verlet(const External& external, bool drifted, bool drift_next) {
   const double dt = settings_.time_step;
   ParticleView p = particles_.view();
   const index_t s = p.stride;
@@ -112,16 +115,17 @@ void DemSolver::step_verlet(const External& external) {
   const Uniformity same = uniformity_;
   using Reduction = dem_detail::StepReduction;
 
-  const auto drift = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (p.force[k] * p.inverse_mass[i] + g[d]);
-      p.position[k] += dt * p.velocity_stage[k];
-      p.force[k] = 0.0;  // the sweep below accumulates into it
-    }
-    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
-  });
-  schedule_.displacement_bound += dt * std::sqrt(drift.travel_speed2);
+  if (!drifted)
+    pending_travel2_ = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
+      for (int d = 0; d < 3; ++d) {
+        const index_t k = d * s + i;
+        p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (p.force[k] * p.inverse_mass[i] + g[d]);
+        p.position[k] += dt * p.velocity_stage[k];
+        p.force[k] = 0.0;  // the sweep accumulates into it
+      }
+      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
+    }).travel_speed2;
+  schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
   ensure_lists(0.0);
   p = particles_.view();
   const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass};
@@ -130,12 +134,21 @@ void DemSolver::step_verlet(const External& external) {
     add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
-      p.force[k] = f[d];
-      p.velocity[k] = p.velocity_stage[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
+      const double acceleration = f[d] * p.inverse_mass[i] + g[d];
+      const double u = p.velocity_stage[k] + 0.5 * dt * acceleration;
+      p.velocity[k] = u;
+      if (drift_next) {
+        p.velocity_stage[k] = u + 0.5 * dt * acceleration;
+        p.position[k] += dt * p.velocity_stage[k];
+      } else {
+        p.force[k] = f[d];
+      }
     }
+    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
     dem_detail::finish_particle(i, p, same, acc);
   });
-  kick.travel_speed2 = 0.0;  // already counted after the drift
+  pending_travel2_ = kick.travel_speed2;
+  kick.travel_speed2 = 0.0;  // the drift's travel counts at the next step
   finish_step(kick);
 }
 
@@ -148,7 +161,7 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
     if (settings_.integrator == Integrator::rk2_midpoint)
       step_rk2(external);
     else
-      step_verlet(external);
+      step_verlet(external, n > 0, n + 1 < steps);
     ++schedule_.steps_since_sort;
   }
 }
