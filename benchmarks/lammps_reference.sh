@@ -19,5 +19,5 @@ run() {  # label ranks nx ny nz nrun procs
 }
 OMP_NUM_THREADS=1 run layer 1 653 1 326 2000 "* 1 1"
 OMP_NUM_THREADS=1 run layer 2 653 1 326 2000 "* 1 1"
-OMP_NUM_THREADS=1 run 3d 1 100 100 100 500 "* * 1"
-OMP_NUM_THREADS=1 run 3d 2 100 100 100 500 "* * 1"
+OMP_NUM_THREADS=1 run 3d 1 100 100 100 2000 "* * 1"
+OMP_NUM_THREADS=1 run 3d 2 100 100 100 2000 "* * 1"
