@@ -41,13 +41,13 @@ def test_one_way_settling_reaches_the_drag_law_terminal_velocity():
     assert v == pytest.approx(vt, rel=0.01)
 
 
-def test_two_way_settling_is_close_to_terminal(capsys):
-    """With two-way coupling the particle disturbs the gas it samples: the gas near it is
-    dragged along (faster fall), and the gas stress that balances the mollified force comes back
-    to the particle through V_p div(tau), a share of order V_p / V_cell = 0.08 of its own drag at
-    d_p / dx = 0.54 (slower fall). The second wins: measured v / v_t = 0.94. The ratio is
-    reported; it must stay within 10 %."""
-    v, vt = settle(rho_p=100.0, coupling="two_way")
+def test_two_way_settling_reaches_the_drag_law_terminal_velocity(capsys):
+    """With two-way coupling the particle drags gas along, and in a closed column that gas must
+    return upwards past the particle's periodic images: a narrow periodic box hinders the fall
+    like a periodic array (O(d_p / L), as for Hasimoto's arrays). Measured v / v_t: 0.939, 0.976,
+    0.990, 0.994 and 0.998 for 4, 8, 16, 24 and 32 lateral cells. What remains in a wide box,
+    the particle sampling its own disturbance at d_p / dx = 0.54, is below 1 %."""
+    v, vt = settle(rho_p=100.0, coupling="two_way", lateral_cells=24)
     with capsys.disabled():
-        print(f"\n  two-way isolated particle: v / v_t = {v / vt:.4f}")
-    assert v == pytest.approx(vt, rel=0.10)
+        print(f"\n  two-way isolated particle, 24 x 24 lateral cells: v / v_t = {v / vt:.4f}")
+    assert v == pytest.approx(vt, rel=0.01)

@@ -68,3 +68,25 @@ def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
         contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, [True] * 3, 0.0)
         assert contacts <= listed_pairs(core, length, [True] * 3)
     assert core.list_builds > 2
+
+
+def test_positions_leave_a_periodic_box_by_at_most_half_the_skin(rng):
+    """Positions are wrapped when lists are rebuilt; in between, the images in the list place
+    partners correctly, and no centre strays further than half the skin beyond a side."""
+    n, length, skin = 400, np.array([1.5e-3, 1.5e-3, 1.5e-3]), 4e-5
+    core = _core.DemSolver(
+        lo=[0, 0, 0], length=length.tolist(), periodic=[True, True, True], gravity=[0, 0, 0],
+        stiffness=1e-9, restitution=0.9, force_range=0.0, time_step=2e-6, skin=skin,
+        integrator="verlet", sort_interval=50, position=rng.uniform(0, 1, (n, 3)) * length,
+        velocity=rng.normal(0, 0.5, (n, 3)), radius=np.full(n, 5e-5), inverse_mass=np.ones(n),
+        id=np.arange(n))
+    outside = 0
+    for _ in range(60):
+        builds = core.list_builds
+        core.advance(1)
+        position = np.array(core.position)
+        assert np.all(position > -0.5 * skin) and np.all(position < length + 0.5 * skin)
+        if core.list_builds > builds:  # rebuilt after this step's drift: wrapped, not moved since
+            assert np.all(position >= 0) and np.all(position < length)
+        outside += int(np.any((position < 0) | (position >= length)))
+    assert outside > 0  # the test does exercise centres beyond a side

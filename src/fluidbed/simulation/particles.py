@@ -22,7 +22,9 @@ class ParticleArrays:
 
     @property
     def position(self) -> np.ndarray:
-        """(n, 3) centres [m]; column 0 is the vertical x."""
+        """(n, 3) centres [m]; column 0 is the vertical x. Along a periodic side a centre may lie
+        up to half the neighbour skin outside the box between list rebuilds (the core wraps
+        positions when it rebuilds); ``Simulation.wrapped_position()`` gives a folded copy."""
         return self._core.position
 
     @property

@@ -195,8 +195,19 @@ class Simulation:
     # outputs -------------------------------------------------------------------------------
     def _particle_record(self) -> dict:
         P = self.particles
-        return {"position": np.array(P.position), "velocity": np.array(P.velocity),
+        return {"position": self.wrapped_position(), "velocity": np.array(P.velocity),
                 "diameter": P.diameter, "id": np.array(P.id)}
+
+    def wrapped_position(self) -> np.ndarray:
+        """A copy of the particle centres folded into the box. The core wraps positions only
+        when it rebuilds its neighbour lists, so between rebuilds a centre may lie up to half
+        the neighbour skin beyond a periodic side; snapshots store this folded copy."""
+        position = np.array(self.particles.position)
+        for axis, periodic in enumerate(self.grid.periodic):
+            if periodic:
+                lo, length = self.grid.lo[axis], self.grid.length[axis]
+                position[:, axis] = lo + np.mod(position[:, axis] - lo, length)
+        return position
 
     def grid_info(self) -> dict:
         return {"lo": list(self.grid.lo), "length": list(self.grid.length), "cells": list(self.grid.cells)}
