@@ -17,8 +17,6 @@ namespace nb = nanobind;
 
 namespace fluidbed::bindings {
 
-namespace {
-
 DragModel drag_model(const std::string& law, const std::string& reynolds, double density, double viscosity) {
   DragModel m;
   if (law == "beetstra") m.law = DragLaw::beetstra;
@@ -32,6 +30,8 @@ DragModel drag_model(const std::string& law, const std::string& reynolds, double
   m.gas_viscosity = viscosity;
   return m;
 }
+
+namespace {
 
 nb::ndarray<nb::numpy, double> vector_view(DemSolver& self, std::vector<double>& data) {
   const auto n = static_cast<std::size_t>(self.particles().count);

@@ -11,4 +11,5 @@ NB_MODULE(_core, m) {
   fluidbed::bindings::bind_gas(m);
   fluidbed::bindings::bind_coupling(m);
   fluidbed::bindings::bind_exchange(m);
+  fluidbed::bindings::bind_solver(m);
 }

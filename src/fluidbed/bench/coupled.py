@@ -43,7 +43,7 @@ def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int,
     _core.set_threads(threads)
     sim = Simulation(workload_case(name, substeps, integrator))
     sim.run(steps=warmup * substeps, progress=False)
-    sim.coupling.seconds.clear()
+    sim.coupling.reset_seconds()
     t0 = time.perf_counter()
     sim.run(steps=gas_steps * substeps, progress=False)
     seconds = time.perf_counter() - t0

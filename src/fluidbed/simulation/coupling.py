@@ -9,14 +9,14 @@ One gas step of size particle_substeps * dt_p:
    giving eps_f^{n+1} and F_inter (Eq. 7), which the gas receives with the opposite sign;
 4. the gas advances from eps_f^n to eps_f^{n+1}.
 The coupling is first order in time, as in the paper: the gas is frozen during the substeps.
+The step runs in C++ (cpp/solver/coupled_step.hpp); this class builds it from the case and
+gives the diagnostics.
 """
 
 from __future__ import annotations
 
 import logging
 import math
-import time as wallclock
-from collections import defaultdict
 
 import numpy as np
 
@@ -24,26 +24,6 @@ from .. import _core
 from ..gas import GasSolver
 
 log = logging.getLogger("fluidbed")
-
-
-def cell_to_faces(force_cells: np.ndarray, component: int, periodic: bool) -> np.ndarray:
-    """Face values of a cell-centred force density along one direction, conserving the total.
-
-    Periodic: face i (low side of cell i) gets the mean of cells i-1 and i. Bounded: the
-    boundary faces carry nothing (their velocity is set by the boundary condition) and the outer
-    halves of the first and last cells go to the nearest interior face, so the interior faces
-    sum to the cells' total.
-    """
-    f = np.moveaxis(force_cells, component, 0)
-    if periodic:
-        faces = 0.5 * (f + np.roll(f, 1, axis=0))
-    else:
-        faces = np.zeros((f.shape[0] + 1,) + f.shape[1:])
-        faces[1:-1] = 0.5 * (f[:-1] + f[1:])
-        if f.shape[0] > 1:
-            faces[1] += 0.5 * f[0]
-            faces[-2] += 0.5 * f[-1]
-    return np.moveaxis(faces, 0, component)
 
 
 class TwoWayCoupling:
@@ -64,17 +44,18 @@ class TwoWayCoupling:
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
         self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
                                          self.length[0] / self.cells[0])
-        self.drag = (g.drag_law, g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step")
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
-        self.floor_hits = 0
-        self.exchange_total = np.zeros(3)  # sum over particles of f_inter, last gas step [N]
-        self.seconds = defaultdict(float)  # wall time per part of the coupled step
+        self._start_floor_hits = 0
         dem.enable_fluid()
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
         self.gas.volume_fraction_next[...] = eps
         self.gas.refresh()
+        # the step itself runs in C++ (cpp/solver/coupled_step.hpp)
+        self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, self.substeps, g.drag_law,
+                                       g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
+                                       self.two_way, self.floor)
 
     def particle_volumes(self) -> np.ndarray:
         return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
@@ -90,45 +71,40 @@ class TwoWayCoupling:
     def _bounded(self, eps: np.ndarray) -> np.ndarray:
         below = eps < self.floor
         if below.any():
-            self.floor_hits += int(below.sum())
+            self._start_floor_hits += int(below.sum())
             eps = np.maximum(eps, self.floor)
         return eps
 
-    def _lap(self, part: str, start: float) -> float:
-        now = wallclock.perf_counter()
-        self.seconds[part] += now - start
-        return now
-
     def step(self) -> None:
-        dem, gas = self.dem, self.gas
-        t = wallclock.perf_counter()
-        gas.stress_divergence()
-        _core.sample_gas(gas._core, dem)
-        t = self._lap("interpolation", t)
-        exchange, beta = dem.exchange_force, dem.drag_coefficient
-        exchange[...] = 0.0
-        beta[...] = 0.0
-        dem.advance_coupled(self.substeps, *self.drag)
-        t = self._lap("particles (collisions, drag, integration)", t)
-        mean_force = np.array(exchange) / self.substeps
-        mean_beta = np.array(beta) / self.substeps
-        self.exchange_total = mean_force.sum(axis=0)
-        # f_p = S_p + beta_p u_f: the gas takes S_p explicitly and beta_p u_f implicitly, with its
-        # own new velocity (stable when the gas step exceeds the drag relaxation time)
-        explicit = mean_force - mean_beta[:, None] * np.asarray(dem.fluid_velocity)
-        self.explicit_total, self.coefficient_total = explicit.sum(axis=0), mean_beta.sum()
-        position = np.asarray(dem.position)
-        if self.two_way:
-            # one pass for the five quantities that share the weights (Eqs. 18-19)
-            quantities = np.column_stack([self.particle_volumes(), mean_beta, explicit])
-            fields = self.mollifier.scatter5(position, quantities)
-            gas.volume_fraction_next[...] = self._bounded(1.0 - fields[..., 0])
-            for c in range(3):
-                gas.interphase_force[c][...] = cell_to_faces(fields[..., 2 + c], c, self.periodic[c])
-                gas.interphase_coefficient[c][...] = cell_to_faces(fields[..., 1], c, self.periodic[c])
-        t = self._lap("mollification", t)
-        gas.step(self.gas_time_step)
-        self._lap("gas solver", t)
+        """One gas step: sample the gas at the particles, take the particle substeps, mollify
+        the exchange onto the gas grid, take the gas step (§3.3)."""
+        self._step.step()
+
+    @property
+    def floor_hits(self) -> int:
+        """Cells whose eps_f was raised to the volume-fraction floor, over the whole run."""
+        return self._start_floor_hits + self._step.floor_hits
+
+    @property
+    def exchange_total(self) -> np.ndarray:
+        """Sum over particles of f_inter averaged over the last gas step's substeps [N]."""
+        return np.array(self._step.exchange_total)
+
+    @property
+    def explicit_total(self) -> np.ndarray:
+        return np.array(self._step.explicit_total)
+
+    @property
+    def coefficient_total(self) -> float:
+        return self._step.coefficient_total
+
+    @property
+    def seconds(self) -> dict:
+        """Wall time per part of the coupled step, summed since the last reset_seconds()."""
+        return self._step.seconds
+
+    def reset_seconds(self) -> None:
+        self._step.reset_seconds()
 
     # diagnostics --------------------------------------------------------------------------
     def pressure_drop(self) -> float:

@@ -1,0 +1,56 @@
+// The coupled time step of the Euler-Lagrange method (§3.3): one gas step of size
+// substeps * dt_p that composes the particle solver, the gas solver and the exchange between
+// them. The coupling is first order in time, as in the paper:
+//   1. the gas stress divergence and velocity are sampled at the particles (Eq. 10);
+//   2. the particles take `substeps` steps with collisions, gravity and the gas force;
+//   3. the solid volume (eps_f^{n+1}, Eqs. 18-19), the drag coefficients and the explicit part
+//      of the interphase force (Eq. 7, averaged over the substeps) are mollified in one pass
+//      and moved to the gas solver's faces;
+//   4. the gas takes its step from eps_f^n to eps_f^{n+1}.
+#pragma once
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "coupling/drag.hpp"
+#include "coupling/mollifier.hpp"
+#include "gas/gas_solver.hpp"
+#include "particles/dem_solver.hpp"
+
+namespace fluidbed {
+
+struct CoupledSettings {
+  int substeps = 5;               // particle steps per gas step
+  DragModel drag;
+  bool frozen_drag = false;       // beta evaluated once per gas step
+  bool two_way = true;            // false: the gas never feels the particles (eps_f = 1)
+  double volume_fraction_floor = 0.0;  // eps_f is bounded below by it (counted in floor_hits)
+};
+
+class CoupledStep {
+ public:
+  CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, const CoupledSettings& settings);
+
+  void step();
+  // Bound eps_f below by the floor, counting the cells that needed it (also used at start).
+  void bound_volume_fraction(std::vector<double>& eps);
+
+  // Diagnostics of the last step: sums over the particles of the substep-averaged interphase
+  // force f_inter [N], of its explicit part S_p [N] and of the drag coefficients beta [kg/s].
+  std::array<double, 3> exchange_total{}, explicit_total{};
+  double coefficient_total = 0.0;
+  std::int64_t floor_hits = 0;              // cells raised to the floor, all steps so far
+  std::array<double, 4> seconds{};          // interpolation, particles, mollification, gas
+
+ private:
+  void exchange_to_gas();
+  void cells_to_faces(const double* cells, Field& faces, int component) const;
+
+  GasSolver& gas_;
+  DemSolver& particles_;
+  const Mollifier& mollifier_;
+  CoupledSettings settings_;
+  std::vector<double> quantity_, fields_, eps_;  // scratch: 5 x particles, 5 x cells, cells
+};
+
+}  // namespace fluidbed
