@@ -12,7 +12,7 @@ namespace fluidbed {
 
 
 DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
-    : settings_(settings), particles_(std::move(particles)) {
+    : settings_(settings), particles_(std::move(particles)), block_(settings.box) {
   if (settings_.time_step <= 0.0) throw std::invalid_argument("time_step must be positive");
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   double max_radius = 0.0;
@@ -51,12 +51,13 @@ void DemSolver::refresh_start_of_step() {
                          }).speed2);
 }
 
-// A scheduled build (allow_sort) first wraps positions into the box: between builds they may
+// A scheduled build (allow_sort) first migrates particles (wraps positions into the box, with one
+// block of the decomposition): between builds they may
 // pass a periodic side by up to half the skin, and the list's images account for that.
 void DemSolver::build_lists(bool allow_sort) {
   const double start = omp_get_wtime();
   ParticleView p = particles_.view();
-  if (allow_sort) wrap_positions();
+  if (allow_sort) block_.migrate(p);
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
     bins_.assign(p.position, p.stride, p.count);
     particles_.permute(bins_.members);
@@ -64,7 +65,7 @@ void DemSolver::build_lists(bool allow_sort) {
     ++schedule_.sorts;
   }
   bins_.assign(p.position, p.stride, p.count);
-  neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, BoxView::from(settings_.box),
+  neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
@@ -77,20 +78,11 @@ void DemSolver::ensure_lists(double lookahead) {
   if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true);
 }
 
-void DemSolver::wrap_positions() {
-  ParticleView p = particles_.view();
-  const BoxView box = BoxView::from(settings_.box);
-  for_each(p.count, [=](index_t i) {
-    for (int d = 0; d < 3; ++d)
-      if (!box.wall[d]) p.position[d * p.stride + i] = wrap_periodic(p.position[d * p.stride + i], box.lo[d], box.length[d]);
-  });
-}
-
 void DemSolver::compute_forces() {
   ParticleView p = particles_.view();
   const PairView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass};
   const index_t s = p.stride;
-  sweep_contacts<dem_detail::StepReduction>(c, neighbors_, settings_.contact, BoxView::from(settings_.box), p.force,
+  sweep_contacts<dem_detail::StepReduction>(c, neighbors_, settings_.contact, block_.view(), p.force,
                                             cross_value_, true, [=](index_t i, double f[3], dem_detail::StepReduction&) {
                                               for (int d = 0; d < 3; ++d) p.force[d * s + i] = f[d];
                                             });

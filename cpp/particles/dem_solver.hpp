@@ -9,6 +9,7 @@
 #include "particles/cell_bins.hpp"
 #include "particles/contact_law.hpp"
 #include "particles/neighbor_list.hpp"
+#include "particles/particle_block.hpp"
 #include "particles/particle_store.hpp"
 
 namespace fluidbed {
@@ -98,13 +99,13 @@ class DemSolver {
   void step_rk2(const External& external);
   template <class External>
   void step_verlet(const External& external, bool drifted, bool drift_next);
-  void wrap_positions();
   void compute_forces();
   void finish_step(const dem_detail::StepReduction& r);
   void record(double kinetic, double overlap, double max_speed_per_diameter);
 
   DemSettings settings_;
   ParticleStore particles_;
+  ParticleBlock block_;  // the decomposition's block: migration (periodic wrap) and partner images
   CellBins bins_;
   NeighborList neighbors_;
   ListSchedule schedule_;

@@ -64,7 +64,7 @@ void DemSolver::step_rk2(const External& external) {
   ensure_lists(0.5 * dt * max_speed_);
   ParticleView p = particles_.view();
   const index_t s = p.stride;
-  const BoxView box = BoxView::from(settings_.box);
+  const BoxView box = block_.view();
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
   const Uniformity same = uniformity_;
@@ -109,7 +109,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
   const double dt = settings_.time_step;
   ParticleView p = particles_.view();
   const index_t s = p.stride;
-  const BoxView box = BoxView::from(settings_.box);
+  const BoxView box = block_.view();
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
   const Uniformity same = uniformity_;
