@@ -8,25 +8,28 @@ namespace fluidbed {
 void CellBins::setup(const Box& b, double minimum_bin_size) {
   box = b;
   for (int d = 0; d < 3; ++d) {
-    const auto n = static_cast<std::int32_t>(std::floor(b.length[d] / minimum_bin_size));
+    const double size = minimum_bin_size / stencil_reach[d];
+    const auto n = static_cast<std::int32_t>(std::floor(b.length[d] / size));
     bins[d] = std::max<std::int32_t>(1, n);
     inverse_bin_size[d] = bins[d] / b.length[d];
   }
   bin_start.assign(static_cast<std::size_t>(bin_count() + 1), 0);
   for (int d = 0; d < 3; ++d) {
-    neighbours_of[d].assign(static_cast<std::size_t>(4 * bins[d]), 0);
+    neighbours_of[d].assign(static_cast<std::size_t>(stencil_row * bins[d]), 0);
     for (std::int32_t c = 0; c < bins[d]; ++c) {
-      std::int32_t* row = neighbours_of[d].data() + 4 * c;
-      row[3] = stencil(d, c, row);
+      std::int32_t* row = neighbours_of[d].data() + stencil_row * c;
+      row[stencil_row - 1] = stencil(d, c, row);
     }
   }
   z_runs.assign(static_cast<std::size_t>(5 * bins[2]), 0);
   for (std::int32_t c = 0; c < bins[2]; ++c) {
-    const std::int32_t* row = neighbours_of[2].data() + 4 * c;
-    std::int32_t sorted[3] = {row[0], row[1], row[2]};
-    std::sort(sorted, sorted + row[3]);
+    const std::int32_t* row = neighbours_of[2].data() + stencil_row * c;
+    const int count = row[stencil_row - 1];
+    std::int32_t sorted[stencil_row - 1];
+    std::copy(row, row + count, sorted);
+    std::sort(sorted, sorted + count);
     std::int32_t* runs = z_runs.data() + 5 * c;
-    for (int q = 0; q < row[3]; ++q) {
+    for (int q = 0; q < count; ++q) {
       if (runs[0] > 0 && runs[2 * runs[0]] == sorted[q] - 1) {
         runs[2 * runs[0]] = sorted[q];  // extends the current run
       } else {
@@ -66,9 +69,9 @@ void CellBins::assign(const double* position, index_t stride, index_t count) {
         static_cast<std::int32_t>(p);
 }
 
-int CellBins::stencil(int d, std::int32_t c, std::int32_t out[3]) const {
+int CellBins::stencil(int d, std::int32_t c, std::int32_t* out) const {
   int count = 0;
-  for (int offset = -1; offset <= 1; ++offset) {
+  for (int offset = -stencil_reach[d]; offset <= stencil_reach[d]; ++offset) {
     std::int32_t b = c + offset;
     if (box.periodic[d]) {
       b = (b + bins[d]) % bins[d];

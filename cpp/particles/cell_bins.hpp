@@ -13,6 +13,11 @@ namespace fluidbed {
 
 struct CellBins {
   Box box;
+  // Bins along z (the fastest index) are half the neighbour radius and the stencil reaches two
+  // of them each way: a run of five half bins spans 2.5 radii instead of 3, so the search tests
+  // a sixth fewer candidates, at no more loop overhead (the run is contiguous in `members`).
+  static constexpr int stencil_reach[3] = {1, 1, 2};
+  static constexpr int stencil_row = 6;  // up to 5 distinct bins, then their count
   std::array<std::int32_t, 3> bins{1, 1, 1};
   std::array<double, 3> inverse_bin_size{0, 0, 0};
   std::vector<std::int32_t> bin_start;  // nbins + 1 offsets into `members`
@@ -27,9 +32,11 @@ struct CellBins {
   }
   // Counting sort of the particles by bin.
   void assign(const double* position, index_t stride, index_t count);
-  // Distinct neighbouring bin coordinates along d around c (1 to 3 of them); returns how many.
-  int stencil(int d, std::int32_t c, std::int32_t out[3]) const;
-  // The same, tabulated at setup: neighbours_of[d][4 c + q] for q < neighbours_of[d][4 c + 3].
+  // Distinct neighbouring bin coordinates along d around c (up to 2 stencil_reach[d] + 1 of
+  // them); returns how many.
+  int stencil(int d, std::int32_t c, std::int32_t* out) const;
+  // The same, tabulated at setup: neighbours_of[d][stencil_row c + q] for q below the count in
+  // neighbours_of[d][stencil_row c + stencil_row - 1].
   std::array<std::vector<std::int32_t>, 3> neighbours_of;
   // The stencil's bins along the last (fastest) direction merged into runs of consecutive
   // bins, whose members are contiguous in `members`: z_runs[5 c] runs, then (first, last) pairs.

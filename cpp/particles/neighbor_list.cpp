@@ -27,8 +27,8 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
   const double xi[3] = {c.x[i], c.y[i], c.z[i]};
   const double reach_i = c.radius[i] + reach;
   const std::int32_t* start = bins.bin_start.data();
-  for (int p = 0; p < sx[3]; ++p)
-    for (int q = 0; q < sy[3]; ++q) {
+  for (int p = 0; p < sx[CellBins::stencil_row - 1]; ++p)
+    for (int q = 0; q < sy[CellBins::stencil_row - 1]; ++q) {
       const std::int32_t column = bins.linear(sx[p], sy[q], 0);
       for (int run = 0; run < z_runs[0]; ++run) {
         const std::int32_t end = start[column + z_runs[2 * run + 2] + 1];
@@ -98,7 +98,8 @@ void NeighborList::build(const double* position, const double* radius, index_t s
       const std::int32_t home = bins.bin_of[static_cast<std::size_t>(i)];
       const std::int32_t a = home / (by * bz), q = (home / bz) % by, r = home % bz;
       const auto before = static_cast<std::int32_t>(partners.size());
-      const std::int32_t n = collect_partners(i, bins.neighbours_of[0].data() + 4 * a, bins.neighbours_of[1].data() + 4 * q,
+      const std::int32_t n = collect_partners(i, bins.neighbours_of[0].data() + CellBins::stencil_row * a,
+                                              bins.neighbours_of[1].data() + CellBins::stencil_row * q,
                                               bins.z_runs.data() + 5 * r, c, bins, box, reach, partners, images);
       sort_row(partners.data() + before, images.data() + before, n);
       start[i + 1] = n;
