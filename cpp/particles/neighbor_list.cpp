@@ -23,26 +23,34 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
                                               const std::int32_t* z_runs, const Candidate& c, const CellBins& bins,
                                               const BoxView& box, double reach, std::vector<std::int32_t>& partners,
                                               std::vector<std::uint8_t>& images) {
-  std::int32_t found = 0;
-  const double xi[3] = {c.x[i], c.y[i], c.z[i]};
-  const double reach_i = c.radius[i] + reach;
+  // Local copies of the pointers: the appends below could alias `c` and `bins` as far as the
+  // compiler knows, which would reload them for every candidate.
+  const double* x = c.x;
+  const double* y = c.y;
+  const double* z = c.z;
+  const double* radius = c.radius;
+  const std::int32_t* members = bins.members.data();
   const std::int32_t* start = bins.bin_start.data();
+  const BoxView& b = box;
+  std::int32_t found = 0;
+  const double xi[3] = {x[i], y[i], z[i]};
+  const double reach_i = radius[i] + reach;
   for (int p = 0; p < sx[CellBins::stencil_row - 1]; ++p)
     for (int q = 0; q < sy[CellBins::stencil_row - 1]; ++q) {
       const std::int32_t column = bins.linear(sx[p], sy[q], 0);
       for (int run = 0; run < z_runs[0]; ++run) {
         const std::int32_t end = start[column + z_runs[2 * run + 2] + 1];
         for (std::int32_t t = start[column + z_runs[2 * run + 1]]; t < end; ++t) {
-          const std::int32_t j = bins.members[t];
+          const std::int32_t j = members[t];
           if (j <= i) continue;
-          const double dx = box.separation(0, xi[0], c.x[j]);
-          const double dy = box.separation(1, xi[1], c.y[j]);
-          const double dz = box.separation(2, xi[2], c.z[j]);
-          const double range = reach_i + c.radius[j];
+          const double dx = b.separation(0, xi[0], x[j]);
+          const double dy = b.separation(1, xi[1], y[j]);
+          const double dz = b.separation(2, xi[2], z[j]);
+          const double range = reach_i + radius[j];
           if (dx * dx + dy * dy + dz * dz < range * range) {
-            const double xj[3] = {c.x[j], c.y[j], c.z[j]};
+            const double xj[3] = {x[j], y[j], z[j]};
             partners.push_back(j);
-            images.push_back(box.image_of(xi, xj));
+            images.push_back(b.image_of(xi, xj));
             ++found;
           }
         }
