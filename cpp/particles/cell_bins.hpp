@@ -1,6 +1,6 @@
-// Uniform bins for the neighbour search: each bin at least as wide as the neighbour-list
-// radius, so every partner of a particle lies in the 27 bins around it (fewer where a periodic
-// direction has fewer than three bins, or at a wall).
+// Uniform bins for the neighbour search: each bin at least as wide as the neighbour-list radius
+// along x and y and half of it along z, so every partner of a particle lies in the 3 x 3 x 5
+// bins around it (fewer where a periodic direction has few bins, or at a wall).
 #pragma once
 #include <array>
 #include <cstdint>
