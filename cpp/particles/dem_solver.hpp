@@ -96,7 +96,7 @@ class DemSolver {
   void refresh_start_of_step();
   void ensure_lists(double lookahead);
   template <class External>
-  void step_rk2(const External& external);
+  void step_rk2(const External& external, bool first_of_advance, bool last_of_advance);
   template <class External>
   void step_verlet(const External& external, bool drifted, bool drift_next);
   void compute_forces();

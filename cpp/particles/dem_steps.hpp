@@ -57,9 +57,11 @@ FLUIDBED_INLINE void add_external_force(const External& external, index_t i, con
 
 // Explicit midpoint rule: stage 1 evaluates forces at (x_n, u_n) and writes the half-step
 // state into the stage arrays; stage 2 evaluates forces there and completes the step. Each
-// stage is one sweep: it reads one pair of arrays and writes the other.
+// stage is one sweep: it reads one pair of arrays and writes the other. The sweeps leave their
+// accumulator (force) zeroed, so only the first step of an advance() clears it, and only the
+// last one stores the force there.
 template <class External>
-void DemSolver::step_rk2(const External& external) {
+void DemSolver::step_rk2(const External& external, bool first_of_advance, bool last_of_advance) {
   const double dt = settings_.time_step;
   ensure_lists(0.5 * dt * max_speed_);
   ParticleView p = particles_.view();
@@ -72,7 +74,7 @@ void DemSolver::step_rk2(const External& external) {
   const PairView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass};
   using Reduction = dem_detail::StepReduction;
 
-  const auto first = sweep_contacts<Reduction>(now, neighbors_, law, box, p.force, cross_value_, true,
+  const auto first = sweep_contacts<Reduction>(now, neighbors_, law, box, p.force, cross_value_, first_of_advance,
                                                [=](index_t i, double f[3], Reduction&) {
     add_external_force(external, i, p.velocity, s, f, false);
     for (int d = 0; d < 3; ++d) {
@@ -86,7 +88,7 @@ void DemSolver::step_rk2(const External& external) {
     add_external_force(external, i, p.velocity_stage, s, f, true);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
-      p.force[k] = f[d];
+      if (last_of_advance) p.force[k] = f[d];
       p.position[k] += dt * p.velocity_stage[k];
       p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
@@ -159,7 +161,7 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
     ++step;
     time = static_cast<double>(step) * settings_.time_step;
     if (settings_.integrator == Integrator::rk2_midpoint)
-      step_rk2(external);
+      step_rk2(external, n == 0, n + 1 == steps);
     else
       step_verlet(external, n > 0, n + 1 < steps);
     ++schedule_.steps_since_sort;
