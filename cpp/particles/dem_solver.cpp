@@ -17,16 +17,16 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   double max_radius = 0.0;
   for (double r : particles_.radius) max_radius = std::max(max_radius, r);
-  const auto& inv_m = particles_.inverse_mass;
-  if (!inv_m.empty() && std::all_of(inv_m.begin(), inv_m.end(), [&](double v) { return v == inv_m[0]; })) {
-    settings_.contact.set_uniform_mass(1.0 / inv_m[0]);
-    uniformity_.mass = true;
-    uniformity_.mass_value = 1.0 / inv_m[0];
+  auto all_equal = [](const std::vector<double>& v) {
+    return !v.empty() && std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; });
+  };
+  if (all_equal(particles_.inverse_mass)) {
+    uniformity_ = {true, false, 1.0 / particles_.inverse_mass[0], 0.0};
+    settings_.contact.set_uniform_mass(uniformity_.mass_value);
   }
-  const auto& r = particles_.radius;
-  if (!r.empty() && std::all_of(r.begin(), r.end(), [&](double v) { return v == r[0]; })) {
+  if (all_equal(particles_.radius)) {
     uniformity_.diameter = true;
-    uniformity_.diameter_value = 2.0 * r[0];
+    uniformity_.diameter_value = 2.0 * particles_.radius[0];
   }
   bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
@@ -51,9 +51,9 @@ void DemSolver::refresh_start_of_step() {
                          }).speed2);
 }
 
-// A scheduled build (allow_sort) first migrates particles (wraps positions into the box, with one
-// block of the decomposition): between builds they may
-// pass a periodic side by up to half the skin, and the list's images account for that.
+// A scheduled build (allow_sort) first migrates particles (with one block: wraps positions into
+// the box). Between builds they may pass a periodic side by up to half the skin; the list's
+// images account for that.
 void DemSolver::build_lists(bool allow_sort) {
   const double start = omp_get_wtime();
   ParticleView p = particles_.view();
@@ -89,7 +89,6 @@ void DemSolver::compute_forces() {
 }
 
 void DemSolver::finish_step(const dem_detail::StepReduction& r) {
-  schedule_.displacement_bound += settings_.time_step * std::sqrt(r.travel_speed2);
   max_speed_ = std::sqrt(r.speed2);
   const double kinetic = 0.5 * r.kinetic * (uniformity_.mass ? uniformity_.mass_value : 1.0);
   const double speed_per_diameter = uniformity_.diameter ? max_speed_ / uniformity_.diameter_value

@@ -96,6 +96,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
     dem_detail::finish_particle(i, p, same, acc);
   });
   second.overlap = first.overlap;
+  schedule_.displacement_bound += dt * std::sqrt(second.travel_speed2);
   finish_step(second);
 }
 
@@ -149,8 +150,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
     if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
     dem_detail::finish_particle(i, p, same, acc);
   });
-  pending_travel2_ = kick.travel_speed2;
-  kick.travel_speed2 = 0.0;  // the drift's travel counts at the next step
+  pending_travel2_ = kick.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(kick);
 }
 

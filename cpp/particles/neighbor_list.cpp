@@ -31,7 +31,6 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
   const double* radius = c.radius;
   const std::int32_t* members = bins.members.data();
   const std::int32_t* start = bins.bin_start.data();
-  const BoxView& b = box;
   std::int32_t found = 0;
   const double xi[3] = {x[i], y[i], z[i]};
   const double reach_i = radius[i] + reach;
@@ -43,14 +42,14 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
         for (std::int32_t t = start[column + z_runs[2 * run + 1]]; t < end; ++t) {
           const std::int32_t j = members[t];
           if (j <= i) continue;
-          const double dx = b.separation(0, xi[0], x[j]);
-          const double dy = b.separation(1, xi[1], y[j]);
-          const double dz = b.separation(2, xi[2], z[j]);
+          const double dx = box.separation(0, xi[0], x[j]);
+          const double dy = box.separation(1, xi[1], y[j]);
+          const double dz = box.separation(2, xi[2], z[j]);
           const double range = reach_i + radius[j];
           if (dx * dx + dy * dy + dz * dz < range * range) {
             const double xj[3] = {x[j], y[j], z[j]};
             partners.push_back(j);
-            images.push_back(b.image_of(xi, xj));
+            images.push_back(box.image_of(xi, xj));
             ++found;
           }
         }

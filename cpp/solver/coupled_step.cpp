@@ -128,8 +128,7 @@ void CoupledStep::cells_to_faces(const double* cells, Field& faces, int componen
   const Grid g = grid;
   const int c = component;
   for_each_cell(shape[0], shape[1], shape[2], [=](index_t i, index_t j, index_t k) {
-    index_t idx[3] = {i, j, k};
-    const index_t face = idx[c];
+    const index_t face = c == 0 ? i : (c == 1 ? j : k);
     auto cell = [&](index_t m) {
       index_t at[3] = {i, j, k};
       at[c] = m;

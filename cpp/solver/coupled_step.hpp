@@ -32,8 +32,6 @@ class CoupledStep {
   CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, const CoupledSettings& settings);
 
   void step();
-  // Bound eps_f below by the floor, counting the cells that needed it (also used at start).
-  void bound_volume_fraction(std::vector<double>& eps);
 
   // Diagnostics of the last step: sums over the particles of the substep-averaged interphase
   // force f_inter [N], of its explicit part S_p [N] and of the drag coefficients beta [kg/s].
@@ -44,6 +42,8 @@ class CoupledStep {
 
  private:
   void exchange_to_gas();
+  // Bound eps_f below by the floor, counting the cells that needed it.
+  void bound_volume_fraction(std::vector<double>& eps);
   void cells_to_faces(const double* cells, Field& faces, int component) const;
 
   GasSolver& gas_;

@@ -15,7 +15,6 @@ gives the diagnostics.
 
 from __future__ import annotations
 
-import logging
 import math
 
 import numpy as np
@@ -23,7 +22,6 @@ import numpy as np
 from .. import _core
 from ..gas import GasSolver
 
-log = logging.getLogger("fluidbed")
 
 
 class TwoWayCoupling:
