@@ -23,7 +23,6 @@ from .. import _core
 from ..gas import GasSolver
 
 
-
 class TwoWayCoupling:
     def __init__(self, case, dem):
         g, t = case.gas, case.time
