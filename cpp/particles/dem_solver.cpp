@@ -13,6 +13,7 @@ namespace fluidbed {
 
 DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
     : settings_(settings), particles_(std::move(particles)), block_(settings.box) {
+  if (settings_.integrator == Integrator::velocity_verlet) particles_.release_position_stage();
   if (settings_.time_step <= 0.0) throw std::invalid_argument("time_step must be positive");
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   double max_radius = 0.0;

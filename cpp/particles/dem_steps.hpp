@@ -32,11 +32,31 @@ FLUIDBED_INLINE double norm2(const double* a, index_t s, index_t i) {
 
 // End-of-step bookkeeping for particle i: kinetic energy and speeds. With one mass and one
 // diameter for all particles (the paper's beds) no division is needed per particle.
-FLUIDBED_INLINE void finish_particle(index_t i, const ParticleView& p, const Uniformity& same, StepReduction& acc) {
-  const double v2 = norm2(p.velocity, p.stride, i);
+// v2 = |v_i|^2 at the end of the step.
+FLUIDBED_INLINE void finish_particle(index_t i, double v2, const ParticleView& p, const Uniformity& same,
+                                     StepReduction& acc) {
   acc.kinetic += same.mass ? v2 : v2 / p.inverse_mass[i];
   acc.speed2 = max_of(acc.speed2, v2);
   if (!same.diameter) acc.speed2_per_diameter2 = max_of(acc.speed2_per_diameter2, v2 / (4.0 * p.radius[i] * p.radius[i]));
+}
+
+// a b + c rounded once where the machine has FMA, else twice; spelled out so that the fused and
+// the separate Verlet kernels round identically (left to itself, the compiler contracts each
+// loop its own way, and restarts would no longer be bit-for-bit).
+FLUIDBED_INLINE double multiply_add(double a, double b, double c) {
+#ifdef __FMA__
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
+// A Verlet half kick of one component, u + dt/2 a, and the acceleration f / m + g.
+FLUIDBED_INLINE double half_kick(double u, double acceleration, double dt) {
+  return multiply_add(0.5 * dt, acceleration, u);
+}
+FLUIDBED_INLINE double acceleration_of(double force, double inverse_mass, double gravity) {
+  return multiply_add(force, inverse_mass, gravity);
 }
 
 }  // namespace dem_detail
@@ -93,7 +113,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
       p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
     acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
-    dem_detail::finish_particle(i, p, same, acc);
+    dem_detail::finish_particle(i, dem_detail::norm2(p.velocity, s, i), p, same, acc);
   });
   second.overlap = first.overlap;
   schedule_.displacement_bound += dt * std::sqrt(second.travel_speed2);
@@ -107,6 +127,8 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
 // soon as its force is known (nothing later in the sweep reads it, contact_sweep.hpp). That
 // saves a pass over the particles per step; the arithmetic is the same as the separate kernels,
 // which the first step of each advance() uses, and the last step stores force instead.
+// Between the first and last steps of an advance() nothing reads `velocity` (the dashpot and
+// the drag see u_{n+1/2}), so only the last step stores u_{n+1}: one array less per step.
 template <class External>
 void DemSolver::step_verlet(const External& external, bool drifted, bool drift_next) {
   const double dt = settings_.time_step;
@@ -122,8 +144,8 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
     pending_travel2_ = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
       for (int d = 0; d < 3; ++d) {
         const index_t k = d * s + i;
-        p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (p.force[k] * p.inverse_mass[i] + g[d]);
-        p.position[k] += dt * p.velocity_stage[k];
+        p.velocity_stage[k] = dem_detail::half_kick(p.velocity[k], dem_detail::acceleration_of(p.force[k], p.inverse_mass[i], g[d]), dt);
+        p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
         p.force[k] = 0.0;  // the sweep accumulates into it
       }
       acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
@@ -135,20 +157,22 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
   auto kick = sweep_contacts<Reduction>(c, neighbors_, law, box, p.force, cross_value_, false,
                                         [=](index_t i, double f[3], Reduction& acc) {
     add_external_force(external, i, p.velocity_stage, s, f, true);
+    double v2 = 0.0;
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
-      const double acceleration = f[d] * p.inverse_mass[i] + g[d];
-      const double u = p.velocity_stage[k] + 0.5 * dt * acceleration;
-      p.velocity[k] = u;
+      const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+      const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+      v2 += u * u;
       if (drift_next) {
-        p.velocity_stage[k] = u + 0.5 * dt * acceleration;
-        p.position[k] += dt * p.velocity_stage[k];
+        p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
+        p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
       } else {
+        p.velocity[k] = u;
         p.force[k] = f[d];
       }
     }
     if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
-    dem_detail::finish_particle(i, p, same, acc);
+    dem_detail::finish_particle(i, v2, p, same, acc);
   });
   pending_travel2_ = kick.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(kick);

@@ -21,6 +21,11 @@ void ParticleStore::enable_fluid() {
   fluid.drag_coefficient_now.assign(n, 0.0);
 }
 
+void ParticleStore::release_position_stage() {
+  position_stage.clear();
+  position_stage.shrink_to_fit();
+}
+
 ParticleView ParticleStore::view() {
   return {count,          count,          position.data(),       velocity.data(), force.data(),
           position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data()};
@@ -30,6 +35,7 @@ namespace {
 template <class T>
 void permute_rows(std::vector<T>& data, const std::vector<std::int32_t>& order, index_t n,
                   int components, std::vector<T>& scratch) {
+  if (data.empty()) return;  // an array the integrator does not use (position_stage for Verlet)
   scratch.resize(data.size());
   for (int c = 0; c < components; ++c) {
     const T* src = data.data() + c * n;

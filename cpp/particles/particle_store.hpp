@@ -16,8 +16,8 @@ struct ParticleView {
   double* position;
   double* velocity;
   double* force;
-  double* position_stage;  // integrator scratch (RK2 midpoint / Verlet half step)
-  double* velocity_stage;
+  double* position_stage;  // integrator scratch: RK2 midpoint (null for Verlet)
+  double* velocity_stage;  // RK2 midpoint / Verlet half step
   const double* radius;
   const double* inverse_mass;
 };
@@ -41,6 +41,8 @@ struct ParticleStore {
 
   void resize(index_t n);
   void enable_fluid();
+  // Velocity Verlet needs no stage positions: 24 bytes per particle less.
+  void release_position_stage();
   bool has_fluid() const { return !fluid.volume_fraction.empty(); }
   index_t stride() const { return count; }
   ParticleView view();
