@@ -119,6 +119,10 @@ void bind_particles(nb::module_& m) {
           "displacement_bound", [](DemSolver& s) { return s.schedule().displacement_bound; },
           [](DemSolver& s, double v) { s.schedule().displacement_bound = v; })
       .def_prop_rw(
+          "list_frame_velocity", [](DemSolver& s) { return s.schedule().frame_velocity; },
+          [](DemSolver& s, std::array<double, 3> v) { s.schedule().frame_velocity = v; },
+          "Velocity of the frame in which the neighbour lists' travel bound is measured [m/s].")
+      .def_prop_rw(
           "steps_since_sort", [](DemSolver& s) { return s.schedule().steps_since_sort; },
           [](DemSolver& s, std::int64_t v) { s.schedule().steps_since_sort = v; })
       .def_prop_ro("list_builds", [](DemSolver& s) { return s.schedule().builds; })

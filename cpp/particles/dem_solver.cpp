@@ -31,7 +31,7 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   }
   bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
-  build_lists(true);
+  build_lists(true, particles_.velocity.data());
   refresh_start_of_step();
   compute_forces();
 }
@@ -40,22 +40,52 @@ void DemSolver::refresh() {
   // An extra build that the uninterrupted run did not make: keep the travel bound, so the next
   // rebuild (and re-sort) happens at the same step as it would have.
   const double bound = schedule_.displacement_bound;
-  build_lists(false);
+  build_lists(false, nullptr);
   schedule_.displacement_bound = bound;
   refresh_start_of_step();
 }
 
 void DemSolver::refresh_start_of_step() {
   ParticleView p = particles_.view();
-  max_speed_ = std::sqrt(for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
-                           acc.speed2 = max_of(acc.speed2, dem_detail::norm2(p.velocity, p.stride, i));
-                         }).speed2);
+  const auto frame = schedule_.frame_velocity;
+  lookahead_speed_ = std::sqrt(for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
+                                 acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, p.stride, i, frame));
+                               }).frame_speed2);
+}
+
+namespace {
+struct VelocityRange {
+  double lo[3] = {HUGE_VAL, HUGE_VAL, HUGE_VAL};
+  double hi[3] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL};
+  void merge(const VelocityRange& o) {
+    for (int d = 0; d < 3; ++d) {
+      lo[d] = std::min(lo[d], o.lo[d]);
+      hi[d] = std::max(hi[d], o.hi[d]);
+    }
+  }
+};
+}  // namespace
+
+// The middle of the velocity range along each walled direction: the frame in which the
+// largest speed is smallest, for motion along the walls' normal (ListSchedule).
+void DemSolver::set_list_frame(const double* velocity) {
+  const ParticleView p = particles_.view();
+  const BoxView box = block_.view();
+  const VelocityRange range = for_each_reduce<VelocityRange>(p.count, [=](index_t i, VelocityRange& acc) {
+    for (int d = 0; d < 3; ++d) {
+      acc.lo[d] = std::min(acc.lo[d], velocity[d * p.stride + i]);
+      acc.hi[d] = std::max(acc.hi[d], velocity[d * p.stride + i]);
+    }
+  });
+  for (int d = 0; d < 3; ++d)
+    schedule_.frame_velocity[d] = box.wall[d] && p.count > 0 ? 0.5 * (range.lo[d] + range.hi[d]) : 0.0;
 }
 
 // A scheduled build (allow_sort) first migrates particles (with one block: wraps positions into
 // the box). Between builds they may pass a periodic side by up to half the skin; the list's
-// images account for that.
-void DemSolver::build_lists(bool allow_sort) {
+// images account for that. With frame_from_velocity, the frame of the travel bound is set from
+// those velocities (the ones the particles will move with next).
+void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity) {
   const double start = omp_get_wtime();
   ParticleView p = particles_.view();
   if (allow_sort) block_.migrate(p);
@@ -68,6 +98,7 @@ void DemSolver::build_lists(bool allow_sort) {
   bins_.assign(p.position, p.stride, p.count);
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads());
+  if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity);
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
   schedule_.build_seconds += omp_get_wtime() - start;
@@ -75,8 +106,8 @@ void DemSolver::build_lists(bool allow_sort) {
 
 // Rebuild when some particle may have moved (or will move within `lookahead`) by more than
 // half the skin since the last build: then no pair can have entered the force range unlisted.
-void DemSolver::ensure_lists(double lookahead) {
-  if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true);
+void DemSolver::ensure_lists(double lookahead, const double* frame_from_velocity) {
+  if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true, frame_from_velocity);
 }
 
 void DemSolver::compute_forces() {
@@ -90,9 +121,9 @@ void DemSolver::compute_forces() {
 }
 
 void DemSolver::finish_step(const dem_detail::StepReduction& r) {
-  max_speed_ = std::sqrt(r.speed2);
+  lookahead_speed_ = std::sqrt(r.frame_speed2);
   const double kinetic = 0.5 * r.kinetic * (uniformity_.mass ? uniformity_.mass_value : 1.0);
-  const double speed_per_diameter = uniformity_.diameter ? max_speed_ / uniformity_.diameter_value
+  const double speed_per_diameter = uniformity_.diameter ? std::sqrt(r.speed2) / uniformity_.diameter_value
                                                          : std::sqrt(r.speed2_per_diameter2);
   record(kinetic, r.overlap, speed_per_diameter);
 }

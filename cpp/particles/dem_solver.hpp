@@ -39,8 +39,16 @@ struct StepDiagnostics {
 
 // Neighbour-list bookkeeping that decides when lists are rebuilt and particles re-sorted; part
 // of the state so that a restart rebuilds at the same steps.
+//
+// Travel is measured in a frame moving at frame_velocity, the same for every particle: if each
+// particle's displacement since the build differs from the frame's by at most the bound, any
+// pair's separation changed by at most twice the bound, so the lists stay complete while the
+// bound is below half the skin. A bed that falls or rises as a whole then needs no rebuilds.
+// The frame moves along walled directions only (so a centre strays at most half a skin beyond a
+// periodic side); each scheduled build sets it to the middle of the velocity range there.
 struct ListSchedule {
-  double displacement_bound = 0.0;  // upper bound of any particle's travel since the last build
+  double displacement_bound = 0.0;  // upper bound of any particle's travel relative to the frame
+  std::array<double, 3> frame_velocity{0.0, 0.0, 0.0};  // [m/s]
   std::int64_t steps_since_sort = 0;
   std::int64_t builds = 0;
   std::int64_t sorts = 0;
@@ -92,9 +100,10 @@ class DemSolver {
   const NeighborList& neighbor_list() const { return neighbors_; }
 
  private:
-  void build_lists(bool allow_sort);
+  void build_lists(bool allow_sort, const double* frame_from_velocity);
+  void set_list_frame(const double* velocity);
   void refresh_start_of_step();
-  void ensure_lists(double lookahead);
+  void ensure_lists(double lookahead, const double* frame_from_velocity);
   template <class External>
   void step_rk2(const External& external, bool first_of_advance, bool last_of_advance);
   template <class External>
@@ -110,7 +119,7 @@ class DemSolver {
   NeighborList neighbors_;
   ListSchedule schedule_;
   StepDiagnostics diagnostics_;
-  double max_speed_ = 0.0;  // max |v| at the start of the next step
+  double lookahead_speed_ = 0.0;  // max |v - frame velocity| at the start of the next step (rk2)
   Uniformity uniformity_;
   double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2}|^2 of a drift done in the last sweep
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)

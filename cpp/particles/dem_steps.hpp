@@ -1,6 +1,7 @@
 // The step kernels of DemSolver, templated on the external force law so that the coupling's
 // drag is evaluated inside the same fused loops (no extra pass, no virtual call).
 #pragma once
+#include <array>
 #include <cmath>
 
 #include "core/reduce.hpp"
@@ -16,18 +17,26 @@ struct StepReduction {
   double overlap = 0.0;
   double travel_speed2 = 0.0;      // max |velocity that moved the particle this step|^2
   double speed2 = 0.0;             // max |v|^2 at the end of the step
+  double frame_speed2 = 0.0;       // max |v - frame velocity|^2 at the end of the step (rk2)
   double speed2_per_diameter2 = 0.0;  // max (|v| / d_p)^2, for CFL_p (Eq. 20); polydisperse only
   void merge(const StepReduction& o) {
     kinetic += o.kinetic;
     overlap = max_of(overlap, o.overlap);
     travel_speed2 = max_of(travel_speed2, o.travel_speed2);
     speed2 = max_of(speed2, o.speed2);
+    frame_speed2 = max_of(frame_speed2, o.frame_speed2);
     speed2_per_diameter2 = max_of(speed2_per_diameter2, o.speed2_per_diameter2);
   }
 };
 
 FLUIDBED_INLINE double norm2(const double* a, index_t s, index_t i) {
   return a[i] * a[i] + a[s + i] * a[s + i] + a[2 * s + i] * a[2 * s + i];
+}
+
+// |a_i - c|^2: a speed in the neighbour lists' frame (ListSchedule).
+FLUIDBED_INLINE double relative_norm2(const double* a, index_t s, index_t i, const std::array<double, 3>& c) {
+  const double x = a[i] - c[0], y = a[s + i] - c[1], z = a[2 * s + i] - c[2];
+  return x * x + y * y + z * z;
 }
 
 // End-of-step bookkeeping for particle i: kinetic energy and speeds. With one mass and one
@@ -83,8 +92,9 @@ FLUIDBED_INLINE void add_external_force(const External& external, index_t i, con
 template <class External>
 void DemSolver::step_rk2(const External& external, bool first_of_advance, bool last_of_advance) {
   const double dt = settings_.time_step;
-  ensure_lists(0.5 * dt * max_speed_);
+  ensure_lists(0.5 * dt * lookahead_speed_, particles_.velocity.data());
   ParticleView p = particles_.view();
+  const auto frame = schedule_.frame_velocity;
   const index_t s = p.stride;
   const BoxView box = block_.view();
   const SpringDashpot law = settings_.contact;
@@ -112,7 +122,8 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
       p.position[k] += dt * p.velocity_stage[k];
       p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
     }
-    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
+    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+    acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
     dem_detail::finish_particle(i, dem_detail::norm2(p.velocity, s, i), p, same, acc);
   });
   second.overlap = first.overlap;
@@ -139,6 +150,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
   const auto g = settings_.gravity;
   const Uniformity same = uniformity_;
   using Reduction = dem_detail::StepReduction;
+  auto frame = schedule_.frame_velocity;
 
   if (!drifted)
     pending_travel2_ = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
@@ -148,11 +160,12 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
         p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
         p.force[k] = 0.0;  // the sweep accumulates into it
       }
-      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
+      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     }).travel_speed2;
   schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
-  ensure_lists(0.0);
+  ensure_lists(0.0, particles_.velocity_stage.data());  // the frame from u_{n+1/2}
   p = particles_.view();
+  frame = schedule_.frame_velocity;
   const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass};
   auto kick = sweep_contacts<Reduction>(c, neighbors_, law, box, p.force, cross_value_, false,
                                         [=](index_t i, double f[3], Reduction& acc) {
@@ -171,7 +184,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
         p.force[k] = f[d];
       }
     }
-    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::norm2(p.velocity_stage, s, i));
+    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     dem_detail::finish_particle(i, v2, p, same, acc);
   });
   pending_travel2_ = kick.travel_speed2;  // the fused drift's travel counts at the next step

@@ -229,7 +229,8 @@ class Simulation:
         core = self._core
         state = {name: np.array(getattr(core, name)) for name in ("position", "velocity", "force", "radius", "inverse_mass", "id")}
         state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
-                     steps_since_sort=core.steps_since_sort)
+                     steps_since_sort=core.steps_since_sort,
+                     list_frame_velocity=np.array(core.list_frame_velocity))
         if self.coupling is not None:
             state.update(self.coupling.state())
         return state
@@ -252,6 +253,8 @@ class Simulation:
         core.time = float(state["time"])
         core.displacement_bound = float(state["displacement_bound"])
         core.steps_since_sort = int(state["steps_since_sort"])
+        # older checkpoints lack the frame: a resting one is as valid, only rebuilds may shift
+        core.list_frame_velocity = tuple(float(v) for v in state.get("list_frame_velocity", (0.0, 0.0, 0.0)))
         core.refresh()
         if self.coupling is not None:
             self.coupling.load_state(state)
