@@ -90,3 +90,30 @@ def test_positions_leave_a_periodic_box_by_at_most_half_the_skin(rng):
             assert np.all(position >= 0) and np.all(position < length)
         outside += int(np.any((position < 0) | (position >= length)))
     assert outside > 0  # the test does exercise centres beyond a side
+
+
+def test_a_bed_moving_as_a_whole_along_the_walls_needs_no_extra_rebuilds(rng):
+    """Travel is bounded in a frame moving with the bed along the walled direction: adding one
+    common velocity (20 m/s, 40 times the random spread) changes neither the rebuilds nor the
+    completeness of the lists (a bound on the absolute travel would rebuild at every step, as
+    the common velocity alone crosses the skin in one step)."""
+    n, length, skin = 400, np.array([2e-2, 1.5e-3, 1.5e-3]), 4e-5
+    periodic = [False, True, True]
+    position = rng.uniform(0, 1, (n, 3)) * np.array([1.5e-3, 1.5e-3, 1.5e-3]) + [1e-4, 0, 0]
+    velocity = rng.normal(0, 0.5, (n, 3))
+
+    def run(common):
+        core = _core.DemSolver(
+            lo=[0, 0, 0], length=length.tolist(), periodic=periodic, gravity=[0, 0, 0], stiffness=1e-9,
+            restitution=0.9, force_range=0.0, time_step=2e-6, skin=skin, integrator="verlet",
+            sort_interval=50, position=position, velocity=velocity + [common, 0, 0],
+            radius=np.full(n, 5e-5), inverse_mass=np.ones(n), id=np.arange(n))
+        for _ in range(20):
+            core.advance(7)
+            contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, periodic, 0.0)
+            assert contacts <= listed_pairs(core, length, periodic)
+        return core.list_builds
+
+    resting = run(0.0)
+    assert resting > 2
+    assert run(20.0) <= resting + 1
