@@ -40,16 +40,6 @@ void CellBins::setup(const Box& b, double minimum_bin_size) {
   }
 }
 
-std::int32_t CellBins::bin_coordinate(int d, double x) const {
-  auto c = static_cast<std::int32_t>(std::floor((x - box.lo[d]) * inverse_bin_size[d]));
-  if (box.periodic[d]) {
-    c %= bins[d];
-    if (c < 0) c += bins[d];
-    return c;
-  }
-  return std::clamp<std::int32_t>(c, 0, bins[d] - 1);
-}
-
 void CellBins::assign(const double* position, index_t stride, index_t count) {
   const auto n = static_cast<std::size_t>(count);
   bin_of.resize(n);

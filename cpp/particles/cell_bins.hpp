@@ -2,7 +2,9 @@
 // along x and y and half of it along z, so every partner of a particle lies in the 3 x 3 x 5
 // bins around it (fewer where a periodic direction has few bins, or at a wall).
 #pragma once
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -26,7 +28,17 @@ struct CellBins {
 
   void setup(const Box& b, double minimum_bin_size);
   std::int64_t bin_count() const { return std::int64_t(bins[0]) * bins[1] * bins[2]; }
-  std::int32_t bin_coordinate(int d, double x) const;
+  std::int32_t bin_coordinate(int d, double x) const {
+    auto c = static_cast<std::int32_t>(std::floor((x - box.lo[d]) * inverse_bin_size[d]));
+    if (box.periodic[d]) {
+      // Centres stray at most half a skin beyond a side: one correction, no integer division.
+      if (c < 0) c += bins[d];
+      if (c >= bins[d]) c -= bins[d];
+      if (c < 0 || c >= bins[d]) c = ((c % bins[d]) + bins[d]) % bins[d];
+      return c;
+    }
+    return std::clamp<std::int32_t>(c, 0, bins[d] - 1);
+  }
   std::int32_t linear(std::int32_t i, std::int32_t j, std::int32_t k) const {
     return (i * bins[1] + j) * bins[2] + k;
   }

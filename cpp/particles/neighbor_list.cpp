@@ -90,7 +90,6 @@ void NeighborList::build(const double* position, const double* radius, index_t s
   row_start[0] = 0;
   std::int32_t* start = row_start.data();
   const Candidate c{position, position + stride, position + 2 * stride, radius};
-  const std::int32_t by = bins.bins[1], bz = bins.bins[2];
   std::vector<std::int32_t> block_entries(static_cast<std::size_t>(blocks + 1), 0);
 #pragma omp parallel num_threads(blocks)
   {
@@ -102,8 +101,9 @@ void NeighborList::build(const double* position, const double* radius, index_t s
     partners.clear();
     images.clear();
     for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < block_start[static_cast<std::size_t>(b) + 1]; ++i) {
-      const std::int32_t home = bins.bin_of[static_cast<std::size_t>(i)];
-      const std::int32_t a = home / (by * bz), q = (home / bz) % by, r = home % bz;
+      // The home bin from the position, as assign() found it (no divisions of its index).
+      const std::int32_t a = bins.bin_coordinate(0, c.x[i]), q = bins.bin_coordinate(1, c.y[i]),
+                         r = bins.bin_coordinate(2, c.z[i]);
       const auto before = static_cast<std::int32_t>(partners.size());
       const std::int32_t n = collect_partners(i, bins.neighbours_of[0].data() + CellBins::stencil_row * a,
                                               bins.neighbours_of[1].data() + CellBins::stencil_row * q,
