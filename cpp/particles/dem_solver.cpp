@@ -1,4 +1,3 @@
-#include <cstdio>
 #include "particles/dem_solver.hpp"
 
 #include <algorithm>
@@ -96,15 +95,10 @@ void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity) 
     schedule_.steps_since_sort = 0;
     ++schedule_.sorts;
   }
-  const double t1 = omp_get_wtime();
   bins_.assign(p.position, p.stride, p.count);
-  const double t2 = omp_get_wtime();
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads());
-  const double t3 = omp_get_wtime();
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity);
-  const double t4 = omp_get_wtime();
-  if (p.count > 100000) fprintf(stderr, "migrate+sort %.1f assign %.1f build %.1f frame %.1f ms\n", 1e3*(t1-start), 1e3*(t2-t1), 1e3*(t3-t2), 1e3*(t4-t3));
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
   schedule_.build_seconds += omp_get_wtime() - start;
