@@ -121,7 +121,7 @@ class DemSolver {
   StepDiagnostics diagnostics_;
   double lookahead_speed_ = 0.0;  // max |v - frame velocity| at the start of the next step (rk2)
   Uniformity uniformity_;
-  double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2}|^2 of a drift done in the last sweep
+  double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2} - frame|^2 of a drift done in the last sweep
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
 };
 

@@ -15,7 +15,7 @@ namespace dem_detail {
 struct StepReduction {
   double kinetic = 0.0;            // sum of v^2 (uniform mass) or m v^2
   double overlap = 0.0;
-  double travel_speed2 = 0.0;      // max |velocity that moved the particle this step|^2
+  double travel_speed2 = 0.0;      // max |velocity that moved the particle this step - frame|^2
   double speed2 = 0.0;             // max |v|^2 at the end of the step
   double frame_speed2 = 0.0;       // max |v - frame velocity|^2 at the end of the step (rk2)
   double speed2_per_diameter2 = 0.0;  // max (|v| / d_p)^2, for CFL_p (Eq. 20); polydisperse only
