@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 namespace fluidbed {
 
@@ -19,15 +20,13 @@ void CellBins::setup(const Box& b, double minimum_bin_size) {
     for (std::int32_t c = 0; c < bins[d]; ++c) {
       std::int32_t* row = neighbours_of[d].data() + stencil_row * c;
       row[stencil_row - 1] = stencil(d, c, row);
+      std::sort(row, row + row[stencil_row - 1]);
     }
   }
   z_runs.assign(static_cast<std::size_t>(5 * bins[2]), 0);
   for (std::int32_t c = 0; c < bins[2]; ++c) {
-    const std::int32_t* row = neighbours_of[2].data() + stencil_row * c;
-    const int count = row[stencil_row - 1];
-    std::int32_t sorted[stencil_row - 1];
-    std::copy(row, row + count, sorted);
-    std::sort(sorted, sorted + count);
+    const std::int32_t* sorted = neighbours_of[2].data() + stencil_row * c;  // ascending
+    const int count = sorted[stencil_row - 1];
     std::int32_t* runs = z_runs.data() + 5 * c;
     for (int q = 0; q < count; ++q) {
       if (runs[0] > 0 && runs[2 * runs[0]] == sorted[q] - 1) {
@@ -50,13 +49,15 @@ void CellBins::assign(const double* position, index_t stride, index_t count) {
   for_each(count, [&](index_t p) {
     bin_of[p] = linear(bin_coordinate(0, x[p]), bin_coordinate(1, y[p]), bin_coordinate(2, z[p]));
   });
+  sorted = false;
   std::fill(bin_start.begin(), bin_start.end(), 0);
   for (std::size_t p = 0; p < n; ++p) ++bin_start[static_cast<std::size_t>(bin_of[p]) + 1];
-  for (std::size_t b = 1; b < bin_start.size(); ++b) bin_start[b] += bin_start[b - 1];
-  std::vector<std::int32_t> fill(bin_start.begin(), bin_start.end() - 1);
+  // bin_start[b + 1] becomes bin b's first row (an exclusive sum), then serves as its fill
+  // pointer, which ends at its last row + 1: the offsets, with no second array.
+  std::int32_t running = 0;
+  for (std::size_t b = 1; b < bin_start.size(); ++b) running += std::exchange(bin_start[b], running);
   for (std::size_t p = 0; p < n; ++p)
-    members[static_cast<std::size_t>(fill[static_cast<std::size_t>(bin_of[p])]++)] =
-        static_cast<std::int32_t>(p);
+    members[static_cast<std::size_t>(bin_start[static_cast<std::size_t>(bin_of[p]) + 1]++)] = static_cast<std::int32_t>(p);
 }
 
 int CellBins::stencil(int d, std::int32_t c, std::int32_t* out) const {

@@ -44,11 +44,16 @@ struct CellBins {
   }
   // Counting sort of the particles by bin.
   void assign(const double* position, index_t stride, index_t count);
+  // After the particles were reordered by `members` (ParticleStore::permute): bin b then holds
+  // rows bin_start[b] to bin_start[b + 1] - 1, and the search takes the half stencil
+  // (neighbor_list.cpp). members and bin_of still describe the order before, and go unread.
+  void mark_sorted() { sorted = true; }
+  bool sorted = false;
   // Distinct neighbouring bin coordinates along d around c (up to 2 stencil_reach[d] + 1 of
   // them); returns how many.
   int stencil(int d, std::int32_t c, std::int32_t* out) const;
-  // The same, tabulated at setup: neighbours_of[d][stencil_row c + q] for q below the count in
-  // neighbours_of[d][stencil_row c + stencil_row - 1].
+  // The same, tabulated at setup in ascending order: neighbours_of[d][stencil_row c + q] for q
+  // below the count in neighbours_of[d][stencil_row c + stencil_row - 1].
   std::array<std::vector<std::int32_t>, 3> neighbours_of;
   // The stencil's bins along the last (fastest) direction merged into runs of consecutive
   // bins, whose members are contiguous in `members`: z_runs[5 c] runs, then (first, last) pairs.

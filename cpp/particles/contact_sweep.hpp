@@ -19,13 +19,34 @@
 
 namespace fluidbed {
 
-// finish(i, f[3], acc) receives the complete collision force on particle i (pairs, then
-// walls). `accumulate` (3 * stride) holds the partial sums: it must be zero on entry unless
-// clear_first, each entry is zeroed again once its particle is finished, and finish may then
-// write it (the step kernels store the final force there).
+// The complete collision forces (pairs, then walls) of up to sweep_batch consecutive
+// particles, handed to the integrator together so that its per-particle update can run as one
+// vector loop over them (for_batch) instead of one particle at a time.
+inline constexpr int sweep_batch = 8;
+struct ForceBatch {
+  double f[3][sweep_batch];  // component d of the force on particle first + k: f[d][k]
+};
+
+// body(k) for k in [0, n): the particles of one batch, as vector lanes when Simd (the body must
+// then be free of calls that cannot be vectorized, such as a drag law's).
+template <bool Simd, class Body>
+FLUIDBED_INLINE void for_batch(int n, Body&& body) {
+  if constexpr (Simd) {
+#pragma omp simd
+    for (int k = 0; k < n; ++k) body(k);
+  } else {
+    for (int k = 0; k < n; ++k) body(k);
+  }
+}
+
+// finish(first, n, forces, acc) receives the complete collision forces on particles first to
+// first + n - 1, once all of their rows were swept. `accumulate` (3 * stride) holds the partial
+// sums: it must be zero on entry unless clear_first, each entry is zeroed again once its
+// particle's row is reached, and finish may then write it (the step kernels store the final
+// force there). Nothing later in the sweep reads a finished particle: rows only look ahead.
 // Acc is a reduction record with merge(); returns the merged partials.
-template <class Acc, class Finish>
-Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDashpot& law, const BoxView& box,
+template <class Acc, bool Mono, class Finish>
+Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringDashpot& law, const BoxView& box,
                    double* accumulate, std::vector<double>& cross_value, bool clear_first, Finish&& finish) {
   const index_t s = p.stride;
   const int blocks = list.blocks;
@@ -45,9 +66,9 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
       Acc acc{};
       for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
         const std::int32_t m = list.cross_entry[k];
-        const ContactBody a = ContactBody::load(p, list.cross_row[k]);
+        const ContactBody a = ContactBody::load<Mono>(p, list.cross_row[k]);
         double c[3] = {0.0, 0.0, 0.0};
-        pair_force(a, partner[m], image[m], p, law, box, c, acc.overlap);
+        pair_force<Mono>(a, partner[m], image[m], p, law, box, c, acc.overlap);
         for (int d = 0; d < 3; ++d) cv[3 * k + d] = c[d];
       }
       partial[static_cast<std::size_t>(b)] = acc;
@@ -65,8 +86,9 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
         for (int d = 0; d < 3; ++d) accumulate[d * s + j] -= cv[3 * k + d];
       }
       std::int32_t next_cross = list.cross_start[b];
+      ForceBatch forces;
       for (std::int32_t i = first; i < end; ++i) {
-        const ContactBody a = ContactBody::load(p, i);
+        const ContactBody a = ContactBody::load<Mono>(p, i);
         double f[3];
         for (int d = 0; d < 3; ++d) {
           f[d] = accumulate[d * s + i];
@@ -80,21 +102,37 @@ Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDash
             continue;
           }
           double c[3];
-          if (!pair_force(a, j, image[m], p, law, box, c, acc.overlap)) continue;
+          if (!pair_force<Mono>(a, j, image[m], p, law, box, c, acc.overlap)) continue;
           for (int d = 0; d < 3; ++d) {
             f[d] += c[d];
             accumulate[d * s + j] -= c[d];
           }
         }
-        add_wall_force(a, law, box, f, acc.overlap);
-        finish(static_cast<index_t>(i), f, acc);
+        add_wall_force<Mono>(a, law, box, f, acc.overlap);
+        const int lane = static_cast<int>((i - first) % sweep_batch);
+        for (int d = 0; d < 3; ++d) forces.f[d][lane] = f[d];
+        if (lane == sweep_batch - 1 || i + 1 == end) finish(static_cast<index_t>(i - lane), lane + 1, forces, acc);
       }
       partial[static_cast<std::size_t>(b)] = acc;
     }
   }
   Acc total{};
   for (const Acc& a : partial) total.merge(a);
+  if constexpr (Mono) total.overlap /= 2.0 * p.common_radius;  // pair_force: the compression alone
   return total;
+}
+
+}  // namespace fluidbed
+
+namespace fluidbed {
+
+// The sweep, built for one radius and mass (p.monodisperse()) or for any.
+template <class Acc, class Finish>
+Acc sweep_contacts(const PairView& p, const NeighborList& list, const SpringDashpot& law, const BoxView& box,
+                   double* accumulate, std::vector<double>& cross_value, bool clear_first, Finish&& finish) {
+  if (p.monodisperse() && law.uniform_mass)
+    return sweep_contacts_as<Acc, true>(p, list, law, box, accumulate, cross_value, clear_first, finish);
+  return sweep_contacts_as<Acc, false>(p, list, law, box, accumulate, cross_value, clear_first, finish);
 }
 
 }  // namespace fluidbed

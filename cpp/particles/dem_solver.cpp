@@ -31,7 +31,7 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   }
   bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
-  build_lists(true, particles_.velocity.data());
+  build_lists(true, particles_.velocity.data(), {});
   refresh_start_of_step();
   compute_forces();
 }
@@ -40,7 +40,7 @@ void DemSolver::refresh() {
   // An extra build that the uninterrupted run did not make: keep the travel bound, so the next
   // rebuild (and re-sort) happens at the same step as it would have.
   const double bound = schedule_.displacement_bound;
-  build_lists(false, nullptr);
+  build_lists(false, nullptr, {});
   schedule_.displacement_bound = bound;
   refresh_start_of_step();
 }
@@ -82,20 +82,24 @@ void DemSolver::set_list_frame(const double* velocity) {
 }
 
 // A scheduled build (allow_sort) first migrates particles (with one block: wraps positions into
-// the box). Between builds they may pass a periodic side by up to half the skin; the list's
-// images account for that. With frame_from_velocity, the frame of the travel bound is set from
-// those velocities (the ones the particles will move with next).
-void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity) {
+// the box) and, every sort_interval steps, re-sorts them by bin, which also lets the search take
+// half the stencil (neighbor_list.cpp). Between builds they may pass a periodic side by up to
+// half the skin; the list's images account for that. With frame_from_velocity, the frame of the
+// travel bound is set from those velocities (the ones the particles will move with next). `skip`
+// names the arrays the sort may leave as they are at this point of the step.
+void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
   ParticleView p = particles_.view();
   if (allow_sort) block_.migrate(p);
+  bins_.assign(p.position, p.stride, p.count);
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
-    bins_.assign(p.position, p.stride, p.count);
-    particles_.permute(bins_.members);
+    skip.radius_uniform = uniformity_.diameter;
+    skip.inverse_mass_uniform = uniformity_.mass;
+    particles_.permute(bins_.members, skip);
+    bins_.mark_sorted();
     schedule_.steps_since_sort = 0;
     ++schedule_.sorts;
   }
-  bins_.assign(p.position, p.stride, p.count);
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads());
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity);
@@ -106,17 +110,18 @@ void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity) 
 
 // Rebuild when some particle may have moved (or will move within `lookahead`) by more than
 // half the skin since the last build: then no pair can have entered the force range unlisted.
-void DemSolver::ensure_lists(double lookahead, const double* frame_from_velocity) {
-  if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true, frame_from_velocity);
+void DemSolver::ensure_lists(double lookahead, const double* frame_from_velocity, const PermuteSkip& skip) {
+  if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true, frame_from_velocity, skip);
 }
 
 void DemSolver::compute_forces() {
   ParticleView p = particles_.view();
-  const PairView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass};
+  const PairView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass, common_radius()};
   const index_t s = p.stride;
   sweep_contacts<dem_detail::StepReduction>(c, neighbors_, settings_.contact, block_.view(), p.force,
-                                            cross_value_, true, [=](index_t i, double f[3], dem_detail::StepReduction&) {
-                                              for (int d = 0; d < 3; ++d) p.force[d * s + i] = f[d];
+                                            cross_value_, true, [=](index_t i0, int n, const ForceBatch& fb, dem_detail::StepReduction&) {
+                                              for (int lane = 0; lane < n; ++lane)
+                                                for (int d = 0; d < 3; ++d) p.force[d * s + i0 + lane] = fb.f[d][lane];
                                             });
 }
 

@@ -23,7 +23,7 @@ struct DemSettings {
   double time_step = 1e-5;      // Δt_p [s]
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;
-  std::int64_t sort_interval = 1000;  // steps between re-sorts by bin (at the next list build)
+  std::int64_t sort_interval = 1;  // steps between re-sorts by bin (at the next list build)
 };
 
 // One record per step, kept for the last advance() call.
@@ -100,15 +100,19 @@ class DemSolver {
   const NeighborList& neighbor_list() const { return neighbors_; }
 
  private:
-  void build_lists(bool allow_sort, const double* frame_from_velocity);
+  void build_lists(bool allow_sort, const double* frame_from_velocity, PermuteSkip skip);
   void set_list_frame(const double* velocity);
   void refresh_start_of_step();
-  void ensure_lists(double lookahead, const double* frame_from_velocity);
+  void ensure_lists(double lookahead, const double* frame_from_velocity, const PermuteSkip& skip);
   template <class External>
   void step_rk2(const External& external, bool first_of_advance, bool last_of_advance);
   template <class External>
   void step_verlet(const External& external, bool drifted, bool drift_next);
   void compute_forces();
+  // The radius the contact kernels may assume for every particle (PairView), or 0.
+  double common_radius() const {
+    return uniformity_.mass && uniformity_.diameter ? 0.5 * uniformity_.diameter_value : 0.0;
+  }
   void finish_step(const dem_detail::StepReduction& r);
   void record(double kinetic, double overlap, double max_speed_per_diameter);
 

@@ -68,6 +68,20 @@ FLUIDBED_INLINE double acceleration_of(double force, double inverse_mass, double
   return multiply_add(force, inverse_mass, gravity);
 }
 
+// A batch's per-particle speeds, written by the vector loop and reduced after it in particle
+// order (the sums then do not depend on the vector width).
+struct LaneSpeeds {
+  double travel2[sweep_batch], frame2[sweep_batch], v2[sweep_batch];
+  void reduce_into(StepReduction& acc, index_t first, int n, bool travel, bool frame, const ParticleView& p,
+                   const Uniformity& same) const {
+    for (int k = 0; k < n; ++k) {
+      if (travel) acc.travel_speed2 = max_of(acc.travel_speed2, travel2[k]);
+      if (frame) acc.frame_speed2 = max_of(acc.frame_speed2, frame2[k]);
+      finish_particle(first + k, v2[k], p, same, acc);
+    }
+  }
+};
+
 }  // namespace dem_detail
 
 // Add the external force on particle i moving at velocity (component-major, stride s) to f;
@@ -92,7 +106,10 @@ FLUIDBED_INLINE void add_external_force(const External& external, index_t i, con
 template <class External>
 void DemSolver::step_rk2(const External& external, bool first_of_advance, bool last_of_advance) {
   const double dt = settings_.time_step;
-  ensure_lists(0.5 * dt * lookahead_speed_, particles_.velocity.data());
+  // At the start of a step the stages are dead, and force is zero or about to be cleared.
+  PermuteSkip dead;
+  dead.stages_dead = dead.force_dead_or_zero = true;
+  ensure_lists(0.5 * dt * lookahead_speed_, particles_.velocity.data(), dead);
   ParticleView p = particles_.view();
   const auto frame = schedule_.frame_velocity;
   const index_t s = p.stride;
@@ -100,31 +117,45 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
   const Uniformity same = uniformity_;
-  const PairView now{p.position, p.velocity, s, p.radius, p.inverse_mass};
-  const PairView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass};
+  const PairView now{p.position, p.velocity, s, p.radius, p.inverse_mass, common_radius()};
+  const PairView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
   using Reduction = dem_detail::StepReduction;
 
+  constexpr bool simd = !External::active;
   const auto first = sweep_contacts<Reduction>(now, neighbors_, law, box, p.force, cross_value_, first_of_advance,
-                                               [=](index_t i, double f[3], Reduction&) {
-    add_external_force(external, i, p.velocity, s, f, false);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
-      p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
-    }
+                                               [=](index_t i0, int n, const ForceBatch& fb, Reduction&) {
+    for_batch<simd>(n, [&](int lane) {
+      const index_t i = i0 + lane;
+      double f[3] = {fb.f[0][lane], fb.f[1][lane], fb.f[2][lane]};
+      add_external_force(external, i, p.velocity, s, f, false);
+      for (int d = 0; d < 3; ++d) {
+        const index_t k = d * s + i;
+        p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
+        p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
+      }
+    });
   });
   auto second = sweep_contacts<Reduction>(half, neighbors_, law, box, p.force, cross_value_, false,
-                                          [=](index_t i, double f[3], Reduction& acc) {
-    add_external_force(external, i, p.velocity_stage, s, f, true);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      if (last_of_advance) p.force[k] = f[d];
-      p.position[k] += dt * p.velocity_stage[k];
-      p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
-    }
-    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-    acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
-    dem_detail::finish_particle(i, dem_detail::norm2(p.velocity, s, i), p, same, acc);
+                                          [=](index_t i0, int n, const ForceBatch& fb, Reduction& acc) {
+    dem_detail::LaneSpeeds lanes;
+    for_batch<simd>(n, [&](int lane) {
+      const index_t i = i0 + lane;
+      double f[3] = {fb.f[0][lane], fb.f[1][lane], fb.f[2][lane]};
+      add_external_force(external, i, p.velocity_stage, s, f, true);
+      for (int d = 0; d < 3; ++d) {
+        const index_t k = d * s + i;
+        if (!simd && last_of_advance) p.force[k] = f[d];
+        p.position[k] += dt * p.velocity_stage[k];
+        p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
+      }
+      lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);
+      lanes.frame2[lane] = dem_detail::relative_norm2(p.velocity, s, i, frame);
+      lanes.v2[lane] = dem_detail::norm2(p.velocity, s, i);
+    });
+    if (simd && last_of_advance)  // out of the vector loop, which a conditional store would keep scalar
+      for (int d = 0; d < 3; ++d)
+        for (int lane = 0; lane < n; ++lane) p.force[d * s + i0 + lane] = fb.f[d][lane];
+    lanes.reduce_into(acc, i0, n, true, true, p, same);
   });
   second.overlap = first.overlap;
   schedule_.displacement_bound += dt * std::sqrt(second.travel_speed2);
@@ -163,29 +194,47 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
       acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     }).travel_speed2;
   schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
-  ensure_lists(0.0, particles_.velocity_stage.data());  // the frame from u_{n+1/2}
+  // After the drift, force is zero and u_n is dead (u_{n+1} is written from velocity_stage).
+  PermuteSkip dead;
+  dead.velocity_dead = dead.force_dead_or_zero = true;
+  ensure_lists(0.0, particles_.velocity_stage.data(), dead);  // the frame from u_{n+1/2}
   p = particles_.view();
   frame = schedule_.frame_velocity;
-  const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass};
+  const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
+  constexpr bool simd = !External::active;
   auto kick = sweep_contacts<Reduction>(c, neighbors_, law, box, p.force, cross_value_, false,
-                                        [=](index_t i, double f[3], Reduction& acc) {
-    add_external_force(external, i, p.velocity_stage, s, f, true);
-    double v2 = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
-      const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
-      v2 += u * u;
-      if (drift_next) {
+                                        [=](index_t i0, int n, const ForceBatch& fb, Reduction& acc) {
+    dem_detail::LaneSpeeds lanes;
+    // The kick to u_{n+1} of each particle of the batch, then complete(k, u, acceleration, f_d)
+    // for each component (k = d * s + i): the next drift, or the stores of the last step.
+    auto kick_batch = [&](auto&& complete) {
+      for_batch<simd>(n, [&](int lane) {
+        const index_t i = i0 + lane;
+        double f[3] = {fb.f[0][lane], fb.f[1][lane], fb.f[2][lane]};
+        add_external_force(external, i, p.velocity_stage, s, f, true);
+        double v2 = 0.0;
+        for (int d = 0; d < 3; ++d) {
+          const index_t k = d * s + i;
+          const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+          const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+          v2 += u * u;
+          complete(k, u, acceleration, f[d]);
+        }
+        lanes.v2[lane] = v2;
+        lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);  // used after a drift
+      });
+    };
+    if (drift_next)
+      kick_batch([&](index_t k, double u, double acceleration, double) {
         p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
         p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
-      } else {
+      });
+    else
+      kick_batch([&](index_t k, double u, double, double force) {
         p.velocity[k] = u;
-        p.force[k] = f[d];
-      }
-    }
-    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-    dem_detail::finish_particle(i, v2, p, same, acc);
+        p.force[k] = force;
+      });
+    lanes.reduce_into(acc, i0, n, drift_next, false, p, same);
   });
   pending_travel2_ = kick.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(kick);

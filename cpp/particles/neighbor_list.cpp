@@ -16,16 +16,33 @@ struct Candidate {
   const double* radius;
 };
 
+// Appends candidate j to particle i's row if it lies within the reach; returns 1 if so. The
+// separation uses the minimum image, since centres may lie slightly outside a periodic side
+// between list builds. The particle arrays come as plain pointers held in the caller's locals:
+// the appends could alias a struct's fields as far as the compiler knows, which would reload
+// them for every candidate.
+FLUIDBED_INLINE std::int32_t append_if_near(const double xi[3], double reach_i, std::int32_t j, const double* x,
+                                            const double* y, const double* z, const double* radius,
+                                            const BoxView& box, std::vector<std::int32_t>& partners,
+                                            std::vector<std::uint8_t>& images) {
+  const double dx = box.separation(0, xi[0], x[j]);
+  const double dy = box.separation(1, xi[1], y[j]);
+  const double dz = box.separation(2, xi[2], z[j]);
+  const double range = reach_i + radius[j];
+  if (dx * dx + dy * dy + dz * dz >= range * range) return 0;
+  const double xj[3] = {x[j], y[j], z[j]};
+  partners.push_back(j);
+  images.push_back(box.image_of(xi, xj));
+  return 1;
+}
+
 // Partners j > i of particle i among the particles of the stencil bins around its home bin,
-// appended to the buffers (unsorted); returns how many. Separations use the minimum image,
-// since positions may lie slightly outside a periodic side between list builds.
+// appended to the buffers (unsorted); returns how many.
 FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t* sx, const std::int32_t* sy,
                                               const std::int32_t* z_runs, const Candidate& c, const CellBins& bins,
                                               const BoxView& box, double reach, std::vector<std::int32_t>& partners,
                                               std::vector<std::uint8_t>& images) {
-  // Local copies of the pointers: the appends below could alias `c` and `bins` as far as the
-  // compiler knows, which would reload them for every candidate.
-  const double* x = c.x;
+  const double* x = c.x;  // locals (append_if_near)
   const double* y = c.y;
   const double* z = c.z;
   const double* radius = c.radius;
@@ -41,18 +58,43 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
         const std::int32_t end = start[column + z_runs[2 * run + 2] + 1];
         for (std::int32_t t = start[column + z_runs[2 * run + 1]]; t < end; ++t) {
           const std::int32_t j = members[t];
-          if (j <= i) continue;
-          const double dx = box.separation(0, xi[0], x[j]);
-          const double dy = box.separation(1, xi[1], y[j]);
-          const double dz = box.separation(2, xi[2], z[j]);
-          const double range = reach_i + radius[j];
-          if (dx * dx + dy * dy + dz * dz < range * range) {
-            const double xj[3] = {x[j], y[j], z[j]};
-            partners.push_back(j);
-            images.push_back(box.image_of(xi, xj));
-            ++found;
-          }
+          if (j > i) found += append_if_near(xi, reach_i, j, x, y, z, radius, box, partners, images);
         }
+      }
+    }
+  return found;
+}
+
+// The same for particles stored in bin order (CellBins::sorted): j > i then means a later bin,
+// or a later place in i's own bin, so only that half of the stencil is searched, each bin's
+// members are a contiguous range of rows, and visiting the bins in ascending order appends the
+// partners already sorted.
+FLUIDBED_INLINE std::int32_t collect_later_partners(std::int32_t i, std::int32_t home_column, std::int32_t home_z,
+                                                    const std::int32_t* sx, const std::int32_t* sy,
+                                                    const std::int32_t* z_runs, const Candidate& c,
+                                                    const CellBins& bins, const BoxView& box, double reach,
+                                                    std::vector<std::int32_t>& partners,
+                                                    std::vector<std::uint8_t>& images) {
+  const double* x = c.x;  // local copies, as in collect_partners
+  const double* y = c.y;
+  const double* z = c.z;
+  const double* radius = c.radius;
+  const std::int32_t* start = bins.bin_start.data();
+  std::int32_t found = 0;
+  const double xi[3] = {x[i], y[i], z[i]};
+  const double reach_i = radius[i] + reach;
+  for (int p = 0; p < sx[CellBins::stencil_row - 1]; ++p)
+    for (int q = 0; q < sy[CellBins::stencil_row - 1]; ++q) {
+      const std::int32_t column_index = sx[p] * bins.bins[1] + sy[q];
+      if (column_index < home_column) continue;
+      const bool home = column_index == home_column;
+      const std::int32_t column = column_index * bins.bins[2];
+      for (int run = 0; run < z_runs[0]; ++run) {
+        const std::int32_t first = z_runs[2 * run + 1], last = z_runs[2 * run + 2];
+        if (home && last < home_z) continue;
+        const std::int32_t begin = home && first <= home_z ? i + 1 : start[column + first];
+        const std::int32_t end = start[column + last + 1];
+        for (std::int32_t j = begin; j < end; ++j) found += append_if_near(xi, reach_i, j, x, y, z, radius, box, partners, images);
       }
     }
   return found;
@@ -104,12 +146,17 @@ void NeighborList::build(const double* position, const double* radius, index_t s
       // The home bin from the position, as assign() found it (no divisions of its index).
       const std::int32_t a = bins.bin_coordinate(0, c.x[i]), q = bins.bin_coordinate(1, c.y[i]),
                          r = bins.bin_coordinate(2, c.z[i]);
-      const auto before = static_cast<std::int32_t>(partners.size());
-      const std::int32_t n = collect_partners(i, bins.neighbours_of[0].data() + CellBins::stencil_row * a,
-                                              bins.neighbours_of[1].data() + CellBins::stencil_row * q,
-                                              bins.z_runs.data() + 5 * r, c, bins, box, reach, partners, images);
-      sort_row(partners.data() + before, images.data() + before, n);
-      start[i + 1] = n;
+      const std::int32_t* sx = bins.neighbours_of[0].data() + CellBins::stencil_row * a;
+      const std::int32_t* sy = bins.neighbours_of[1].data() + CellBins::stencil_row * q;
+      const std::int32_t* runs = bins.z_runs.data() + 5 * r;
+      if (bins.sorted) {
+        start[i + 1] = collect_later_partners(i, a * bins.bins[1] + q, r, sx, sy, runs, c, bins, box, reach, partners, images);
+      } else {
+        const auto before = static_cast<std::int32_t>(partners.size());
+        const std::int32_t n = collect_partners(i, sx, sy, runs, c, bins, box, reach, partners, images);
+        sort_row(partners.data() + before, images.data() + before, n);
+        start[i + 1] = n;
+      }
     }
     block_entries[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(partners.size());
     found_partner_[static_cast<std::size_t>(b)] = std::move(partners);

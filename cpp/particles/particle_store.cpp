@@ -1,5 +1,7 @@
 #include "particles/particle_store.hpp"
 
+#include <bit>
+
 namespace fluidbed {
 
 void ParticleStore::resize(index_t n) {
@@ -32,31 +34,38 @@ ParticleView ParticleStore::view() {
 }
 
 namespace {
+// Gather rows into scratch (at least as long as data), then copy back: the buffers keep their
+// addresses, so numpy views stay valid. Eight-byte values, moved as doubles.
 template <class T>
-void permute_rows(std::vector<T>& data, const std::vector<std::int32_t>& order, index_t n,
-                  int components, std::vector<T>& scratch) {
+void permute_rows(std::vector<T>& data, const std::vector<std::int32_t>& order, index_t n, int components,
+                  double* scratch) {
+  static_assert(sizeof(T) == sizeof(double));
   if (data.empty()) return;  // an array the integrator does not use (position_stage for Verlet)
-  scratch.resize(data.size());
+  const std::int32_t* from = order.data();
   for (int c = 0; c < components; ++c) {
     const T* src = data.data() + c * n;
-    T* dst = scratch.data() + c * n;
-    for_each(n, [=, &order](index_t r) { dst[r] = src[order[static_cast<std::size_t>(r)]]; });
+    double* dst = scratch + c * n;
+    for_each(n, [=](index_t r) { dst[r] = std::bit_cast<double>(src[from[r]]); });
   }
-  // Copy back rather than swap: the buffers keep their addresses, so numpy views stay valid.
-  const T* src = scratch.data();
-  T* dst = data.data();
-  for_each(static_cast<index_t>(data.size()), [=](index_t r) { dst[r] = src[r]; });
+  T* out = data.data();
+  for_each(static_cast<index_t>(data.size()), [=](index_t r) { out[r] = std::bit_cast<T>(scratch[r]); });
 }
 }  // namespace
 
-void ParticleStore::permute(const std::vector<std::int32_t>& order) {
-  std::vector<double> scratch;
-  for (auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage})
-    permute_rows(*v, order, count, 3, scratch);
-  permute_rows(radius, order, count, 1, scratch);
-  permute_rows(inverse_mass, order, count, 1, scratch);
-  std::vector<std::int64_t> id_scratch;
-  permute_rows(id, order, count, 1, id_scratch);
+void ParticleStore::permute(const std::vector<std::int32_t>& order, const PermuteSkip& skip) {
+  std::vector<double> own_scratch;
+  double* scratch = nullptr;
+  if (skip.velocity_dead) scratch = velocity.data();
+  else if (skip.stages_dead && !velocity_stage.empty()) scratch = velocity_stage.data();
+  else scratch = (own_scratch.resize(static_cast<std::size_t>(3 * count)), own_scratch.data());
+  permute_rows(position, order, count, 3, scratch);
+  if (!skip.velocity_dead) permute_rows(velocity, order, count, 3, scratch);
+  if (!skip.force_dead_or_zero) permute_rows(force, order, count, 3, scratch);
+  if (!skip.stages_dead)
+    for (auto* v : {&position_stage, &velocity_stage}) permute_rows(*v, order, count, 3, scratch);
+  if (!skip.radius_uniform) permute_rows(radius, order, count, 1, scratch);
+  if (!skip.inverse_mass_uniform) permute_rows(inverse_mass, order, count, 1, scratch);
+  permute_rows(id, order, count, 1, scratch);
   if (has_fluid()) {
     for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
     for (auto* v : {&fluid.volume_fraction, &fluid.drag_coefficient, &fluid.drag_coefficient_now})

@@ -32,6 +32,17 @@ struct FluidSamples {
   std::vector<double> drag_coefficient_now;  // beta of the latest force evaluation
 };
 
+// What a permutation may leave in place: arrays that are dead at that moment (overwritten
+// before they are next read), arrays that are zero everywhere, and arrays with one value for
+// every particle. A dead three-component array also serves as the permutation's scratch.
+struct PermuteSkip {
+  bool velocity_dead = false;
+  bool stages_dead = false;  // position_stage and velocity_stage
+  bool force_dead_or_zero = false;
+  bool radius_uniform = false;
+  bool inverse_mass_uniform = false;
+};
+
 struct ParticleStore {
   index_t count = 0;
   std::vector<double> position, velocity, force, position_stage, velocity_stage;
@@ -46,8 +57,8 @@ struct ParticleStore {
   bool has_fluid() const { return !fluid.volume_fraction.empty(); }
   index_t stride() const { return count; }
   ParticleView view();
-  // Reorder every array so that new row r holds old row order[r].
-  void permute(const std::vector<std::int32_t>& order);
+  // Reorder every array (but those skipped) so that new row r holds old row order[r].
+  void permute(const std::vector<std::int32_t>& order, const PermuteSkip& skip = {});
   std::size_t memory_bytes() const;
 };
 

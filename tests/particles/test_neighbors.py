@@ -51,6 +51,11 @@ def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisper
     expected = brute_force_pairs(stored, np.array(core.radius), length, periodic, force_range + skin)
     assert len(expected) > 100
     assert listed_pairs(core, length, periodic) == expected
+    # That list came from the half-stencil search of bin-sorted particles; a rebuild without
+    # sorting (as after a restart) searches the whole stencil and must give the same list.
+    half_stencil = [np.array(a) for a in core.neighbor_list()]
+    core.refresh()
+    assert all(np.array_equal(a, np.array(b)) for a, b in zip(half_stencil, core.neighbor_list()))
 
 
 def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):

@@ -7,8 +7,8 @@ from fluidbed import Case, Simulation
 from fluidbed import _core
 
 
-def shaken_bed(integrator):
-    return Case.load("demo-2d", [f"time.integrator='{integrator}'", "numerics.sort_interval=37", "gas.enabled=false",
+def shaken_bed(integrator, sort_interval=37):
+    return Case.load("demo-2d", [f"time.integrator='{integrator}'", f"numerics.sort_interval={sort_interval}", "gas.enabled=false",
                                  "output.snapshot_interval=0", "output.checkpoint_interval=0"])
 
 
@@ -16,9 +16,12 @@ def by_id(sim, name):
     return sim.particles.sorted_by_id(name)
 
 
+# Sorting at every build (the default) searches half the stencil; a restart's extra build, which
+# must not reorder the particles, searches all of it.
+@pytest.mark.parametrize("sort_interval", [1, 37])
 @pytest.mark.parametrize("integrator", ["rk2", "verlet"])
-def test_restart_is_bit_for_bit(tmp_path, integrator):
-    case = shaken_bed(integrator)
+def test_restart_is_bit_for_bit(tmp_path, integrator, sort_interval):
+    case = shaken_bed(integrator, sort_interval)
     whole = Simulation(case, run_dir=tmp_path / "whole")
     whole.run(steps=400, progress=False)
 

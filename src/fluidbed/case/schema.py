@@ -73,7 +73,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "numerics": {
         "neighbor_skin": Key("float", 0.3, "neighbour-list skin as a fraction of d_p"),
-        "sort_interval": Key("int", 1000, "steps between re-sorting particles by bin for memory locality"),
+        "sort_interval": Key("int", 1, "re-sort particles by bin at the first list build this many steps after the last sort; 1 sorts at every build, which also halves the neighbour search"),
         "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
     },
     "analysis": {
