@@ -140,7 +140,10 @@ void bind_particles(nb::module_& m) {
           nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<T*>(p); });
           return nb::ndarray<nb::numpy, T>(data, {v.size()}, owner);
         };
-        return nb::make_tuple(copy(list.row_start), copy(list.partner), copy(list.image));
+        std::vector<std::int32_t> partner;
+        std::vector<std::uint8_t> image;
+        list.gather_entries(partner, image);
+        return nb::make_tuple(copy(list.row_start), copy(partner), copy(image));
       }, "Copies of the half neighbour list (row_start, partner, image): row i lists its partners j > i, "
          "rows in storage order; image k_d in {-1, 0, 1} is coded 9 (k_x + 1) + 3 (k_y + 1) + k_z + 1 "
          "and places the partner at x_j + k L.")

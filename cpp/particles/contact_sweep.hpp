@@ -53,10 +53,8 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
   cross_value.resize(3 * list.cross_entries());
   double* cv = cross_value.data();
   const std::int32_t* rows = list.row_start.data();
-  const std::int32_t* partner = list.partner.data();
-  const std::uint8_t* image = list.image.data();
   std::vector<Acc> partial(static_cast<std::size_t>(blocks));
-#pragma omp parallel num_threads(blocks) if (blocks > 1)
+#pragma omp parallel num_threads(list.threads) if (list.threads > 1)
   {
     const int team = omp_get_num_threads();
     // Cross entries first: pairs whose partner is swept by a later block.
@@ -64,11 +62,12 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
     // in one cache line) and stores it once.
     for (int b = omp_get_thread_num(); b < blocks; b += team) {
       Acc acc{};
+      const std::uint8_t* image = list.block_image[b].data();
+      const std::int32_t base = list.block_entry_start(b);
       for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
-        const std::int32_t m = list.cross_entry[k];
         const ContactBody a = ContactBody::load<Mono>(p, list.cross_row[k]);
         double c[3] = {0.0, 0.0, 0.0};
-        pair_force<Mono>(a, partner[m], image[m], p, law, box, c, acc.overlap);
+        pair_force<Mono>(a, list.cross_partner[k], image[list.cross_entry[k] - base], p, law, box, c, acc.overlap);
         for (int d = 0; d < 3; ++d) cv[3 * k + d] = c[d];
       }
       partial[static_cast<std::size_t>(b)] = acc;
@@ -82,10 +81,14 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
           for (std::int32_t i = first; i < end; ++i) accumulate[d * s + i] = 0.0;
       for (std::int32_t q = list.incoming_start[b]; q < list.incoming_start[b + 1]; ++q) {
         const std::int32_t k = list.incoming[q];
-        const std::int32_t j = partner[list.cross_entry[k]];
+        const std::int32_t j = list.cross_partner[k];
         for (int d = 0; d < 3; ++d) accumulate[d * s + j] -= cv[3 * k + d];
       }
       std::int32_t next_cross = list.cross_start[b];
+      // This block's entries; m counts from the block's first entry.
+      const std::int32_t* partner = list.block_partner[b].data();
+      const std::uint8_t* image = list.block_image[b].data();
+      const std::int32_t base = list.block_entry_start(b);
       ForceBatch forces;
       for (std::int32_t i = first; i < end; ++i) {
         const ContactBody a = ContactBody::load<Mono>(p, i);
@@ -94,7 +97,7 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
           f[d] = accumulate[d * s + i];
           accumulate[d * s + i] = 0.0;
         }
-        for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
+        for (std::int32_t m = rows[i] - base; m < rows[i + 1] - base; ++m) {
           const std::int32_t j = partner[m];
           if (j >= end) {  // a cross entry (the row's last partners): already evaluated
             for (int d = 0; d < 3; ++d) f[d] += cv[3 * next_cross + d];

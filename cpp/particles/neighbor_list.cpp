@@ -3,7 +3,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <cstring>
 
 namespace fluidbed {
 
@@ -117,29 +116,28 @@ FLUIDBED_INLINE void sort_row(std::int32_t* row, std::uint8_t* image, std::int32
 
 }  // namespace
 
-// One search pass: thread t takes the rows of block t (storage order, which the periodic sort
-// keeps close to bin order) and appends their partners to buffers of its own; the row offsets
-// are then a prefix sum and each buffer is copied into place as one piece.
+// One search pass: the threads take the blocks in turn; each block's rows (storage order, which
+// the sort makes bin order) append their partners to the block's own arrays, where they stay.
+// The row offsets are then a prefix sum.
 void NeighborList::build(const double* position, const double* radius, index_t stride,
                          index_t count, const CellBins& bins, const BoxView& box, double reach,
-                         int threads) {
-  blocks = count > parallel_threshold ? std::max(1, threads) : 1;
+                         int thread_count) {
+  threads = count > parallel_threshold ? std::max(1, thread_count) : 1;
+  blocks = count > parallel_threshold ? blocks_per_thread * threads : 1;
   block_start.resize(static_cast<std::size_t>(blocks + 1));
   for (int b = 0; b <= blocks; ++b) block_start[static_cast<std::size_t>(b)] = static_cast<std::int32_t>(count * b / blocks);
-  found_partner_.resize(static_cast<std::size_t>(blocks));
-  found_image_.resize(static_cast<std::size_t>(blocks));
+  block_partner.resize(static_cast<std::size_t>(blocks));
+  block_image.resize(static_cast<std::size_t>(blocks));
   row_start.resize(static_cast<std::size_t>(count + 1));
   row_start[0] = 0;
   std::int32_t* start = row_start.data();
   const Candidate c{position, position + stride, position + 2 * stride, radius};
-  std::vector<std::int32_t> block_entries(static_cast<std::size_t>(blocks + 1), 0);
-#pragma omp parallel num_threads(blocks)
-  {
-    const int b = omp_get_thread_num();
-    // Work on local vectors: the buffers' own bookkeeping sits side by side in memory, and
+#pragma omp parallel num_threads(threads)
+  for (int b = omp_get_thread_num(); b < blocks; b += omp_get_num_threads()) {
+    // Work on local vectors: the vectors' own bookkeeping sits side by side in memory, and
     // appending through it from two threads would share a cache line on every push_back.
-    std::vector<std::int32_t> partners = std::move(found_partner_[static_cast<std::size_t>(b)]);
-    std::vector<std::uint8_t> images = std::move(found_image_[static_cast<std::size_t>(b)]);
+    std::vector<std::int32_t> partners = std::move(block_partner[static_cast<std::size_t>(b)]);
+    std::vector<std::uint8_t> images = std::move(block_image[static_cast<std::size_t>(b)]);
     partners.clear();
     images.clear();
     for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < block_start[static_cast<std::size_t>(b) + 1]; ++i) {
@@ -158,21 +156,10 @@ void NeighborList::build(const double* position, const double* radius, index_t s
         start[i + 1] = n;
       }
     }
-    block_entries[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(partners.size());
-    found_partner_[static_cast<std::size_t>(b)] = std::move(partners);
-    found_image_[static_cast<std::size_t>(b)] = std::move(images);
+    block_partner[static_cast<std::size_t>(b)] = std::move(partners);
+    block_image[static_cast<std::size_t>(b)] = std::move(images);
   }
-  for (int b = 0; b < blocks; ++b) block_entries[static_cast<std::size_t>(b) + 1] += block_entries[static_cast<std::size_t>(b)];
   for (index_t i = 0; i < count; ++i) start[i + 1] += start[i];
-  partner.resize(static_cast<std::size_t>(start[count]));
-  image.resize(static_cast<std::size_t>(start[count]));
-#pragma omp parallel num_threads(blocks)
-  {
-    const auto b = static_cast<std::size_t>(omp_get_thread_num());
-    const auto& partners = found_partner_[b];
-    std::memcpy(partner.data() + block_entries[b], partners.data(), partners.size() * sizeof(std::int32_t));
-    std::memcpy(image.data() + block_entries[b], found_image_[b].data(), partners.size());
-  }
   find_cross_entries();
 }
 
@@ -182,13 +169,17 @@ void NeighborList::find_cross_entries() {
   cross_start.assign(static_cast<std::size_t>(blocks + 1), 0);
   cross_entry.clear();
   cross_row.clear();
+  cross_partner.clear();
   for (int b = 0; b < blocks; ++b) {
     const std::int32_t end = block_start[static_cast<std::size_t>(b) + 1];
+    const std::int32_t* partner = block_partner[static_cast<std::size_t>(b)].data();
+    const std::int32_t base = block_entry_start(b);
     for (std::int32_t i = block_start[static_cast<std::size_t>(b)]; i < end; ++i)
       for (std::int32_t m = row_start[static_cast<std::size_t>(i)]; m < row_start[static_cast<std::size_t>(i) + 1]; ++m)
-        if (partner[static_cast<std::size_t>(m)] >= end) {
+        if (partner[m - base] >= end) {
           cross_entry.push_back(m);
           cross_row.push_back(i);
+          cross_partner.push_back(partner[m - base]);
         }
     cross_start[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(cross_entry.size());
   }
@@ -197,18 +188,28 @@ void NeighborList::find_cross_entries() {
   for (int b = 1; b < blocks; ++b) {
     const std::int32_t lo = block_start[static_cast<std::size_t>(b)], hi = block_start[static_cast<std::size_t>(b) + 1];
     for (std::int32_t k = 0; k < cross_start[static_cast<std::size_t>(b)]; ++k) {
-      const std::int32_t j = partner[static_cast<std::size_t>(cross_entry[static_cast<std::size_t>(k)])];
+      const std::int32_t j = cross_partner[static_cast<std::size_t>(k)];
       if (j >= lo && j < hi) incoming.push_back(k);
     }
     incoming_start[static_cast<std::size_t>(b) + 1] = static_cast<std::int32_t>(incoming.size());
   }
 }
 
+void NeighborList::gather_entries(std::vector<std::int32_t>& partner, std::vector<std::uint8_t>& image) const {
+  partner.clear();
+  image.clear();
+  for (int b = 0; b < blocks; ++b) {
+    partner.insert(partner.end(), block_partner[static_cast<std::size_t>(b)].begin(), block_partner[static_cast<std::size_t>(b)].end());
+    image.insert(image.end(), block_image[static_cast<std::size_t>(b)].begin(), block_image[static_cast<std::size_t>(b)].end());
+  }
+}
+
 std::size_t NeighborList::memory_bytes() const {
-  std::size_t bytes = (row_start.capacity() + partner.capacity()) * sizeof(std::int32_t) + image.capacity();
-  bytes += (cross_entry.capacity() + cross_row.capacity() + incoming.capacity()) * sizeof(std::int32_t);
-  for (const auto& v : found_partner_) bytes += v.capacity() * sizeof(std::int32_t);
-  for (const auto& v : found_image_) bytes += v.capacity();
+  std::size_t bytes = row_start.capacity() * sizeof(std::int32_t);
+  for (const auto& v : block_partner) bytes += v.capacity() * sizeof(std::int32_t);
+  for (const auto& v : block_image) bytes += v.capacity();
+  bytes += (cross_entry.capacity() + cross_row.capacity() + cross_partner.capacity() + incoming.capacity()) *
+           sizeof(std::int32_t);
   return bytes;
 }
 
