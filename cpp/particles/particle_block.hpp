@@ -26,8 +26,11 @@ class ParticleBlock {
   void migrate(const ParticleView& p) const {
     const BoxView box = view_;
     for_each(p.count, [=](index_t i) {
-      for (int d = 0; d < 3; ++d)
-        if (!box.wall[d]) p.position[d * p.stride + i] = wrap_periodic(p.position[d * p.stride + i], box.lo[d], box.length[d]);
+      for (int d = 0; d < 3; ++d) {
+        double& x = p.position[d * p.stride + i];
+        // Most centres are inside: test first, and wrap (a division) only the few outside.
+        if (!box.wall[d] && !(x >= box.lo[d] && x < box.hi[d])) x = wrap_periodic(x, box.lo[d], box.length[d]);
+      }
     });
   }
 
