@@ -15,25 +15,38 @@ struct Candidate {
   const double* radius;
 };
 
-// Appends candidate j to particle i's row if it lies within the reach; returns 1 if so. The
-// separation uses the minimum image, since centres may lie slightly outside a periodic side
-// between list builds. The particle arrays come as plain pointers held in the caller's locals:
-// the appends could alias a struct's fields as far as the compiler knows, which would reload
-// them for every candidate.
-FLUIDBED_INLINE std::int32_t append_if_near(const double xi[3], double reach_i, std::int32_t j, const double* x,
-                                            const double* y, const double* z, const double* radius,
-                                            const BoxView& box, std::vector<std::int32_t>& partners,
-                                            std::vector<std::uint8_t>& images) {
-  const double dx = box.separation(0, xi[0], x[j]);
-  const double dy = box.separation(1, xi[1], y[j]);
-  const double dz = box.separation(2, xi[2], z[j]);
-  const double range = reach_i + radius[j];
-  if (dx * dx + dy * dy + dz * dz >= range * range) return 0;
-  const double xj[3] = {x[j], y[j], z[j]};
-  partners.push_back(j);
-  images.push_back(box.image_of(xi, xj));
-  return 1;
-}
+// One particle's search: its centre and reach, and the particle arrays and bin offsets as plain
+// pointers. Held in locals: the appends could alias a
+// struct reached by reference as far as the compiler knows, which would reload its fields for
+// every candidate.
+struct RowSearch {
+  const double* x;
+  const double* y;
+  const double* z;
+  const double* radius;
+  const std::int32_t* start;  // bin offsets
+  double xi[3];
+  double reach_i;
+
+  FLUIDBED_INLINE RowSearch(std::int32_t i, const Candidate& c, const CellBins& bins, double reach)
+      : x(c.x), y(c.y), z(c.z), radius(c.radius), start(bins.bin_start.data()), xi{c.x[i], c.y[i], c.z[i]},
+        reach_i(c.radius[i] + reach) {}
+
+  // Appends candidate j to the row if it lies within the reach; returns 1 if so. The separation
+  // uses the minimum image, since centres may lie slightly outside a periodic side between builds.
+  FLUIDBED_INLINE std::int32_t test(std::int32_t j, const BoxView& box, std::vector<std::int32_t>& partners,
+                            std::vector<std::uint8_t>& images) {
+    const double dx = box.separation(0, xi[0], x[j]);
+    const double dy = box.separation(1, xi[1], y[j]);
+    const double dz = box.separation(2, xi[2], z[j]);
+    const double range = reach_i + radius[j];
+    if (dx * dx + dy * dy + dz * dz >= range * range) return 0;
+    const double xj[3] = {x[j], y[j], z[j]};
+    partners.push_back(j);
+    images.push_back(box.image_of(xi, xj));
+    return 1;
+  }
+};
 
 // Partners j > i of particle i among the particles of the stencil bins around its home bin,
 // appended to the buffers (unsorted); returns how many.
@@ -41,23 +54,17 @@ FLUIDBED_INLINE std::int32_t collect_partners(std::int32_t i, const std::int32_t
                                               const std::int32_t* z_runs, const Candidate& c, const CellBins& bins,
                                               const BoxView& box, double reach, std::vector<std::int32_t>& partners,
                                               std::vector<std::uint8_t>& images) {
-  const double* x = c.x;  // locals (append_if_near)
-  const double* y = c.y;
-  const double* z = c.z;
-  const double* radius = c.radius;
-  const std::int32_t* members = bins.members.data();
-  const std::int32_t* start = bins.bin_start.data();
+  RowSearch row(i, c, bins, reach);
   std::int32_t found = 0;
-  const double xi[3] = {x[i], y[i], z[i]};
-  const double reach_i = radius[i] + reach;
+  const std::int32_t* members = bins.members.data();
   for (int p = 0; p < sx[CellBins::stencil_row - 1]; ++p)
     for (int q = 0; q < sy[CellBins::stencil_row - 1]; ++q) {
       const std::int32_t column = bins.linear(sx[p], sy[q], 0);
       for (int run = 0; run < z_runs[0]; ++run) {
-        const std::int32_t end = start[column + z_runs[2 * run + 2] + 1];
-        for (std::int32_t t = start[column + z_runs[2 * run + 1]]; t < end; ++t) {
+        const std::int32_t end = row.start[column + z_runs[2 * run + 2] + 1];
+        for (std::int32_t t = row.start[column + z_runs[2 * run + 1]]; t < end; ++t) {
           const std::int32_t j = members[t];
-          if (j > i) found += append_if_near(xi, reach_i, j, x, y, z, radius, box, partners, images);
+          if (j > i) found += row.test(j, box, partners, images);
         }
       }
     }
@@ -74,14 +81,8 @@ FLUIDBED_INLINE std::int32_t collect_later_partners(std::int32_t i, std::int32_t
                                                     const CellBins& bins, const BoxView& box, double reach,
                                                     std::vector<std::int32_t>& partners,
                                                     std::vector<std::uint8_t>& images) {
-  const double* x = c.x;  // local copies, as in collect_partners
-  const double* y = c.y;
-  const double* z = c.z;
-  const double* radius = c.radius;
-  const std::int32_t* start = bins.bin_start.data();
+  RowSearch row(i, c, bins, reach);
   std::int32_t found = 0;
-  const double xi[3] = {x[i], y[i], z[i]};
-  const double reach_i = radius[i] + reach;
   for (int p = 0; p < sx[CellBins::stencil_row - 1]; ++p)
     for (int q = 0; q < sy[CellBins::stencil_row - 1]; ++q) {
       const std::int32_t column_index = sx[p] * bins.bins[1] + sy[q];
@@ -91,9 +92,9 @@ FLUIDBED_INLINE std::int32_t collect_later_partners(std::int32_t i, std::int32_t
       for (int run = 0; run < z_runs[0]; ++run) {
         const std::int32_t first = z_runs[2 * run + 1], last = z_runs[2 * run + 2];
         if (home && last < home_z) continue;
-        const std::int32_t begin = home && first <= home_z ? i + 1 : start[column + first];
-        const std::int32_t end = start[column + last + 1];
-        for (std::int32_t j = begin; j < end; ++j) found += append_if_near(xi, reach_i, j, x, y, z, radius, box, partners, images);
+        const std::int32_t begin = home && first <= home_z ? i + 1 : row.start[column + first];
+        const std::int32_t end = row.start[column + last + 1];
+        for (std::int32_t j = begin; j < end; ++j) found += row.test(j, box, partners, images);
       }
     }
   return found;
