@@ -25,6 +25,11 @@ namespace fluidbed {
 inline constexpr int sweep_batch = 8;
 struct ForceBatch {
   double f[3][sweep_batch];  // component d of the force on particle first + k: f[d][k]
+  // Writes the batch's forces into force (component-major, stride s).
+  FLUIDBED_INLINE void store(double* force, index_t s, index_t first, int n) const {
+    for (int d = 0; d < 3; ++d)
+      for (int k = 0; k < n; ++k) force[d * s + first + k] = f[d][k];
+  }
 };
 
 // body(k) for k in [0, n): the particles of one batch, as vector lanes when Simd (the body must
@@ -124,10 +129,6 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
   if constexpr (Mono) total.overlap /= 2.0 * p.common_radius;  // pair_force: the compression alone
   return total;
 }
-
-}  // namespace fluidbed
-
-namespace fluidbed {
 
 // The sweep, built for one radius and mass (p.monodisperse()) or for any.
 template <class Acc, class Finish>

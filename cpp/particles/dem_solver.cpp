@@ -120,8 +120,7 @@ void DemSolver::compute_forces() {
   const index_t s = p.stride;
   sweep_contacts<dem_detail::StepReduction>(c, neighbors_, settings_.contact, block_.view(), p.force,
                                             cross_value_, true, [=](index_t i0, int n, const ForceBatch& fb, dem_detail::StepReduction&) {
-                                              for (int lane = 0; lane < n; ++lane)
-                                                for (int d = 0; d < 3; ++d) p.force[d * s + i0 + lane] = fb.f[d][lane];
+                                              fb.store(p.force, s, i0, n);
                                             });
 }
 

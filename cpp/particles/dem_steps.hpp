@@ -152,9 +152,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
       lanes.frame2[lane] = dem_detail::relative_norm2(p.velocity, s, i, frame);
       lanes.v2[lane] = dem_detail::norm2(p.velocity, s, i);
     });
-    if (simd && last_of_advance)  // out of the vector loop, which a conditional store would keep scalar
-      for (int d = 0; d < 3; ++d)
-        for (int lane = 0; lane < n; ++lane) p.force[d * s + i0 + lane] = fb.f[d][lane];
+    if (simd && last_of_advance) fb.store(p.force, s, i0, n);  // out of the vector loop, which a conditional store would keep scalar
     lanes.reduce_into(acc, i0, n, true, true, p, same);
   });
   second.overlap = first.overlap;
