@@ -6,6 +6,7 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/array.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -78,7 +79,7 @@ void bind_particles(nb::module_& m) {
              std::array<bool, 3> periodic, std::array<double, 3> gravity, double stiffness,
              double restitution, double force_range, double time_step, double skin,
              const std::string& integrator, std::int64_t sort_interval, Vectors position,
-             Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id) {
+             Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio) {
             if (!(restitution > 0.0 && restitution < 1.0))
               throw std::invalid_argument("restitution must lie in (0, 1)");
             DemSettings s;
@@ -90,13 +91,14 @@ void bind_particles(nb::module_& m) {
             s.skin = skin;
             s.integrator = integrator_from(integrator);
             s.sort_interval = sort_interval;
+            s.max_overlap_ratio = max_overlap_ratio;
             new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id));
           },
           nb::arg("lo"), nb::arg("length"), nb::arg("periodic"), nb::arg("gravity"),
           nb::arg("stiffness"), nb::arg("restitution"), nb::arg("force_range"),
           nb::arg("time_step"), nb::arg("skin"), nb::arg("integrator"), nb::arg("sort_interval"),
           nb::arg("position"), nb::arg("velocity"), nb::arg("radius"), nb::arg("inverse_mass"),
-          nb::arg("id"))
+          nb::arg("id"), nb::arg("max_overlap_ratio") = HUGE_VAL)
       .def("advance", &DemSolver::advance, nb::arg("steps"),
            nb::call_guard<nb::gil_scoped_release>(), "Advance by a number of particle steps.")
       .def("refresh", &DemSolver::refresh,
@@ -147,6 +149,8 @@ void bind_particles(nb::module_& m) {
       }, "Copies of the half neighbour list (row_start, partner, image): row i lists its partners j > i, "
          "rows in storage order; image k_d in {-1, 0, 1} is coded 9 (k_x + 1) + 3 (k_y + 1) + k_z + 1 "
          "and places the partner at x_j + k L.")
+      .def_prop_ro("health", [](DemSolver& s) { return health_tuple(s.health()); },
+                   "(issue, step, value) of the first failed step; issue 'none' while all is well.")
       .def("step_diagnostics", [](DemSolver& s) {
         const auto& d = s.diagnostics();
         nb::dict out;

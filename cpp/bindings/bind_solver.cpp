@@ -45,6 +45,8 @@ void bind_solver(nb::module_& m) {
         for (int k = 0; k < 4; ++k) out[parts[k]] = s.seconds[static_cast<std::size_t>(k)];
         return out;
       }, "Wall time per part of the step, summed over the steps.")
+      .def_prop_ro("health", [](const CoupledStep& s) { return health_tuple(s.health()); },
+                   "(issue, step, value) of the first failed step, particles' or gas's; 'none' while all is well.")
       .def("reset_seconds", [](CoupledStep& s) { s.seconds = {}; });
 }
 

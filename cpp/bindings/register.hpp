@@ -3,6 +3,7 @@
 
 #include <string>
 
+#include "core/health.hpp"
 #include "coupling/drag.hpp"
 
 namespace fluidbed::bindings {
@@ -14,4 +15,8 @@ void bind_coupling(nanobind::module_& m);
 void bind_solver(nanobind::module_& m);  // after all the others: composes their classes
 // The drag model named in a case ("beetstra", "wen_yu", "gidaspow"; "interstitial"/"superficial").
 DragModel drag_model(const std::string& law, const std::string& reynolds, double density, double viscosity);
+// A Health as Python sees it: (issue name, step, value).
+inline nanobind::tuple health_tuple(const Health& h) {
+  return nanobind::make_tuple(std::string(health_issue_name(h.issue)), h.step, h.value);
+}
 }  // namespace fluidbed::bindings

@@ -16,6 +16,7 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
   if (settings_.integrator == Integrator::velocity_verlet) particles_.release_position_stage();
   if (settings_.time_step <= 0.0) throw std::invalid_argument("time_step must be positive");
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
+  if (!(settings_.max_overlap_ratio > 0.0)) throw std::invalid_argument("max_overlap_ratio must be positive");
   double max_radius = 0.0;
   for (double r : particles_.radius) max_radius = std::max(max_radius, r);
   auto all_equal = [](const std::vector<double>& v) {
@@ -137,6 +138,10 @@ void DemSolver::record(double kinetic, double overlap, double max_speed_per_diam
   diagnostics_.kinetic_energy.push_back(kinetic);
   diagnostics_.max_overlap_ratio.push_back(overlap);
   diagnostics_.max_cfl.push_back(settings_.time_step * max_speed_per_diameter);
+  // A non-finite velocity makes the energy sum non-finite, and a non-finite position comes only
+  // from a non-finite velocity: one test of a number already reduced covers both.
+  if (!std::isfinite(kinetic)) health_.fail(HealthIssue::particle_not_finite, step, kinetic);
+  else if (overlap > settings_.max_overlap_ratio) health_.fail(HealthIssue::overlap, step, overlap);
 }
 
 void DemSolver::advance(std::int64_t steps) { advance_with(steps, NoExternalForce{}); }

@@ -2,10 +2,12 @@
 // advanced with the paper's second-order Runge-Kutta scheme or velocity Verlet (§3.1, §3.3).
 #pragma once
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
 #include "core/box.hpp"
+#include "core/health.hpp"
 #include "particles/cell_bins.hpp"
 #include "particles/contact_law.hpp"
 #include "particles/neighbor_list.hpp"
@@ -24,6 +26,9 @@ struct DemSettings {
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;
   std::int64_t sort_interval = 1;  // steps between re-sorts by bin (at the next list build)
+  // advance() stops when the largest compression (pairs: over r_a + r_b; walls: over 2 r_a, so
+  // 0.5 means a centre has reached the wall) exceeds this ratio; infinite: never (cases set 0.5).
+  double max_overlap_ratio = HUGE_VAL;
 };
 
 // One record per step, kept for the last advance() call.
@@ -91,6 +96,8 @@ class DemSolver {
   const DemSettings& settings() const { return settings_; }
   const StepDiagnostics& diagnostics() const { return diagnostics_; }
   ListSchedule& schedule() { return schedule_; }
+  // The first failed step, if any (core/health.hpp); advance() stops at it.
+  const Health& health() const { return health_; }
   double time = 0.0;
   std::int64_t step = 0;
 
@@ -123,6 +130,7 @@ class DemSolver {
   NeighborList neighbors_;
   ListSchedule schedule_;
   StepDiagnostics diagnostics_;
+  Health health_;
   double lookahead_speed_ = 0.0;  // max |v - frame velocity| at the start of the next step (rk2)
   Uniformity uniformity_;
   double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2} - frame|^2 of a drift done in the last sweep

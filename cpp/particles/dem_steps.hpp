@@ -241,7 +241,8 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
 template <class External>
 void DemSolver::advance_with(std::int64_t steps, const External& external) {
   diagnostics_.clear();
-  for (std::int64_t n = 0; n < steps; ++n) {
+  // A failed step ends the run: its state (Verlet's fused drift included) is not continued.
+  for (std::int64_t n = 0; n < steps && health_.ok(); ++n) {
     ++step;
     time = static_cast<double>(step) * settings_.time_step;
     if (settings_.integrator == Integrator::rk2_midpoint)

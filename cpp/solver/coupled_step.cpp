@@ -19,6 +19,7 @@ CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& 
 }
 
 void CoupledStep::step() {
+  if (!health().ok()) return;
   double t = omp_get_wtime();
   auto lap = [&](int part) {
     const double now = omp_get_wtime();
@@ -35,10 +36,25 @@ void CoupledStep::step() {
   if (settings_.frozen_drag) force.freeze(p.velocity.data());
   particles_.advance_with(settings_.substeps, force);
   lap(1);
+  if (!particles_.health().ok()) return;
   exchange_to_gas();
   lap(2);
   gas_.step(settings_.substeps * particles_.settings().time_step);
   lap(3);
+  check_gas();
+}
+
+// The sums the gas step takes anyway: the pressure equation's right-hand side (div U* and the
+// change of eps_f over every cell) and its residual (the pressure), the stored volume (eps_f^{n+1})
+// and the outflow. Any non-finite cell makes one of them non-finite.
+void CoupledStep::check_gas() {
+  double worst = 0.0;
+  for (const SolveReport& r : gas_.last_reports)
+    for (double v : {r.rhs_norm, r.relative_residual})
+      if (!std::isfinite(v)) worst = v;
+  for (double v : {gas_.storage_rate, gas_.outflow_rate})
+    if (!std::isfinite(v)) worst = v;
+  if (!std::isfinite(worst)) gas_health_.fail(HealthIssue::gas_not_finite, particles_.step, worst);
 }
 
 namespace {

@@ -39,18 +39,23 @@ class CoupledStep {
   double coefficient_total = 0.0;
   std::int64_t floor_hits = 0;              // cells raised to the floor, all steps so far
   std::array<double, 4> seconds{};          // interpolation, particles, mollification, gas
+  // The first failed step (core/health.hpp): the particles' own check, or the gas's. A failed
+  // step leaves the gas at its last good state and later calls do nothing.
+  const Health& health() const { return particles_.health().ok() ? gas_health_ : particles_.health(); }
 
  private:
   void exchange_to_gas();
   // Bound eps_f below by the floor, counting the cells that needed it.
   void bound_volume_fraction(std::vector<double>& eps);
   void cells_to_faces(const double* cells, Field& faces, int component) const;
+  void check_gas();
 
   GasSolver& gas_;
   DemSolver& particles_;
   const Mollifier& mollifier_;
   CoupledSettings settings_;
   std::vector<double> quantity_, fields_, eps_;  // scratch: 5 x particles, 5 x cells, cells
+  Health gas_health_;
 };
 
 }  // namespace fluidbed

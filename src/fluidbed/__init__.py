@@ -19,6 +19,7 @@ for _var, _value in (("OPENBLAS_NUM_THREADS", "1"), ("MKL_NUM_THREADS", "1"), ("
     _os.environ.setdefault(_var, _value)
 
 from .case import Case, CaseError  # noqa: E402
+from .errors import RunFailure  # noqa: E402
 
 
 def __getattr__(name):
@@ -31,4 +32,4 @@ def __getattr__(name):
     raise AttributeError(name)
 
 
-__all__ = ["Case", "CaseError", "Simulation", "__version__"]
+__all__ = ["Case", "CaseError", "RunFailure", "Simulation", "__version__"]

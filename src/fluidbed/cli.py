@@ -5,24 +5,32 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from pathlib import Path
 
 from .case import BUILTIN, SCHEMA, Case, CaseError
+from .errors import RunFailure
 
 log = logging.getLogger("fluidbed")
 
 
 def _setup_logging() -> None:
+    """One console handler on the current stderr (main() may be called more than once)."""
+    for old in [h for h in log.handlers if getattr(h, "fluidbed_console", False)]:
+        log.removeHandler(old)
     handler = logging.StreamHandler(sys.stderr)
     handler.setFormatter(logging.Formatter("%(levelname)s %(message)s"))
+    handler.fluidbed_console = True
     log.addHandler(handler)
     log.setLevel(logging.INFO)
 
 
 def cmd_run(args) -> int:
     from .simulation import Simulation
+    from .simulation.simulation import check_run_target
 
+    check_run_target(args.end_time, args.steps)  # before anything is built or written
     overrides = list(args.set or [])
     if args.end_time is not None:
         overrides.append(f"time.end_time={args.end_time!r}")
@@ -112,14 +120,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _print_error(kind: str, message) -> None:
+    print(f"fluidbed: {kind}: {message}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     _setup_logging()
     try:
         return args.func(args)
     except CaseError as err:
-        print(f"fluidbed: error: {err}", file=sys.stderr)
+        _print_error("error", err)
         return 2
+    except RunFailure as failure:
+        _print_error("run stopped", str(failure).removeprefix("run stopped "))
+        return 3
+    except BrokenPipeError:
+        # the reader went away (`fluidbed cases --keys | head`): say nothing more
+        sys.stdout = open(os.devnull, "w")
+        return 0
+    except OSError as err:  # a folder or file the run cannot write or read
+        _print_error("error", f"cannot write or read {err.filename or 'a file'}: {err.strerror or err}")
+        return 4
 
 
 if __name__ == "__main__":

@@ -57,6 +57,9 @@ def _check_positive(sections: dict) -> None:
     for name in ("sort_interval",):
         v = sections["numerics"][name]
         _require(v >= 1, f"numerics.{name}", v, "must be >= 1")
+    v = sections["numerics"]["max_overlap_ratio"]
+    _require(0.0 < v <= 0.5, "numerics.max_overlap_ratio", v,
+             "must lie in (0, 0.5]: beyond 0.5 a particle's centre may have crossed a wall unnoticed")
     v = sections["analysis"]["every_steps"]
     _require(v >= 1, "analysis.every_steps", v, "must be >= 1")
     v = sections["analysis"]["catchment_area"]

@@ -75,6 +75,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "neighbor_skin": Key("float", 0.3, "neighbour-list skin as a fraction of d_p"),
         "sort_interval": Key("int", 1, "re-sort particles by bin at the first list build this many steps after the last sort; 1 sorts at every build, which also halves the neighbour search"),
         "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
+        "max_overlap_ratio": Key("float", 0.5, "the run stops when a contact's compression exceeds this fraction of the contact diameter (a wall's: of d_p, so 0.5 means a centre reached the wall); at most 0.5"),
     },
     "analysis": {
         "enabled": Key("bool", True, "run the on-the-fly analyses of §5 (bed height, profiles, tracers, bubbles) into RUN_DIR/analysis"),

@@ -33,14 +33,24 @@ class CsvSeries:
         with open(self.path, "a") as f:
             f.write("\n".join(lines) + "\n")
 
-    def truncate_after(self, step: int) -> None:
-        """Drop rows after a step (a restart continues from a checkpoint taken there)."""
-        lines = self.path.read_text().splitlines()
-        kept = [lines[0]] + [ln for ln in lines[1:] if ln and int(ln.split(",", 1)[0]) <= step]
-        write_text_atomic(self.path, "\n".join(kept) + "\n")
+    def truncate_after(self, step: int) -> int:
+        """Keep the complete rows up to a step (a restart continues from a checkpoint taken
+        there); a row torn by a crash, or one of a later step, goes. Returns the rows dropped."""
+        lines = self.path.read_text(errors="replace").splitlines()
+        kept = [ln for ln in lines[1:] if self._complete_row(ln, step)]
+        write_text_atomic(self.path, "\n".join([",".join(self.columns), *kept]) + "\n")
+        return max(0, len(lines) - 1) - len(kept)
 
-
-DiagnosticsFile = CsvSeries
+    def _complete_row(self, line: str, last_step: int) -> bool:
+        fields = line.split(",")
+        if len(fields) != len(self.columns):
+            return False
+        try:
+            step = int(fields[0])
+            [float(v) for v in fields[1:]]
+        except ValueError:
+            return False
+        return step <= last_step
 
 
 def read_diagnostics(path: str | Path) -> dict[str, np.ndarray]:

@@ -83,6 +83,11 @@ class TwoWayCoupling:
         return self._start_floor_hits + self._step.floor_hits
 
     @property
+    def health(self) -> tuple:
+        """(issue, step, value) of the core's check of the last steps (cpp/core/health.hpp)."""
+        return self._step.health
+
+    @property
     def exchange_total(self) -> np.ndarray:
         """Sum over particles of f_inter averaged over the last gas step's substeps [N]."""
         return np.array(self._step.exchange_total)

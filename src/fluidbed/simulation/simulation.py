@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import logging
 import math
-import shutil
 import time as wallclock
 import tomllib
 from dataclasses import dataclass
@@ -15,20 +14,20 @@ import numpy as np
 
 from .. import _core
 from ..case import Case, CaseError
-from ..io import DiagnosticsFile, latest_checkpoint, list_snapshots, read_checkpoint, write_checkpoint
+from ..analysis.bed_height import bed_height
+from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..io.atomic import write_text_atomic
 from ..io.checkpoints import checkpoint_name
-from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS, CsvSeries
+from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
+from ..io.run_directory import check_run_directory, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
 from .coupling import TwoWayCoupling
+from .health import RunFailure, failure_message
 from .initial import initial_particles
 from .particles import ParticleArrays
 from .progress import Progress
 
 log = logging.getLogger("fluidbed")
-
-RUN_FILES = ("case.toml", "diagnostics.csv", "coupling.csv", "snapshots.xdmf", "log.txt")
-RUN_FOLDERS = ("snapshots", "checkpoints", "analysis", "report")
 
 
 @dataclass(frozen=True)
@@ -60,7 +59,7 @@ def _make_core(case: Case, init: dict):
         integrator=t.integrator, sort_interval=n.sort_interval,
         position=np.ascontiguousarray(init["position"]), velocity=np.ascontiguousarray(init["velocity"]),
         radius=np.ascontiguousarray(radius), inverse_mass=np.ascontiguousarray(1.0 / mass),
-        id=np.arange(count, dtype=np.int64))
+        id=np.arange(count, dtype=np.int64), max_overlap_ratio=n.max_overlap_ratio)
 
 
 def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:
@@ -70,18 +69,19 @@ def contact_duration(stiffness: float, reduced_mass: float, restitution: float) 
     return math.pi / math.sqrt(stiffness / reduced_mass - (eta / (2.0 * reduced_mass)) ** 2)
 
 
-def _prepare_run_dir(case: Case, d: Path, overwrite: bool) -> None:
-    """Refuse to overwrite a run unless asked; write the resolved case."""
-    existing = [f for f in RUN_FILES if (d / f).exists()] + [s for s in RUN_FOLDERS if (d / s).exists()]
-    if existing and not overwrite:
-        raise CaseError("output.directory", str(d),
-                        f"already holds a run ({', '.join(existing)}): continue it with `fluidbed run --restart {d}`, "
-                        "replace it with --overwrite, or choose another with --out")
-    for name in existing:
-        path = d / name
-        shutil.rmtree(path) if path.is_dir() else path.unlink()
-    d.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(d / "case.toml", case.to_toml())
+def _finite_target(name: str, value, allowed: str):
+    if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+        raise CaseError(name, value, allowed)
+
+
+def check_run_target(end_time=None, steps=None) -> None:
+    """The end of a run as given to run(): checked before anything is built or written."""
+    if steps is not None and end_time is not None:
+        raise CaseError("run", f"steps={steps}, end_time={end_time}", "give steps or end_time, not both")
+    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, (int, np.integer))):
+        raise CaseError("steps", steps, "must be a whole number of particle steps >= 0")
+    _finite_target("steps", steps, "must be a whole number of particle steps >= 0")
+    _finite_target("end_time", end_time, "must be a finite simulated time >= 0 [s]")
 
 
 class Simulation:
@@ -97,9 +97,11 @@ class Simulation:
         case = case if isinstance(case, Case) else Case.load(case)
         run_dir = Path(run_dir) if run_dir is not None else None
         init = initial_particles(case, particles)
-        if run_dir is not None:
-            _prepare_run_dir(case, run_dir, overwrite)
+        old_files = check_run_directory(run_dir, overwrite) if run_dir is not None else []
         self._build(case, run_dir, init)
+        if run_dir is not None:  # only now, when everything was accepted, is anything written
+            start_run_directory(run_dir, old_files, case.name)
+            write_text_atomic(run_dir / "case.toml", case.to_toml())
         self.hooks = list(hooks) + self._analysis_hooks()
         self._open_outputs()
         self._log_parameters()
@@ -110,8 +112,11 @@ class Simulation:
         if case.numerics.threads > 0:
             _core.set_threads(case.numerics.threads)
         self.run_dir = run_dir
-        self._core = _make_core(case, init)
-        self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
+        try:
+            self._core = _make_core(case, init)
+            self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
+        except ValueError as err:  # a setting the core refuses (std::invalid_argument)
+            raise CaseError(case.source, case.name, f"refused by the solver: {err}") from None
         self.particles = ParticleArrays(self._core)
         self.grid = GridInfo.of(case)
         self.hook_seconds: dict[str, float] = {}
@@ -175,9 +180,14 @@ class Simulation:
         log.addHandler(handler)
         log.setLevel(logging.INFO)
         self._log_handler = handler
-        self._diag_file = DiagnosticsFile(self.run_dir / "diagnostics.csv")
+        self._diag_file = CsvSeries(self.run_dir / "diagnostics.csv", COLUMNS)
         if self.coupling is not None:
             self._coupling_file = CsvSeries(self.run_dir / "coupling.csv", COUPLING_COLUMNS)
+
+    def _log_to_file(self, level: int, message: str) -> None:
+        handler = getattr(self, "_log_handler", None)
+        if handler is not None:
+            handler.handle(log.makeRecord(log.name, level, __file__, 0, message, (), None))
 
     def _log_parameters(self) -> None:
         c, p = self.case, self.case.particles
@@ -263,10 +273,14 @@ class Simulation:
     def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
         """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
         run_dir = Path(run_dir)
-        path = latest_checkpoint(run_dir)
-        if path is None:
-            raise CaseError("--restart", str(run_dir), "must be a run directory holding checkpoints/checkpoint_*.h5")
-        state, case_toml = read_checkpoint(path)
+        found = latest_valid_checkpoint(run_dir)
+        if found is None:
+            raise CaseError("--restart", str(run_dir),
+                            "must be a run directory holding a readable checkpoints/checkpoint_*.h5"
+                            + ("" if run_dir.is_dir() else " (no such folder)"))
+        path, state, case_toml, passed_over = found
+        for why in passed_over:
+            log.warning("skipping a checkpoint that cannot be restarted from (the file is kept): %s", why)
         case = Case.from_dict(tomllib.loads(case_toml), f"checkpoint {path}")
         case = case.with_overrides(overrides) if overrides else case
         sim = cls.__new__(cls)
@@ -283,16 +297,29 @@ class Simulation:
             log.info("on-the-fly analyses are not resumed after a restart: "
                      "`fluidbed report` recomputes them from the snapshots")
         self._open_outputs()
-        self._diag_file.truncate_after(self.step)
-        if self._coupling_file is not None:
-            self._coupling_file.truncate_after(self.step)
+        for series in (self._diag_file, self._coupling_file):
+            if series is not None and series.truncate_after(self.step):
+                log.info("%s: kept the complete rows up to step %d", series.path.name, self.step)
+        self._resume_snapshots(run_dir)
+        self._log_parameters()
+
+    def _resume_snapshots(self, run_dir: Path) -> None:
+        """List the snapshots up to the restart step; later ones are removed, since the run
+        writes them again, bit for bit; unreadable ones are kept and left out of the list."""
+        later = 0
         for snap in list_snapshots(run_dir):
-            info = snapshot_info(snap)
+            try:
+                info = snapshot_info(snap)
+            except (OSError, KeyError, ValueError) as err:
+                log.warning("snapshot %s cannot be read and is left out of snapshots.xdmf (%s)", snap, err)
+                continue
             if info["step"] > self.step:
                 snap.unlink()
+                later += 1
             else:
                 self._snapshots.append((snap.name, info["time"], info["count"], info["grid"], info["fields"]))
-        self._log_parameters()
+        if later:
+            log.info("removed %d snapshots after step %d: the continued run writes them again", later, self.step)
 
     # time loop -----------------------------------------------------------------------------
     @property
@@ -305,15 +332,14 @@ class Simulation:
         return -(-steps // unit) * unit
 
     def _target_step(self, end_time, steps) -> int:
-        if steps is not None and end_time is not None:
-            raise CaseError("run", f"steps={steps}, end_time={end_time}", "give steps or end_time, not both")
+        check_run_target(end_time, steps)
         if steps is not None:
-            if steps < 0:
-                raise CaseError("steps", steps, "must be >= 0")
-            return self.step + self._round_up(int(steps))
+            rounded = self._round_up(int(steps))
+            if rounded != steps:
+                log.info("running %d particle steps instead of %d: a gas step takes %d particle steps",
+                         rounded, steps, self.step_unit)
+            return self.step + rounded
         end_time = self.case.time.end_time if end_time is None else end_time
-        if end_time < 0:
-            raise CaseError("end_time", end_time, "must be >= 0")
         return max(self.step, self._round_up(math.ceil(end_time / self.time_step - 1e-9)))
 
     def _interval_steps(self, seconds: float) -> int | None:
@@ -345,11 +371,20 @@ class Simulation:
         if self.coupling is None:
             self._core.advance(steps)
             self._collect(self._core.step_diagnostics())
+            self._check_health(self._core.health)
             return
         for _ in range(steps // self.coupling.substeps):
             self.coupling.step()
             self._collect(self._core.step_diagnostics())
+            self._check_health(self.coupling.health)
             self._collect_coupling()
+
+    def _check_health(self, health: tuple) -> None:
+        """Stop with one line that names what went wrong (cpp/core/health.hpp); the outputs
+        written so far, checkpoints included, stay as they were."""
+        issue, step, value = health
+        if issue != "none":
+            raise RunFailure(failure_message(self, issue, step, value))
 
     def _collect(self, rec: dict) -> None:
         n = len(rec["time"])
@@ -378,8 +413,7 @@ class Simulation:
 
     def _coupling_row(self) -> dict:
         c, case = self.coupling, self.case
-        x = self.particles.position[:, 0]
-        height = float(np.quantile(x, 0.99))
+        height = bed_height(self.particles.position)
         eps = c.gas.volume_fraction
         below = (np.arange(case.cells[0]) + 0.5) * case.box_length[0] / case.cells[0] < height
         volume = float(np.sum(c.particle_volumes()))
@@ -417,14 +451,19 @@ class Simulation:
             getattr(hook, "start", lambda sim: None)(self)
         if self.run_dir is not None and not self._snapshots:
             self.write_snapshot()
-        while self.step < target:
-            chunk = self._round_up(min(self._next_event(target) - self.step, self._chunk))
-            previous = self.step
-            t0 = wallclock.perf_counter()
-            self._advance(chunk)
-            self._adapt_chunk(chunk, wallclock.perf_counter() - t0)
-            self._events(previous, target)
-            bar.update(self.step)
+        try:
+            while self.step < target:
+                chunk = self._round_up(min(self._next_event(target) - self.step, self._chunk))
+                previous = self.step
+                t0 = wallclock.perf_counter()
+                self._advance(chunk)
+                self._adapt_chunk(chunk, wallclock.perf_counter() - t0)
+                self._events(previous, target)
+                bar.update(self.step)
+        except RunFailure as failure:
+            bar.close(self.step)
+            self._log_to_file(logging.ERROR, str(failure))  # the caller shows it to the user
+            raise
         bar.close(self.step)
         self._finish()
 

@@ -1,0 +1,120 @@
+"""What to tell the user when the core's health check stops a run (cpp/core/health.hpp): the
+quantity, the particle or cell, the step, and the likely cause. This runs only after a failure,
+so it may take the passes over the state that the per-step check avoids."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..errors import RunFailure
+
+__all__ = ["RunFailure", "failure_message", "likely_cause"]
+
+
+def failure_message(sim, issue: str, step: int, value: float) -> str:
+    where = {"particle_not_finite": _non_finite_particle, "overlap": _largest_overlap,
+             "gas_not_finite": _non_finite_cell}[issue](sim, value)
+    return f"run stopped at step {step} (t = {step * sim.time_step:.6g} s): {where}; {likely_cause(sim)}"
+
+
+def _particle(sim, i: int) -> str:
+    return f"particle {int(sim.particles.id[i])}"
+
+
+def _non_finite_particle(sim, _value) -> str:
+    P = sim.particles
+    for name, array in (("position", P.position), ("velocity", P.velocity), ("force", P.force)):
+        bad = np.flatnonzero(~np.all(np.isfinite(array), axis=1))
+        if len(bad):
+            return f"{_particle(sim, bad[0])} has a non-finite {name} ({len(bad)} particles in all)"
+    return "a particle velocity became non-finite"
+
+
+def _largest_overlap(sim, value: float) -> str:
+    limit = sim.case.numerics.max_overlap_ratio
+    head = f"an overlap of {value:.3g} exceeds numerics.max_overlap_ratio = {limit:g}"
+    wall = _deepest_wall_contact(sim)
+    pair = _deepest_pair(sim)
+    if wall is not None and (pair is None or wall[0] >= pair[0]):
+        return f"{head}: {_particle(sim, wall[1])} is {wall[0]:.3g} d_p into the wall at {wall[2]}"
+    if pair is not None:
+        return f"{head}: {_particle(sim, pair[1])} and {_particle(sim, pair[2])} overlap by {pair[0]:.3g} of their contact diameter"
+    return head
+
+
+def _deepest_wall_contact(sim):
+    """(penetration over d_p, index, wall) of the particle deepest into a wall, or None."""
+    x = np.asarray(sim.particles.position)
+    r = 0.5 * np.asarray(sim.particles.diameter)
+    best = None
+    for axis, periodic in enumerate(sim.grid.periodic):
+        if periodic:
+            continue
+        lo, hi = sim.grid.lo[axis], sim.grid.lo[axis] + sim.grid.length[axis]
+        for side, depth in ((f"{'xyz'[axis]} = {lo:g} m", r - (x[:, axis] - lo)), (f"{'xyz'[axis]} = {hi:g} m", r - (hi - x[:, axis]))):
+            i = int(np.argmax(depth))
+            ratio = depth[i] / (2.0 * r[i])
+            if best is None or ratio > best[0]:
+                best = (ratio, i, side)
+    return best if best is not None and best[0] > 0 else None
+
+
+def _deepest_pair(sim):
+    """(overlap over contact diameter, i, j) of the most compressed pair, or None."""
+    x = np.array(sim.wrapped_position())
+    d = np.asarray(sim.particles.diameter)
+    box = np.array(sim.grid.length, dtype=float)
+    lo = np.array(sim.grid.lo, dtype=float)
+    # periodic axes wrap; walled ones get a box wide enough that nothing wraps across them
+    span = np.where(sim.grid.periodic, box, np.ptp(x, axis=0) + 4.0 * d.max() + box)
+    shifted = np.where(sim.grid.periodic, x - lo, x - x.min(axis=0) + 2.0 * d.max())
+    tree = cKDTree(np.mod(shifted, span), boxsize=span)
+    pairs = tree.query_pairs(d.max(), output_type="ndarray")
+    if len(pairs) == 0:
+        return None
+    delta = shifted[pairs[:, 0]] - shifted[pairs[:, 1]]
+    delta -= np.round(delta / span) * span * np.array(sim.grid.periodic)
+    contact = 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]])
+    ratio = 1.0 - np.linalg.norm(delta, axis=1) / contact
+    k = int(np.argmax(ratio))
+    return (ratio[k], int(pairs[k, 0]), int(pairs[k, 1])) if ratio[k] > 0 else None
+
+
+def _non_finite_cell(sim, _value) -> str:
+    gas = sim.coupling.gas
+    fields = [("volume fraction", gas.volume_fraction)]
+    fields += [(f"velocity ({'xyz'[c]})", gas.superficial_velocity[c]) for c in range(3)]
+    fields += [("pressure", gas.pressure)]
+    for name, array in fields:
+        bad = np.argwhere(~np.isfinite(np.asarray(array)))
+        if len(bad) == np.asarray(array).size:
+            return f"the gas {name} is not finite in any cell (the pressure solve spreads a bad value over the box)"
+        if len(bad):
+            cell = tuple(int(v) for v in bad[0][:3])
+            return f"the gas {name} is not finite in cell {cell} ({len(bad)} values in all)"
+    return "a sum over the gas cells became non-finite"
+
+
+def likely_cause(sim) -> str:
+    """The usual suspects, with their numbers: the time step against the collision time
+    (Eq. 21), the particles' CFL (Eq. 20), the gas CFL of the inlet flow."""
+    case = sim.case
+    causes = []
+    ratio = case.collision_time / sim.time_step
+    if ratio < case.time.collision_time_ratio:
+        causes.append(f"the time step is tau_col / {ratio:.3g}, the paper asks for tau_col / 5 (Eq. 21): "
+                      "lower time.time_step or particles.stiffness")
+    cfl = sim.diagnostics["max_cfl"]
+    good = cfl[np.isfinite(cfl)]
+    if len(good) and good.max() > case.time.particle_cfl:
+        causes.append(f"particles moved up to {good.max():.3g} d_p per step (CFL_p limit {case.time.particle_cfl:g}, "
+                      "Eq. 20): lower time.time_step")
+    if sim.coupling is not None:
+        gas_cfl = case.gas.inlet_velocity * sim.coupling.gas_time_step / min(sim.grid.spacing)
+        if gas_cfl > 0.5:
+            causes.append(f"the inlet flow crosses {gas_cfl:.3g} cells per gas step (gas CFL): lower time.time_step "
+                          "or time.particle_substeps")
+    if not causes:
+        causes.append("forces too large for the time step (gravity, inlet velocity, stiffness): lower time.time_step")
+    return "likely cause: " + "; ".join(causes)
