@@ -8,6 +8,7 @@ cells); plus the cost of direct quadrature per particle, which the table replace
 import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")  # idle BLAS threads would compete with OpenMP
+os.environ.setdefault("GOMP_SPINCOUNT", "3000000")  # as `fluidbed bench` runs
 
 import argparse
 import json

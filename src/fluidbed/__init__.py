@@ -7,16 +7,12 @@ __version__ = "0.1.0"
 
 import os as _os
 
-# The compute core threads with OpenMP; settings read when the core is first loaded (a user's
-# own environment wins):
-# - numpy's BLAS pool would keep threads of its own spinning after each small matrix call and
-#   take cores from the core's loops;
-# - OpenMP workers should wait by spinning for a few milliseconds between the several parallel
-#   loops of a step rather than sleep after a fraction of one: on a virtual machine a sleeping
-#   core wakes slowly.
-# Each cost 30-40 % of the 2-core DEM throughput (benchmarks/README.md).
-for _var, _value in (("OPENBLAS_NUM_THREADS", "1"), ("MKL_NUM_THREADS", "1"), ("GOMP_SPINCOUNT", "3000000")):
-    _os.environ.setdefault(_var, _value)
+# numpy's BLAS pool would keep threads of its own spinning after each small matrix call and take
+# cores from the compute core's OpenMP loops (30-40 % of the 2-core DEM throughput,
+# benchmarks/README.md); a user's own setting wins. OpenMP's own wait policy is left alone here:
+# `fluidbed run` and `fluidbed bench` choose it where it was measured to help (cli.py).
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
 
 from .case import Case, CaseError  # noqa: E402
 from .errors import RunFailure  # noqa: E402

@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from .case import BUILTIN, SCHEMA, Case, CaseError
+from .case.run_target import check_run_target
 from .errors import RunFailure
 
 log = logging.getLogger("fluidbed")
@@ -26,10 +27,31 @@ def _setup_logging() -> None:
     log.setLevel(logging.INFO)
 
 
-def cmd_run(args) -> int:
-    from .simulation import Simulation
-    from .simulation.simulation import check_run_target
+# OpenMP workers that spin between the loops of a step instead of sleeping gained 30-40 % on the
+# DEM benchmarks (212,552 and 1,000,000 particles, 2 cores, benchmarks/README.md), but make small
+# runs several times slower on a loaded machine: set only for beds of that size, never over the
+# user's own setting, and before the core (libgomp) is loaded.
+SPIN_FROM_PARTICLES = 200_000
 
+
+def _spin_for(particles: int | None) -> None:
+    if particles is not None and particles >= SPIN_FROM_PARTICLES:
+        os.environ.setdefault("GOMP_SPINCOUNT", "3000000")
+
+
+def _checkpoint_particles(run_dir: str) -> int | None:
+    import h5py
+
+    from .io.checkpoints import latest_checkpoint
+
+    try:
+        with h5py.File(latest_checkpoint(run_dir), "r") as f:
+            return int(f["id"].shape[0])
+    except (OSError, KeyError, TypeError):
+        return None
+
+
+def cmd_run(args) -> int:
     check_run_target(args.end_time, args.steps)  # before anything is built or written
     overrides = list(args.set or [])
     if args.end_time is not None:
@@ -37,11 +59,17 @@ def cmd_run(args) -> int:
     if args.restart:
         if args.case:
             raise CaseError("case", args.case, "give either a case or --restart RUN_DIR, not both")
+        _spin_for(_checkpoint_particles(args.restart))
+        from .simulation import Simulation
+
         sim = Simulation.restart(args.restart, overrides=overrides)
     else:
         if not args.case:
             raise CaseError("case", None, f"give a case file or a built-in case: {', '.join(BUILTIN)}")
         case = Case.load(args.case, overrides)
+        _spin_for(case.particle_count)
+        from .simulation import Simulation
+
         run_dir = Path(args.out) if args.out else Path(case.output.directory)
         sim = Simulation(case, run_dir=run_dir, overwrite=args.overwrite)
     try:
@@ -79,6 +107,7 @@ def cmd_cases(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    os.environ.setdefault("GOMP_SPINCOUNT", "3000000")  # the setting the benchmark figures were taken with
     module = importlib.import_module(f"fluidbed.bench.{args.what}")
     return module.main(args.rest)
 

@@ -1,1 +1,1 @@
-"""Throughput benchmarks (`fluidbed bench dem`, `fluidbed bench gas`)."""
+"""Throughput benchmarks (`fluidbed bench dem`, `fluidbed bench gas`, `fluidbed bench coupled`)."""

@@ -19,6 +19,7 @@ from pathlib import Path
 
 from .. import _core
 from ..case import Case
+from .machine import machine_record
 
 
 def workload_case(name: str, substeps: int, integrator: str = "rk2") -> Case:
@@ -84,7 +85,7 @@ def main(argv=None) -> int:
                       f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(results, indent=1))
+        args.json.write_text(json.dumps({"meta": machine_record(), "results": results}, indent=1))
     return 0
 
 

@@ -13,14 +13,13 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import platform
 import statistics
 import time
-from datetime import datetime, timezone
 from pathlib import Path
 
 from .. import _core
 from ..case import Case
+from .machine import machine_record
 
 DT = 2e-5
 D = 2.1e-4
@@ -59,11 +58,17 @@ def measure(name: str, integrator: str, threads: int, warmup: int, steps: int) -
     sim._core.advance(steps)
     seconds = time.perf_counter() - t0
     n = sim.particles.count
+    timed = sim._core.step_diagnostics()  # the timed steps: what was simulated, to compare with the peer
     return {"workload": name, "integrator": integrator, "threads": threads, "particles": n,
             "steps": steps, "seconds": seconds, "particle_steps_per_second": n * steps / seconds,
             "bytes_per_particle": sim.memory_bytes / n, "list_builds": sim._core.list_builds - builds,
+            "list_builds_total": sim._core.list_builds,
             "neighbor_entries_per_particle": sim._core.neighbor_entries / n,
-            "max_overlap_ratio": float(sim.diagnostics["max_overlap_ratio"].max()) if len(sim.diagnostics["time"]) else None}
+            "final_kinetic_energy": float(timed["kinetic_energy"][-1]),
+            # fluidbed's compression counts the force range: (d + lambda - distance) / d
+            "max_overlap_ratio": float(timed["max_overlap_ratio"].max()),
+            "final_overlap_ratio": float(timed["max_overlap_ratio"][-1]),
+            "force_range_over_diameter": sim.case.particles.force_range / D}
 
 
 def main(argv=None) -> int:
@@ -91,8 +96,7 @@ def main(argv=None) -> int:
                 print(f"{name:8s} {integrator:6s} {threads:3d} {best['particles']:10,d} {best['particle_steps_per_second']:19.3e} "
                       f"{min(rates):.2e}-{max(rates):.2e} {best['bytes_per_particle']:10.1f} {best['list_builds']:6d}", flush=True)
     if args.json:
-        meta = {"date": datetime.now(timezone.utc).isoformat(timespec="seconds"), "machine": platform.processor() or platform.machine(),
-                "cpus": __import__("os").cpu_count(), "warmup": args.warmup, "steps": args.steps, "repeats": args.repeats}
+        meta = {**machine_record(), "warmup": args.warmup, "steps": args.steps, "repeats": args.repeats}
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"meta": meta, "results": results}, indent=1))
     return 0

@@ -9,13 +9,14 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import time
 
 import numpy as np
 
 from fluidbed import _core
 from fluidbed.gas import GasSolver, PoissonSolver
+
+from .machine import machine_record
 
 GRIDS = {"384x384": (384, 384, 1), "128^3": (128, 128, 128)}
 SOLVERS = ("fft", "multigrid")
@@ -62,7 +63,7 @@ def bench_step(cells, method, repeats, sub_iterations=2):
 
 
 def run(grids, repeats):
-    results = {"threads": _core.max_threads(), "machine": platform.processor() or platform.machine(),
+    results = {"threads": _core.max_threads(), **machine_record(),
                "cpu_count": os.cpu_count(), "grids": {}}
     for name in grids:
         cells = GRIDS[name]

@@ -14,6 +14,7 @@ import numpy as np
 
 from .. import _core
 from ..case import Case, CaseError
+from ..case.run_target import check_run_target
 from ..analysis.bed_height import bed_height
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..io.atomic import write_text_atomic
@@ -67,21 +68,6 @@ def contact_duration(stiffness: float, reduced_mass: float, restitution: float) 
     log_e = math.log(restitution)
     eta = -2.0 * log_e * math.sqrt(reduced_mass * stiffness) / math.sqrt(math.pi**2 + log_e**2)
     return math.pi / math.sqrt(stiffness / reduced_mass - (eta / (2.0 * reduced_mass)) ** 2)
-
-
-def _finite_target(name: str, value, allowed: str):
-    if value is not None and not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-        raise CaseError(name, value, allowed)
-
-
-def check_run_target(end_time=None, steps=None) -> None:
-    """The end of a run as given to run(): checked before anything is built or written."""
-    if steps is not None and end_time is not None:
-        raise CaseError("run", f"steps={steps}, end_time={end_time}", "give steps or end_time, not both")
-    if steps is not None and (isinstance(steps, bool) or not isinstance(steps, (int, np.integer))):
-        raise CaseError("steps", steps, "must be a whole number of particle steps >= 0")
-    _finite_target("steps", steps, "must be a whole number of particle steps >= 0")
-    _finite_target("end_time", end_time, "must be a finite simulated time >= 0 [s]")
 
 
 class Simulation:
