@@ -1,4 +1,8 @@
-"""Classical fluidization correlations used by the paper (§4, §5.4) as reference values."""
+"""Classical fluidization correlations used by the paper (§4, §5.4) as reference values.
+
+The minimum fluidization velocity (Eq. 22) lives in :mod:`fluidbed.physics.correlations`, below
+both the case (which derives the inlet velocity from it) and the analyses; it is re-exported here.
+"""
 
 from __future__ import annotations
 
@@ -6,27 +10,10 @@ import math
 
 import numpy as np
 
-#: Porosity at minimum fluidization assumed by the paper (simple-cubic packing, §4).
-LOOSE_PACKING_POROSITY = 1.0 - math.pi / 6.0
+from ..physics.correlations import LOOSE_PACKING_POROSITY, minimum_fluidization_velocity
 
-
-def minimum_fluidization_velocity(
-    diameter: float,
-    particle_density: float,
-    gas_density: float,
-    gas_viscosity: float,
-    gravity: float = 9.81,
-    porosity: float = LOOSE_PACKING_POROSITY,
-) -> float:
-    """U_mf of Eq. 22: d_p^2 (rho_p - rho_f) g / (150 mu) * eps^3 / (1 - eps)  [m/s]."""
-    return (
-        diameter**2
-        * (particle_density - gas_density)
-        * gravity
-        / (150.0 * gas_viscosity)
-        * porosity**3
-        / (1.0 - porosity)
-    )
+__all__ = ["LOOSE_PACKING_POROSITY", "bubble_rise_velocity", "bulk_residence_time", "cell_catchment_area",
+           "darton_bubble_diameter", "equivalent_diameter", "minimum_fluidization_velocity"]
 
 
 def bubble_rise_velocity(equivalent_diameter, gravity: float = 9.81):

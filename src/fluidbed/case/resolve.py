@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from ..analysis.correlations import minimum_fluidization_velocity
+from ..physics.correlations import minimum_fluidization_velocity
 from .errors import CaseError
 
 MAX_SIMPLE_CUBIC_FRACTION = math.pi / 6.0

@@ -10,8 +10,9 @@ import h5py
 import numpy as np
 
 from ..analysis import storage
-from ..analysis.correlations import cell_catchment_area, minimum_fluidization_velocity
+from ..analysis.correlations import cell_catchment_area
 from ..analysis.grid import Grid
+from ..physics.correlations import minimum_fluidization_velocity
 
 
 @dataclass
