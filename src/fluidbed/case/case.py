@@ -189,6 +189,3 @@ def apply_overrides(data: dict, overrides: Iterable[str]) -> dict:
         table[name] = value
     return data
 
-
-def list_builtin() -> list[Case]:
-    return [Case.load(name) for name in BUILTIN]
