@@ -36,8 +36,8 @@ struct GasSettings {
   Grid grid;                       // box.periodic must agree with the boundary kinds below
   std::array<GasBoundary, 3> lo{GasBoundary::inflow, GasBoundary::periodic, GasBoundary::periodic};
   std::array<GasBoundary, 3> hi{GasBoundary::outflow, GasBoundary::periodic, GasBoundary::periodic};
-  double density = 1.2;            // rho_f [kg/m^3]
-  double viscosity = 1.8e-5;       // mu [Pa s]
+  double density = 1.13;           // rho_f [kg/m^3] (Table 1, as the case schema)
+  double viscosity = 1.77e-5;      // mu [Pa s] (Table 1)
   std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2]
   double inflow_velocity = 0.0;    // superficial velocity eps u through the x = lo face [m/s]
   int sub_iterations = 2;

@@ -19,7 +19,8 @@ enum class Integrator { rk2_midpoint, velocity_verlet };
 struct DemSettings {
   Box box;
   std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2], the paper's x is vertical
-  SpringDashpot contact{1.0, 0.0, 0.0};
+  // e = 0.9 as the case schema; the case derives k and lambda from the particles and the step
+  SpringDashpot contact{1.0, SpringDashpot::damping_factor_for(0.9), 0.0};
   double time_step = 1e-5;      // Δt_p [s]
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;

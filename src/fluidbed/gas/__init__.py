@@ -49,7 +49,8 @@ class GasSolver:
     length: box edge lengths [m]; lo: lower corner [m].
     boundary_lo, boundary_hi: per direction, one of ``BOUNDARY_KINDS``; ``inflow`` only at x lo,
         ``outflow`` only at x hi, ``periodic`` on both sides or neither.
-    density, viscosity: rho_f [kg/m^3], mu [Pa s]. gravity: [m/s^2].
+    density, viscosity: rho_f [kg/m^3], mu [Pa s]; the defaults are Table 1's, as in the case
+        schema. gravity: [m/s^2].
     inflow_velocity: superficial velocity eps_f u_f through the inflow face [m/s].
     sub_iterations: Crank-Nicolson sub-iterations per step (>= 2 for second order in time).
     implicit_viscous: approximate Jacobian of the sub-iterations: the factorised viscous operator
@@ -65,8 +66,8 @@ class GasSolver:
         lo: Sequence[float] = (0.0, 0.0, 0.0),
         boundary_lo: Sequence[str] = ("inflow", "periodic", "periodic"),
         boundary_hi: Sequence[str] = ("outflow", "periodic", "periodic"),
-        density: float = 1.2,
-        viscosity: float = 1.8e-5,
+        density: float = 1.13,
+        viscosity: float = 1.77e-5,
         gravity: Sequence[float] = (-9.81, 0.0, 0.0),
         inflow_velocity: float = 0.0,
         sub_iterations: int = 2,
