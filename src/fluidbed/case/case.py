@@ -68,15 +68,22 @@ def _parse_override(item: str) -> tuple[list[str], object]:
 class Case:
     """A fluidized-bed case. Build with :meth:`load` (file or built-in name) or :meth:`from_dict`."""
 
-    def __init__(self, sections: dict, source: str = "<dict>"):
+    def __init__(self, sections: dict, source: str = "<dict>", given: dict | None = None,
+                 base_dir: Path | None = None):
         self._sections = sections
         self.source = source
+        # What the user wrote, before defaults and derived values: overrides apply to it, so
+        # that a derived value (time step, stiffness, inlet velocity...) follows what it is
+        # derived from, as when the overrides are given to load().
+        self._given = given if given is not None else _nest(sections)
+        self._base_dir = base_dir
 
     # construction --------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", base_dir: Path | None = None) -> "Case":
-        sections = resolve(validate_structure(copy.deepcopy(data)), base_dir)
-        return cls(sections, source)
+        given = copy.deepcopy(data)
+        sections = resolve(validate_structure(copy.deepcopy(given)), base_dir)
+        return cls(sections, source, given, base_dir)
 
     @classmethod
     def load(cls, name_or_path: str | Path, overrides: Iterable[str] = ()) -> "Case":
@@ -94,7 +101,9 @@ class Case:
         return cls.from_dict(apply_overrides(data, overrides), source, base)
 
     def with_overrides(self, overrides: Iterable[str]) -> "Case":
-        return Case.from_dict(apply_overrides(self.to_dict(), overrides), self.source)
+        """The case as load() would give it with these overrides: values derived from an
+        overridden key are derived again."""
+        return Case.from_dict(apply_overrides(self._given, overrides), self.source, self._base_dir)
 
     # access ----------------------------------------------------------------------------------
     def __getattr__(self, name):
