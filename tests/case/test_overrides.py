@@ -35,11 +35,12 @@ DERIVED = [
 ]
 
 
-@pytest.mark.parametrize("name", ["demo-2d", "demo-3d"])
-@pytest.mark.parametrize("override, derived", DERIVED)
+CASES = [(name, override, derived) for name in ("demo-2d", "demo-3d") for override, derived in DERIVED
+         if name == "demo-2d" or derived != "domain.thickness"]  # a 2-D key
+
+
+@pytest.mark.parametrize("name, override, derived", CASES)
 def test_with_overrides_derives_again_like_load(name, override, derived):
-    if derived == "domain.thickness" and name == "demo-3d":
-        pytest.skip("domain.thickness is a 2-D key")
     base = Case.load(name)
     via_load = Case.load(name, [override])
     via_api = base.with_overrides([override])
