@@ -13,7 +13,7 @@ import tomli_w
 
 from .builtin import BUILTIN
 from .errors import CaseError
-from .resolve import box_length, grid_cells, lattice_spacing, particle_mass, resolve
+from .resolve import box_length, collision_time, grid_cells, lattice_spacing, particle_mass, resolve
 from .schema import SCHEMA
 from .validate import validate_structure
 
@@ -178,7 +178,8 @@ class Case:
     @property
     def collision_time(self) -> float:
         """tau_col = 2 sqrt(m_ab / k) of Eq. 21 for two particles of the nominal diameter."""
-        return 2.0 * math.sqrt(0.5 * self.particle_mass / self._sections["particles"]["stiffness"])
+        p = self._sections["particles"]
+        return collision_time(p["diameter"], p["density"], p["stiffness"])
 
     def __repr__(self) -> str:
         return f"Case({self.name!r}, from {self.source})"

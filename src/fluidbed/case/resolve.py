@@ -11,6 +11,15 @@ from .errors import CaseError
 
 MAX_SIMPLE_CUBIC_FRACTION = math.pi / 6.0
 
+# Smallest tau_col / dt accepted. The spring's angular frequency is omega = sqrt(k / m_ab) =
+# 2 / tau_col (Eq. 21), so omega dt = 2 dt / tau_col. Velocity Verlet diverges for omega dt > 2
+# (tau_col < dt); the midpoint RK2 gains sqrt(1 + (omega dt)^4 / 4) in amplitude per step over
+# the pi / (omega dt) steps of a contact, about exp(pi (dt / tau_col)^3) per collision. At
+# tau_col = 3 dt that is 12 % (measured: +9 % on e = 0.9, from +30 % at 2 dt and +70 % at
+# 1.5 dt); Verlet is a factor 3 inside its limit there, its mean e within 1 % for e >= 0.9
+# (measured over contact onsets, tests/particles/test_collisions.py's set-up).
+MIN_COLLISION_TIME_RATIO = 3.0
+
 
 def lattice_spacing(diameter: float, solid_fraction: float) -> float:
     """Simple-cubic spacing s with (pi/6) d^3 / s^3 = solid fraction."""
@@ -19,6 +28,11 @@ def lattice_spacing(diameter: float, solid_fraction: float) -> float:
 
 def particle_mass(diameter: float, density: float) -> float:
     return math.pi / 6.0 * density * diameter**3
+
+
+def collision_time(diameter: float, density: float, stiffness: float) -> float:
+    """tau_col = 2 sqrt(m_ab / k) of Eq. 21 for two particles of this diameter, m_ab = m_p / 2."""
+    return 2.0 * math.sqrt(0.5 * particle_mass(diameter, density) / stiffness)
 
 
 def default_stiffness(diameter: float, density: float, time_step: float, ratio: float) -> float:
@@ -63,6 +77,9 @@ def _check_positive(sections: dict) -> None:
     _require(v is None or v > 0, "analysis.catchment_area", v, "must be > 0")
     v = sections["output"]["diagnostics_interval"]
     _require(v >= 1, "output.diagnostics_interval", v, "must be >= 1")
+    v = sections["time"]["collision_time_ratio"]
+    _require(v >= MIN_COLLISION_TIME_RATIO, "time.collision_time_ratio", v,
+             f"must be >= {MIN_COLLISION_TIME_RATIO:g}: fewer steps per collision time gain energy in collisions")
 
 
 def _resolve_domain(sections: dict, spacing: float, contact_size: float) -> None:
@@ -86,6 +103,28 @@ def _resolve_domain(sections: dict, spacing: float, contact_size: float) -> None
                  f"must be >= d_p + force_range = {contact_size:.6g} m so a particle never touches its own periodic image")
     else:
         _require(dom["thickness"] is None, "domain.thickness", dom["thickness"], "only allowed in 2-D")
+
+
+def _check_pressure_solver(sections: dict) -> None:
+    """The FFT solver transforms the lateral directions: each must be periodic or one cell."""
+    dom = sections["domain"]
+    if sections["gas"]["pressure_solver"] != "fft":
+        return
+    for axis, cells in zip((1, 2), grid_cells(sections)[1:]):
+        _require(dom["periodic"][axis] or cells == 1, "gas.pressure_solver", "fft",
+                 f"needs periodic lateral sides, but domain.periodic[{axis}] is false: use 'multigrid' or 'auto'")
+
+
+def _check_collision_resolution(sections: dict, step_derived: bool) -> None:
+    """With a given stiffness, the step must resolve the contact (see MIN_COLLISION_TIME_RATIO)."""
+    part, dt = sections["particles"], sections["time"]["time_step"]
+    tau = collision_time(part["diameter"], part["density"], part["stiffness"])
+    limit = tau / MIN_COLLISION_TIME_RATIO
+    why = " (derived from time.particle_cfl: set time.time_step)" if step_derived else ""
+    _require(dt <= limit * (1.0 + 1e-9), "time.time_step", dt,
+             f"must be <= tau_col / {MIN_COLLISION_TIME_RATIO:g} = {limit:.3g} s{why}: particles.stiffness = "
+             f"{part['stiffness']:.6g} N/m gives tau_col = 2 sqrt(m_ab / k) = {tau:.3g} s (Eq. 21), and the "
+             f"integrators gain energy in collisions resolved by fewer than {MIN_COLLISION_TIME_RATIO:g} steps")
 
 
 def box_length(sections: dict) -> list[float]:
@@ -147,10 +186,14 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
              "must be 'auto', 'fft' or 'multigrid'")
     _require(0.0 < gas["volume_fraction_floor"] < 1.0, "gas.volume_fraction_floor", gas["volume_fraction_floor"],
              "must lie in (0, 1)")
-    if time["time_step"] is None:
+    _check_pressure_solver(sections)
+    step_derived = time["time_step"] is None
+    if step_derived:
         time["time_step"] = time["particle_cfl"] * d / time["velocity_scale"]
     if part["stiffness"] is None:
         part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
+    else:
+        _check_collision_resolution(sections, step_derived)
     if gas["inlet_velocity"] is None:
         umf = minimum_fluidization_velocity(d, part["density"], gas["density"], gas["viscosity"], sections["physics"]["gravity"])
         gas["inlet_velocity"] = gas["inlet_velocity_factor"] * umf
