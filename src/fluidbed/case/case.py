@@ -54,6 +54,27 @@ def _nest(sections: dict) -> dict:
     return out
 
 
+def _read_case_file(path: Path) -> dict:
+    """The TOML tables of a case file; unreadable, non-UTF-8, invalid or empty files are refused."""
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise CaseError("case", str(path), f"cannot be read: {err.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise CaseError("case", str(path), f"is not UTF-8 text (TOML): byte 0x{raw[err.start]:02x} at offset "
+                                           f"{err.start}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError("case", str(path), f"is not valid TOML: {err}") from None
+    if not data:
+        # every key has a default, so an empty file would run the defaults: more likely a mistake
+        raise CaseError("case", str(path), "holds no keys: start from `fluidbed cases --show demo-2d`")
+    return data
+
+
 def _parse_override(item: str) -> tuple[list[str], object]:
     if "=" not in item:
         raise CaseError("--set", item, "must look like section.key=value")
@@ -89,13 +110,11 @@ class Case:
     def load(cls, name_or_path: str | Path, overrides: Iterable[str] = ()) -> "Case":
         path = Path(name_or_path)
         if path.is_file():
-            try:
-                data = tomllib.loads(path.read_text())
-            except tomllib.TOMLDecodeError as err:
-                raise CaseError(str(path), "<file>", f"is not valid TOML: {err}") from None
-            base, source = path.parent, str(path)
+            data, base, source = _read_case_file(path), path.parent, str(path)
         elif str(name_or_path) in BUILTIN:
             data, base, source = copy.deepcopy(BUILTIN[str(name_or_path)]), None, f"built-in {name_or_path}"
+        elif path.is_dir():
+            raise CaseError("case", str(path), "is a directory: give a case file (.toml) or a built-in case")
         else:
             raise CaseError("case", str(name_or_path), f"must be a case file or a built-in case: {', '.join(BUILTIN)}")
         return cls.from_dict(apply_overrides(data, overrides), source, base)
