@@ -10,6 +10,7 @@ from ..physics.correlations import minimum_fluidization_velocity
 from .errors import CaseError
 
 MAX_SIMPLE_CUBIC_FRACTION = math.pi / 6.0
+PARTICLE_FILE_SUFFIXES = (".npz", ".csv", ".h5", ".hdf5")
 
 # Smallest tau_col / dt accepted. The spring's angular frequency is omega = sqrt(k / m_ab) =
 # 2 / tau_col (Eq. 21), so omega dt = 2 dt / tau_col. Velocity Verlet diverges for omega dt > 2
@@ -169,7 +170,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         path = Path(init["file"])
         if base_dir is not None and not path.is_absolute():
             path = base_dir / path
-        _require(init["file"] != "" and path.is_file(), "particles.initial.file", init["file"], "must name an existing .npz, .csv or .h5 file")
+        _require(init["file"] != "" and path.is_file() and path.suffix.lower() in PARTICLE_FILE_SUFFIXES,
+                 "particles.initial.file", init["file"], f"must name an existing {', '.join(PARTICLE_FILE_SUFFIXES)} file")
         init["file"] = str(path.resolve())
 
     _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
