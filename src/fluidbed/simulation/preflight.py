@@ -1,0 +1,102 @@
+"""Will the run fit? The memory a case needs, estimated from what the core allocates, checked
+against the machine before anything is allocated: an allocation that fails deep inside the core
+ends in a std::bad_alloc traceback (or the kernel's out-of-memory killer) after the setup work.
+
+The figures count every array the core and the Python layer hold at their peak, transient copies
+included, so they are a modest over-estimate of a run's steady memory.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+from ..case import Case, CaseError
+
+GIB = 2**30
+
+# Per particle [B]. The DEM core (particle store, bins, neighbour list) was measured at 151-187 B
+# in lattices with 2-3 half-list entries per particle (docs/particles.md); 240 leaves room for a
+# settled bed's 6-7 entries of 5 B and the spare capacity of the list.
+DEM_BYTES_PER_PARTICLE = 240
+# With the gas: the fluid samples of ParticleStore (12 doubles) and CoupledStep's per-particle
+# scratch (5 doubles).
+GAS_BYTES_PER_PARTICLE = 8 * (12 + 5)
+# Python's copies: the initial arrays handed to the core (position, velocity, diameter, radius,
+# inverse mass, id: 11 numbers) with a lattice's index temporaries, or later a checkpoint's and a
+# snapshot's copies of the state (17 numbers).
+PYTHON_BYTES_PER_PARTICLE = 8 * 17
+
+# Per gas cell, ghost layers included [B], in doubles:
+GAS_SOLVER_FIELDS = 36       # GasSolver: 4 scalar fields, 2 pressure work fields, 10 face vectors x 3
+PRESSURE_SOLVER_FIELDS = 11  # multigrid-CG: 6 Krylov vectors, 3 per level (x, b, r), coarser levels <= 1/3 more
+COUPLING_FIELDS = 11         # CoupledStep: 5 mollified quantities + eps; the mollifier's tile buffers: 5
+PYTHON_FIELDS = 10           # copies of eps, p and u for snapshots, checkpoints and diagnostics
+GAS_BYTES_PER_CELL = 8 * (GAS_SOLVER_FIELDS + PRESSURE_SOLVER_FIELDS + COUPLING_FIELDS + PYTHON_FIELDS)
+
+# Neighbour-search bins (cpp/particles/cell_bins.hpp): one 32-bit offset each; a bin spans the
+# list radius d_p + lambda + skin along x and y and half of it along z.
+BYTES_PER_BIN = 4
+BIN_FRACTION = (1, 1, 2)
+# The core indexes particles and bins with 32-bit integers.
+MAX_INDEX = 2**31 - 1
+
+
+def ghosted_cells(cells) -> int:
+    """Cells of one gas field with its ghost layer (none along a single-cell direction)."""
+    return math.prod(n + 2 if n > 1 else n for n in cells)
+
+
+def bin_count(case: Case) -> int:
+    p = case.particles
+    radius = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    return math.prod(max(1, math.floor(L * k / radius)) for L, k in zip(case.box_length, BIN_FRACTION))
+
+
+def estimate_bytes(case: Case, particle_count: int) -> dict[str, int]:
+    """Bytes for the particles, the gas cells and the bins, keyed by the case key that sets each."""
+    per_particle = DEM_BYTES_PER_PARTICLE + PYTHON_BYTES_PER_PARTICLE
+    cells = 0
+    if case.gas.enabled:
+        per_particle += GAS_BYTES_PER_PARTICLE
+        cells = ghosted_cells(case.cells) * GAS_BYTES_PER_CELL
+    return {"particles": particle_count * per_particle, "domain.cells": cells,
+            "domain.length": bin_count(case) * BYTES_PER_BIN}
+
+
+def machine_memory() -> tuple[int, int]:
+    """(available, installed) bytes: MemAvailable of /proc/meminfo where there is one."""
+    installed = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024, installed
+    except OSError:
+        pass
+    return installed, installed
+
+
+def _value_of(case: Case, key: str, particle_count: int):
+    return {"particles": particle_count, "domain.cells": case.cells[:case.dimension],
+            "domain.length": case.box_length[:case.dimension]}[key]
+
+
+def preflight(case: Case, particle_count: int) -> None:
+    """Raise CaseError if the run cannot fit in this machine's memory or the core's indices."""
+    parts = estimate_bytes(case, particle_count)
+    need = sum(parts.values())
+    available, installed = machine_memory()
+    if need > available:
+        key = max(parts, key=parts.get)
+        raise CaseError(key, _value_of(case, key, particle_count),
+                        f"the run needs about {need / GIB:.3g} GiB ({particle_count:,} particles: "
+                        f"{parts['particles'] / GIB:.3g} GiB, gas cells: {parts['domain.cells'] / GIB:.3g} GiB, "
+                        f"neighbour bins: {parts['domain.length'] / GIB:.3g} GiB), more than the "
+                        f"{available / GIB:.3g} GiB available ({installed / GIB:.3g} GiB installed)")
+    if particle_count > MAX_INDEX:
+        raise CaseError("particles", particle_count, f"at most {MAX_INDEX:,} particles (32-bit indices in the core)")
+    bins = bin_count(case)
+    if bins > MAX_INDEX:
+        raise CaseError("domain.length", case.box_length[:case.dimension],
+                        f"holds {bins:,} neighbour-search bins, more than {MAX_INDEX:,} (32-bit indices in the core)")

@@ -1,0 +1,78 @@
+"""A run too large for the machine is refused before anything is allocated, with the estimate
+and the machine's memory in the message."""
+
+import pytest
+
+from fluidbed import Case, CaseError, Simulation
+from fluidbed.simulation import preflight as pf
+
+GIB = 2**30
+
+
+def _grid(cells, dimension):
+    """A gas grid of 2.5e-4 m cells (just above d_p + force_range) and a thin bed."""
+    length = [2.5e-4 * n for n in cells]
+    return Case.from_dict({"domain": {"dimension": dimension, "length": length, "cells": cells,
+                                      "periodic": [False, True, True]},
+                           "particles": {"initial": {"height": 0.001}}})
+
+
+def test_a_2000_cubed_grid_is_refused_on_this_machine():
+    with pytest.raises(CaseError) as err:
+        pf.preflight(_grid([2000, 2000, 2000], 3), 1000)
+    available, installed = pf.machine_memory()
+    message = str(err.value)
+    assert err.value.key == "domain.cells" and err.value.value == [2000, 2000, 2000]
+    assert "GiB available" in message and f"{installed / GIB:.3g} GiB installed" in message
+    need = float(message.split("needs about ")[1].split(" GiB")[0])
+    assert need * GIB > 2000**3 * 8 * 36  # at least the gas solver's own 36 fields
+
+
+def test_a_20000_squared_grid_is_refused(monkeypatch):
+    monkeypatch.setattr(pf, "machine_memory", lambda: (64 * GIB, 128 * GIB))
+    with pytest.raises(CaseError, match="more than the 64 GiB available \\(128 GiB installed\\)") as err:
+        pf.preflight(_grid([20000, 20000], 2), 1000)
+    assert err.value.key == "domain.cells"
+
+
+def test_too_many_particles_are_refused(monkeypatch):
+    monkeypatch.setattr(pf, "machine_memory", lambda: (1 * GIB, 2 * GIB))
+    case = Case.load("demo-3d")
+    pf.preflight(case, 100_000)
+    with pytest.raises(CaseError, match="10,000,000 particles") as err:
+        pf.preflight(case, 10_000_000)
+    assert err.value.key == "particles"
+
+
+def test_the_paper_3d_case_needs_more_than_its_particles_alone():
+    """Table 3: 34.6 million particles and 14.2 million cells, about 24 GiB."""
+    case = Case.load("3D")
+    parts = pf.estimate_bytes(case, case.particle_count)
+    assert 15 * GIB < parts["particles"] < 20 * GIB
+    assert 7 * GIB < parts["domain.cells"] < 8 * GIB
+
+
+def test_a_huge_empty_box_is_refused_for_its_bins(monkeypatch):
+    monkeypatch.setattr(pf, "machine_memory", lambda: (1024 * GIB, 1024 * GIB))
+    case = Case.from_dict({"domain": {"dimension": 3, "length": [0.5, 0.5, 0.5], "cells": [10, 10, 10]},
+                           "particles": {"initial": {"height": 0.001}}, "gas": {"enabled": False}})
+    with pytest.raises(CaseError, match="neighbour-search bins") as err:
+        pf.preflight(case, 1000)
+    assert err.value.key == "domain.length"
+
+
+@pytest.mark.parametrize("gas", [True, False])
+def test_the_estimate_covers_what_the_core_allocates(gas):
+    case = Case.load("demo-3d", [f"gas.enabled={str(gas).lower()}"])
+    n = case.particle_count
+    pf.preflight(case, n)  # a demo fits
+    sim = Simulation(case)
+    sim.run(steps=10, progress=False)
+    core = n * (pf.DEM_BYTES_PER_PARTICLE + (pf.GAS_BYTES_PER_PARTICLE if gas else 0))
+    core += pf.estimate_bytes(case, n)["domain.length"]  # the bins
+    assert 0.6 * core <= sim.memory_bytes <= core  # covered, and not far above
+
+
+def test_machine_memory_is_read():
+    available, installed = pf.machine_memory()
+    assert 0 < available <= installed
