@@ -1,5 +1,6 @@
 """A case file that cannot be read as a case stops with one error naming the file and why."""
 
+import logging
 from pathlib import Path
 
 import pytest
@@ -51,7 +52,8 @@ def test_invalid_toml_names_the_file(tmp_path):
     _refused(path, "not valid TOML", "line 1")
 
 
-def test_the_cli_prints_one_line_and_exits_2(tmp_path, capsys):
+def test_the_cli_prints_one_line_and_exits_2(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(logging.getLogger("fluidbed"), "handlers", [])  # the CLI adds its own
     path = tmp_path / "latin1.toml"
     path.write_bytes(b"name = '\xff'\n")
     assert main(["run", str(path), "--out", str(tmp_path / "run")]) == 2

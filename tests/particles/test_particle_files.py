@@ -108,13 +108,13 @@ def test_a_file_of_another_kind_is_refused_when_the_case_loads(tmp_path):
     assert err.value.key == FILE_KEY and ".npz, .csv, .h5" in str(err.value)
 
 
-def test_the_cli_refuses_a_bad_file_in_one_line_and_leaves_no_run(tmp_path, capsys):
+def test_the_cli_refuses_a_bad_file_in_one_line_and_leaves_no_run(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(logging.getLogger("fluidbed"), "handlers", [])  # the CLI adds its own
     packing = tmp_path / "bed.csv"
     packing.write_text("x,y,z\n0.001,0.002\n")
     out = tmp_path / "run"
     code = main(["run", "demo-3d", "--out", str(out), "--set", "particles.initial.kind='file'",
                  "--set", f"particles.initial.file='{packing}'"])
-    logging.getLogger("fluidbed").handlers.clear()
     err = capsys.readouterr().err
     assert code == 2 and "line 2 has 2 values" in err and err.count("\n") == 1
     assert not out.exists()
