@@ -40,10 +40,11 @@ def test_every_suffix_the_case_accepts_can_be_read():
     assert set(READERS) == set(PARTICLE_FILE_SUFFIXES)
 
 
-def test_npz_that_is_text(tmp_path):
-    path = tmp_path / "bed.npz"
+@pytest.mark.parametrize("name, words", [("bed.npz", "not an .npz archive"), ("bed.h5", "not an HDF5 file")])
+def test_a_text_file_under_a_binary_suffix(tmp_path, name, words):
+    path = tmp_path / name
     path.write_text("x,y,z\n0.001,0.002,0.002\n")
-    _refused_file(path, "not an .npz archive")
+    _refused_file(path, words)
 
 
 def test_npz_without_positions(tmp_path):
@@ -92,12 +93,6 @@ def test_h5_without_the_particles_group(tmp_path):
     with h5py.File(path, "w") as f:
         f["position"] = _apart()
     _refused_file(path, "no 'particles' group")
-
-
-def test_h5_that_is_not_hdf5(tmp_path):
-    path = tmp_path / "bed.h5"
-    path.write_text("position")
-    _refused_file(path, "not an HDF5 file")
 
 
 def test_a_file_of_another_kind_is_refused_when_the_case_loads(tmp_path):
