@@ -13,7 +13,7 @@ import tomli_w
 
 from .builtin import BUILTIN
 from .errors import CaseError
-from .resolve import box_length, grid_cells, lattice_spacing, particle_mass, resolve
+from .resolve import box_length, collision_time, grid_cells, lattice_spacing, particle_mass, resolve
 from .schema import SCHEMA
 from .validate import validate_structure
 
@@ -54,6 +54,27 @@ def _nest(sections: dict) -> dict:
     return out
 
 
+def _read_case_file(path: Path) -> dict:
+    """The TOML tables of a case file; unreadable, non-UTF-8, invalid or empty files are refused."""
+    try:
+        raw = path.read_bytes()
+    except OSError as err:
+        raise CaseError("case", str(path), f"cannot be read: {err.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise CaseError("case", str(path), f"is not UTF-8 text (TOML): byte 0x{raw[err.start]:02x} at offset "
+                                           f"{err.start}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise CaseError("case", str(path), f"is not valid TOML: {err}") from None
+    if not data:
+        # every key has a default, so an empty file would run the defaults: more likely a mistake
+        raise CaseError("case", str(path), "holds no keys: start from `fluidbed cases --show demo-2d`")
+    return data
+
+
 def _parse_override(item: str) -> tuple[list[str], object]:
     if "=" not in item:
         raise CaseError("--set", item, "must look like section.key=value")
@@ -68,33 +89,40 @@ def _parse_override(item: str) -> tuple[list[str], object]:
 class Case:
     """A fluidized-bed case. Build with :meth:`load` (file or built-in name) or :meth:`from_dict`."""
 
-    def __init__(self, sections: dict, source: str = "<dict>"):
+    def __init__(self, sections: dict, source: str = "<dict>", given: dict | None = None,
+                 base_dir: Path | None = None):
         self._sections = sections
         self.source = source
+        # What the user wrote, before defaults and derived values: overrides apply to it, so
+        # that a derived value (time step, stiffness, inlet velocity...) follows what it is
+        # derived from, as when the overrides are given to load().
+        self._given = given if given is not None else _nest(sections)
+        self._base_dir = base_dir
 
     # construction --------------------------------------------------------------------------
     @classmethod
     def from_dict(cls, data: dict, source: str = "<dict>", base_dir: Path | None = None) -> "Case":
-        sections = resolve(validate_structure(copy.deepcopy(data)), base_dir)
-        return cls(sections, source)
+        given = copy.deepcopy(data)
+        sections = resolve(validate_structure(copy.deepcopy(given)), base_dir)
+        return cls(sections, source, given, base_dir)
 
     @classmethod
     def load(cls, name_or_path: str | Path, overrides: Iterable[str] = ()) -> "Case":
         path = Path(name_or_path)
         if path.is_file():
-            try:
-                data = tomllib.loads(path.read_text())
-            except tomllib.TOMLDecodeError as err:
-                raise CaseError(str(path), "<file>", f"is not valid TOML: {err}") from None
-            base, source = path.parent, str(path)
+            data, base, source = _read_case_file(path), path.parent, str(path)
         elif str(name_or_path) in BUILTIN:
             data, base, source = copy.deepcopy(BUILTIN[str(name_or_path)]), None, f"built-in {name_or_path}"
+        elif path.is_dir():
+            raise CaseError("case", str(path), "is a directory: give a case file (.toml) or a built-in case")
         else:
             raise CaseError("case", str(name_or_path), f"must be a case file or a built-in case: {', '.join(BUILTIN)}")
         return cls.from_dict(apply_overrides(data, overrides), source, base)
 
     def with_overrides(self, overrides: Iterable[str]) -> "Case":
-        return Case.from_dict(apply_overrides(self.to_dict(), overrides), self.source)
+        """The case as load() would give it with these overrides: values derived from an
+        overridden key are derived again."""
+        return Case.from_dict(apply_overrides(self._given, overrides), self.source, self._base_dir)
 
     # access ----------------------------------------------------------------------------------
     def __getattr__(self, name):
@@ -169,7 +197,8 @@ class Case:
     @property
     def collision_time(self) -> float:
         """tau_col = 2 sqrt(m_ab / k) of Eq. 21 for two particles of the nominal diameter."""
-        return 2.0 * math.sqrt(0.5 * self.particle_mass / self._sections["particles"]["stiffness"])
+        p = self._sections["particles"]
+        return collision_time(p["diameter"], p["density"], p["stiffness"])
 
     def __repr__(self) -> str:
         return f"Case({self.name!r}, from {self.source})"
@@ -189,6 +218,3 @@ def apply_overrides(data: dict, overrides: Iterable[str]) -> dict:
         table[name] = value
     return data
 
-
-def list_builtin() -> list[Case]:
-    return [Case.load(name) for name in BUILTIN]
