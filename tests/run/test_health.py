@@ -50,7 +50,7 @@ def test_non_finite_gas_is_named_with_its_cell():
     assert "the gas velocity (x) is not finite" in message
 
 
-@pytest.mark.parametrize("override", ["gas.inlet_velocity=1000", "physics.gravity=1e6", "particles.stiffness=1e6"])
+@pytest.mark.parametrize("override", ["gas.inlet_velocity=1000", "physics.gravity=1e6", "time.time_step=2.1e-3"])
 def test_blow_ups_stop_within_a_few_steps_with_a_cause(tmp_path, capsys, override):
     out = tmp_path / "run"
     code = cli.main(["run", "demo-2d", "--out", str(out), "--steps", "200", "--set", override,
@@ -70,3 +70,9 @@ def test_a_healthy_run_is_not_stopped():
     sim.run(steps=200, progress=False)
     assert sim.step == 200 and sim.coupling.health[0] == "none"
     assert np.all(np.isfinite(sim.particles.position))
+
+
+def test_a_stiffness_too_high_for_the_time_step_is_refused_before_the_run(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main(["run", "demo-2d", "--out", str(out), "--steps", "20", "--set", "particles.stiffness=1e6"]) == 2
+    assert "tau_col" in capsys.readouterr().err and not out.exists()

@@ -44,12 +44,14 @@ def test_too_many_particles_are_refused(monkeypatch):
     assert err.value.key == "particles"
 
 
-def test_the_paper_3d_case_needs_more_than_its_particles_alone():
-    """Table 3: 34.6 million particles and 14.2 million cells, about 24 GiB."""
+def test_the_paper_3d_case_is_estimated_above_what_it_was_measured_to_use():
+    """Table 3: 34.6 million particles and 14.2 million cells. Measured: 257 B per particle in
+    the core (gas samples included) and 15.8 GiB peak for the whole process; the estimate may
+    exceed that, but not by so much that a machine which can run it refuses."""
     case = Case.load("3D")
     parts = pf.estimate_bytes(case, case.particle_count)
-    assert 15 * GIB < parts["particles"] < 20 * GIB
-    assert 7 * GIB < parts["domain.cells"] < 8 * GIB
+    assert parts["particles"] > case.particle_count * 257
+    assert 15.8 * GIB < sum(parts.values()) < 1.4 * 15.8 * GIB
 
 
 def test_a_huge_empty_box_is_refused_for_its_bins(monkeypatch):

@@ -15,23 +15,24 @@ from ..case import Case, CaseError
 
 GIB = 2**30
 
-# Per particle [B]. The DEM core (particle store, bins, neighbour list) was measured at 151-187 B
-# in lattices with 2-3 half-list entries per particle (docs/particles.md); 240 leaves room for a
-# settled bed's 6-7 entries of 5 B and the spare capacity of the list.
-DEM_BYTES_PER_PARTICLE = 240
+# Per particle [B]. The DEM core (particle store, bins, neighbour list) was measured at 151-197 B
+# in lattices with 2-3 half-list entries per particle (docs/particles.md); 220 leaves room for a
+# settled bed's few more entries of 5 B. The paper's 3-D case measured 257 B with the gas samples
+# below (34.6 M particles, and 15.8 GiB peak for the whole process, on a 23.5 GiB machine).
+DEM_BYTES_PER_PARTICLE = 220
 # With the gas: the fluid samples of ParticleStore (12 doubles) and CoupledStep's per-particle
 # scratch (5 doubles).
 GAS_BYTES_PER_PARTICLE = 8 * (12 + 5)
-# Python's copies: the initial arrays handed to the core (position, velocity, diameter, radius,
-# inverse mass, id: 11 numbers) with a lattice's index temporaries, or later a checkpoint's and a
-# snapshot's copies of the state (17 numbers).
-PYTHON_BYTES_PER_PARTICLE = 8 * 17
+# Python's copies, the largest of which live at one time: a checkpoint's copy of the state
+# (position, velocity, force, radius, inverse mass, id: 12 numbers); a snapshot's copy (8
+# numbers) and the initial arrays handed to the core (11) are not held beside it.
+PYTHON_BYTES_PER_PARTICLE = 8 * 12
 
 # Per gas cell, ghost layers included [B], in doubles:
 GAS_SOLVER_FIELDS = 36       # GasSolver: 4 scalar fields, 2 pressure work fields, 10 face vectors x 3
 PRESSURE_SOLVER_FIELDS = 11  # multigrid-CG: 6 Krylov vectors, 3 per level (x, b, r), coarser levels <= 1/3 more
 COUPLING_FIELDS = 11         # CoupledStep: 5 mollified quantities + eps; the mollifier's tile buffers: 5
-PYTHON_FIELDS = 10           # copies of eps, p and u for snapshots, checkpoints and diagnostics
+PYTHON_FIELDS = 5            # copies of eps, p and u for a snapshot or a checkpoint (not both at once)
 GAS_BYTES_PER_CELL = 8 * (GAS_SOLVER_FIELDS + PRESSURE_SOLVER_FIELDS + COUPLING_FIELDS + PYTHON_FIELDS)
 
 # Neighbour-search bins (cpp/particles/cell_bins.hpp): one 32-bit offset each; a bin spans the

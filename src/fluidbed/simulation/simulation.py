@@ -26,6 +26,7 @@ from .coupling import TwoWayCoupling
 from .health import RunFailure, failure_message
 from .initial import initial_particles
 from .particles import ParticleArrays
+from .preflight import preflight
 from .progress import Progress
 
 log = logging.getLogger("fluidbed")
@@ -83,6 +84,7 @@ class Simulation:
         case = case if isinstance(case, Case) else Case.load(case)
         run_dir = Path(run_dir) if run_dir is not None else None
         init = initial_particles(case, particles)
+        preflight(case, len(init["position"]))  # memory, before anything is allocated
         old_files = check_run_directory(run_dir, overwrite) if run_dir is not None else []
         self._build(case, run_dir, init)
         if run_dir is not None:  # only now, when everything was accepted, is anything written
@@ -276,6 +278,7 @@ class Simulation:
 
     def _init_restart(self, case, run_dir, state, hooks) -> None:
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"]}
+        preflight(case, len(init["position"]))
         self._build(case, run_dir, init)
         self._load_state(state)
         self.hooks = list(hooks)
