@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Run the reference DEM workload of an established code (LAMMPS, Debian package `lammps`) on
 # this machine, for side-by-side ratios with `fluidbed bench dem`. Usage:
-#   benchmarks/lammps_reference.sh PATH/TO/dem-settle.lammps [repeats] [workloads]
+#   benchmarks/lammps_reference.sh PATH/TO/dem-settle.lammps [repeats] [workloads] [ranks]
+# (defaults: 3 repeats, workloads "layer 3d", ranks "1 2").
 # Prints one JSON object per run: particle-steps per second (particles x timed steps / the second
 # "Loop time"), and what was simulated, to set beside fluidbed's record: the neighbour-list
 # builds of the timed run, and the kinetic energy and overlaps at its last step (the input's
@@ -10,6 +11,7 @@ set -euo pipefail
 input=${1:?path to dem-settle.lammps}
 repeats=${2:-3}
 workloads=${3:-"layer 3d"}
+rank_counts=${4:-"1 2"}
 cpu=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 run() {  # label ranks nx ny nz nrun procs
   local label=$1 ranks=$2 nx=$3 ny=$4 nz=$5 nrun=$6 procs=$7
@@ -26,8 +28,10 @@ run() {  # label ranks nx ny nz nrun procs
   done
 }
 for w in $workloads; do
-  case $w in
-    layer) OMP_NUM_THREADS=1 run layer 1 653 1 326 2000 "* 1 1"; OMP_NUM_THREADS=1 run layer 2 653 1 326 2000 "* 1 1" ;;
-    3d) OMP_NUM_THREADS=1 run 3d 1 100 100 100 2000 "* * 1"; OMP_NUM_THREADS=1 run 3d 2 100 100 100 2000 "* * 1" ;;
-  esac
+  for ranks in $rank_counts; do
+    case $w in
+      layer) OMP_NUM_THREADS=1 run layer "$ranks" 653 1 326 2000 "* 1 1" ;;
+      3d) OMP_NUM_THREADS=1 run 3d "$ranks" 100 100 100 2000 "* * 1" ;;
+    esac
+  done
 done
