@@ -81,3 +81,12 @@ def test_a_closed_pipe_is_not_an_error():
     done = subprocess.run(["bash", "-o", "pipefail", "-c", shell], capture_output=True, text=True)
     assert done.stdout.strip() == "[top level]"
     assert done.stderr == "" and done.returncode == 0
+
+
+def test_a_restart_marks_a_run_written_before_the_marker(tmp_path):
+    run = tmp_path / "run"
+    assert run_cli(*QUICK, "--out", str(run)) == 0
+    (run / MARKER).unlink()
+    assert cli.main(["run", "--restart", str(run), "--end-time", "0.0003"]) == 0
+    assert (run / MARKER).is_file()
+    assert run_cli(*QUICK, "--out", str(run), "--overwrite") == 0

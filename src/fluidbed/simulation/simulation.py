@@ -20,7 +20,7 @@ from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_check
 from ..io.atomic import write_text_atomic
 from ..io.checkpoints import checkpoint_name
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
-from ..io.run_directory import check_run_directory, start_run_directory
+from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
 from .coupling import TwoWayCoupling
 from .health import RunFailure, failure_message
@@ -282,6 +282,8 @@ class Simulation:
         self._build(case, run_dir, init)
         self._load_state(state)
         self.hooks = list(hooks)
+        if not is_run(run_dir):  # a run written before the marker existed
+            start_run_directory(run_dir, [], case.name)
         if case.analysis.enabled:
             log.info("on-the-fly analyses are not resumed after a restart: "
                      "`fluidbed report` recomputes them from the snapshots")
