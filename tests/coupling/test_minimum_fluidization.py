@@ -1,10 +1,11 @@
 """Minimum fluidization: the pressure drop across a bed against the inlet velocity.
 
-Below U_mf the bed is fixed and the pressure drop grows linearly with U (drag at low Re);
-above, the bed floats and the pressure drop levels at its weight per area (buoyancy included).
-The break must sit near the velocity at which the same drag law, at the settled bed's packing,
-carries the weight: Eq. 22 assumes the loose packing eps_mf = 1 - pi/6, while a settled bed
-packs denser, so both are reported.
+Below U_mf the bed is fixed and the pressure drop is the drag of the gas through it; above, the
+bed floats and the pressure drop levels at its weight per area (buoyancy included). Both are
+compared with values computed here, independently of the package's drag code: the Beetstra
+drag (Eq. 12) at the settled bed's packing, measured from the particle positions. Eq. 22
+assumes the loose packing eps_mf = 1 - pi/6, while a settled bed packs denser, so both
+velocities are reported.
 """
 
 import math
@@ -13,7 +14,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from fluidbed import Case, Simulation, _core
+from fluidbed import Case, Simulation
 from fluidbed.analysis.correlations import minimum_fluidization_velocity
 
 DX = 0.15 / 384
@@ -36,15 +37,35 @@ def settled():
     return {"position": np.array(sim.particles.position), "velocity": np.zeros((sim.particles.count, 3))}
 
 
-def drag_carries_weight(eps, case):
-    """U at which the drag on a fixed bed at gas fraction eps balances eps (rho_p - rho_f) V_p g."""
-    g, p = case.gas, case.particles
-    volume = math.pi / 6 * p.diameter**3
-    def balance(U):
-        w = U / eps
-        beta = _core.drag_beta(g.drag_law, g.drag_reynolds, g.density, g.viscosity, p.diameter, eps, w)
-        return beta * w - eps * (p.density - g.density) * volume * case.physics.gravity
-    return brentq(balance, 1e-6, 5.0)
+def beetstra(eps, re):
+    """Beetstra's F(eps_f, Re_p) (Eq. 12), with F = 1 for Stokes drag on an isolated sphere."""
+    phi = 1.0 - eps
+    return (10 * phi / eps**2 + eps**2 * (1 + 1.5 * math.sqrt(phi))
+            + 0.413 * re / (24 * eps**2) * (1 / eps + 3 * eps * phi + 8.4 * re**-0.343)
+            / (1 + 10 ** (3 * phi) * re ** (-0.5 - 2 * phi)))
+
+
+def fixed_bed_pressure_drop(U, eps, count, case):
+    """Pressure drop across a fixed, uniform bed of `count` particles at gas fraction eps.
+
+    In steady flow through particles at rest, the gas momentum balance (Eq. 2 with the
+    exchange of Eq. 7, which carries V_p div(tau) as well as the drag) gives
+    -dp/dx - rho_f g = n f_drag / eps: each particle contributes f_drag / eps to the pressure
+    drop times area, with f_drag = 3 pi mu d eps F u (Eq. 11), u = U / eps the interstitial
+    speed and Re_p = rho_f d u / mu (Eq. 13)."""
+    g, d = case.gas, case.particles.diameter
+    u = U / eps
+    re = g.density * d * u / g.viscosity
+    area = case.box_length[1] * case.box_length[2]
+    return count * 3 * math.pi * g.viscosity * d * beetstra(eps, re) * u / area
+
+
+def settled_gas_fraction(position, case):
+    """The packing of the settled bed from the particle centres alone: a uniform bed of height H
+    on the wall has its centres spread evenly between d/2 and H - d/2, so H = 2 mean(x)."""
+    height = 2.0 * position[:, 0].mean()
+    area = case.box_length[1] * case.box_length[2]
+    return 1.0 - len(position) * math.pi / 6 * case.particles.diameter**3 / (area * height)
 
 
 def pressure_drop(settled, velocity, end_time, average_from):
@@ -54,31 +75,38 @@ def pressure_drop(settled, velocity, end_time, average_from):
     sim.run(end_time=end_time, progress=False)
     d = sim.coupling_diagnostics
     late = d["time"] > average_from
-    return d["pressure_drop"][late].mean(), d["bed_weight"][0], d["bed_volume_fraction"][late].mean(), sim
+    return d["pressure_drop"][late].mean(), d["bed_weight"][0]
 
 
 def test_pressure_drop_rises_then_levels_at_the_bed_weight(settled, capsys):
     case = case_with()
-    first = Simulation(case, particles=settled)
-    eps_bed = float(first.coupling_diagnostics_now()["bed_volume_fraction"])
-    u_star = drag_carries_weight(eps_bed, case)
-    u_eq22 = minimum_fluidization_velocity(case.particles.diameter, case.particles.density, case.gas.density,
-                                           case.gas.viscosity)
+    p, g = case.particles, case.gas
+    count = len(settled["position"])
+    eps_bed = settled_gas_fraction(settled["position"], case)
+    area = case.box_length[1] * case.box_length[2]
+    weight = count * math.pi / 6 * p.diameter**3 * (p.density - g.density) * case.physics.gravity / area
+    # U*: where the Beetstra drag at the settled packing carries the bed's weight
+    u_star = brentq(lambda U: fixed_bed_pressure_drop(U, eps_bed, count, case) - weight, 1e-6, 5.0)
+    u_eq22 = minimum_fluidization_velocity(p.diameter, p.density, g.density, g.viscosity)
     fractions = [0.3, 0.6, 1.5, 2.0]
-    rows = [pressure_drop(settled, f * u_star, *((0.02, 0.01) if f < 1 else (0.3, 0.1)))[:3] for f in fractions]
-    weight = rows[0][1]
+    rows = [pressure_drop(settled, f * u_star, *((0.02, 0.01) if f < 1 else (0.3, 0.1))) for f in fractions]
+    assert rows[0][1] == pytest.approx(weight, rel=1e-12)  # the diagnostics' weight is the same
+    expected = [fixed_bed_pressure_drop(f * u_star, eps_bed, count, case) for f in fractions]
     with capsys.disabled():
-        print(f"\n  settled bed eps = {eps_bed:.3f}: drag carries the weight at U = {u_star:.4f} m/s; "
+        print(f"\n  settled bed eps = {eps_bed:.3f}: Beetstra drag carries the weight at U* = {u_star:.4f} m/s; "
               f"Eq. 22 (eps = 0.476) gives {u_eq22:.4f} m/s")
-        for f, (dp, w, eps) in zip(fractions, rows):
-            print(f"  U = {f:.2f} U*: pressure drop / weight = {dp / w:.4f}, bed eps = {eps:.3f}")
-    low = [dp for f, (dp, _, _) in zip(fractions, rows) if f < 1]
-    # linear below: the two fixed-bed points lie on a line through the origin within 3 %
-    assert low[1] / low[0] == pytest.approx(0.6 / 0.3, rel=0.03)
-    # level above: the floating bed's pressure drop is its weight per area within 2 %
-    for f, (dp, w, _) in zip(fractions, rows):
+        for f, (dp, _), e in zip(fractions, rows, expected):
+            print(f"  U = {f:.2f} U*: pressure drop / weight = {dp / weight:.4f}"
+                  + (f", Beetstra {e / weight:.4f}" if f < 1 else ""))
+    low = [(f, dp, e) for f, (dp, _), e in zip(fractions, rows, expected) if f < 1]
+    # fixed bed: the pressure drop is the Beetstra drag at the settled packing within 3 % (a
+    # 1 % error in eps_f moves it by 4 %); both points, so also linear through the origin
+    for _, dp, e in low:
+        assert dp == pytest.approx(e, rel=0.03)
+    # floating bed: the pressure drop is its weight per area within 1 %
+    for f, (dp, _) in zip(fractions, rows):
         if f > 1:
-            assert dp / w == pytest.approx(1.0, abs=0.02)
-    # break: where the fixed-bed line reaches the weight, within 10 % of U*
-    slope = low[1] / (0.6 * u_star)
-    assert weight / slope == pytest.approx(u_star, rel=0.10)
+            assert dp / weight == pytest.approx(1.0, abs=0.01)
+    # break: where the measured fixed-bed line reaches the weight, within 3 % of U*
+    slope = low[1][1] / (low[1][0] * u_star)
+    assert weight / slope == pytest.approx(u_star, rel=0.03)
