@@ -6,7 +6,7 @@ import pytest
 from fluidbed.analysis.bubbles import identify_bubbles, label_regions
 from fluidbed.analysis.grid import Grid
 
-from synthetic import DENSE, VOID, paint_ellipsoid, rotation
+from synthetic import DENSE, VOID, cell_centres, paint_ellipsoid, periodic_difference, rotation
 
 
 def grid2d(n):
@@ -35,16 +35,20 @@ def field2d(n, with_freeboard=True):
         axes = np.array([[np.cos(th), -np.sin(th)], [np.sin(th), np.cos(th)]])
         paint_ellipsoid(eps, g, np.array([cx, cy, g.length[2] / 2]), (a, b), axes)
     if with_freeboard:
-        x = g.centres(0)
-        eps[x > 0.085] = VOID  # freeboard
+        eps[cell_centres(g)[..., 0] > 0.085] = VOID  # freeboard
         # a bubble erupting into the freeboard: not a bubble
         paint_ellipsoid(eps, g, np.array([0.082, 0.03, g.length[2] / 2]), (0.006, 0.006), np.eye(2))
     return g, eps
 
 
 def match(found_centres, expected, grid):
-    d = np.linalg.norm(grid.minimum_image(found_centres[:, None, :] - expected[None, :, :]), axis=2)
+    d = np.linalg.norm(periodic_difference(found_centres[:, None, :] - expected[None, :, :], grid), axis=2)
     return np.argmin(d, axis=0)
+
+
+# Accuracy on cell-resolved shapes (docs/analysis.md): the region is a staircase of whole
+# cells, so every error is set by the grid resolution.
+COS_HALF_DEGREE = np.cos(np.radians(0.5))
 
 
 def test_2d_ellipses_count_area_centre_radii_aspect():
@@ -57,19 +61,20 @@ def test_2d_ellipses_count_area_centre_radii_aspect():
     for k, (cx, cy, a, bb, th) in enumerate(ELLIPSES):
         i = order[k]
         assert b.dimension == 2
-        assert b.measure[i] == pytest.approx(np.pi * a * bb, rel=0.02)
-        assert np.abs(g.minimum_image(b.centre[i] - expected_centre[k])).max() < 0.3 * dx
-        assert b.radii[i, 0] == pytest.approx(a, abs=0.5 * dx)
-        assert b.radii[i, 1] == pytest.approx(bb, abs=0.5 * dx)
+        assert b.measure[i] == pytest.approx(np.pi * a * bb, rel=0.002)           # area (Eq. 25)
+        assert np.abs(periodic_difference(b.centre[i] - expected_centre[k], g)).max() < 0.05 * dx  # Eq. 26
+        assert b.radii[i, 0] == pytest.approx(a, rel=0.0025)  # equivalent ellipse from Eq. 27
+        assert b.radii[i, 1] == pytest.approx(bb, rel=0.0025)
         assert b.radii[i, 2] == 0.0
-        assert b.equivalent_diameter[i] == pytest.approx(2 * np.sqrt(a * bb), rel=0.01)
+        assert b.equivalent_diameter[i] == pytest.approx(2 * np.sqrt(a * bb), rel=0.001)
+        # cells are included whole: the cell extent is within one cell of the ellipse's
         ex, ey = ellipse_extent(a, bb, th)
-        assert b.extent[i, 0] == pytest.approx(ex, abs=2 * dx)
-        assert b.extent[i, 1] == pytest.approx(ey, abs=2 * dx)
-        assert b.aspect_ratio[i] == pytest.approx(ey / ex, rel=0.1)
-        if a > bb:  # the major axis direction (sign-free)
+        assert b.extent[i, 0] == pytest.approx(ex, abs=dx)
+        assert b.extent[i, 1] == pytest.approx(ey, abs=dx)
+        assert b.aspect_ratio[i] == pytest.approx(ey / ex, rel=0.013)
+        if a > bb:  # the major axis direction (sign-free), within half a degree
             major = b.principal_axes[i][:2, 0]
-            assert abs(major @ np.array([np.cos(th), np.sin(th)])) > 0.995
+            assert abs(major @ np.array([np.cos(th), np.sin(th)])) > COS_HALF_DEGREE
         assert np.isnan(b.eccentricity_meridional[i])
 
 
@@ -83,17 +88,17 @@ def test_freeboard_region_kept_when_not_excluded():
 
 
 def test_2d_radii_error_shrinks_with_refinement():
+    """Largest relative radius error: documented 2.5 %, 0.35 %, 0.25 % on 100², 200², 400²."""
     errors = []
     for n in (100, 200, 400):
         g, eps = field2d(n, with_freeboard=False)
         b = identify_bubbles(eps, g)
         expected = np.array([[cx, cy, 0] for cx, cy, *_ in ELLIPSES])
         order = match(b.centre, expected, g)
-        err = max(abs(b.radii[order[k], 0] - a) / a + abs(b.radii[order[k], 1] - bb) / bb
-                  for k, (_, _, a, bb, _) in enumerate(ELLIPSES))
-        errors.append(err)
-    assert errors[2] < errors[0]
-    assert errors[2] < 0.03
+        errors.append(max(max(abs(b.radii[order[k], 0] - a) / a, abs(b.radii[order[k], 1] - bb) / bb)
+                          for k, (_, _, a, bb, _) in enumerate(ELLIPSES)))
+    print("2-D largest radius error on 100², 200², 400²:", errors)
+    assert errors[0] < 0.025 and errors[1] < 0.0035 and errors[2] < 0.0025
 
 
 def test_periodic_join_of_labels():
@@ -135,7 +140,7 @@ def field3d(n):
     eps = np.full(g.cells, DENSE)
     for centre, radii, axes in ellipsoids():
         paint_ellipsoid(eps, g, centre, radii, axes)
-    eps[g.centres(0) > 0.072] = VOID
+    eps[cell_centres(g)[..., 0] > 0.072] = VOID
     paint_ellipsoid(eps, g, np.array([0.068, 0.04, 0.04]), (0.007,) * 3, np.eye(3))
     return g, eps
 
@@ -148,22 +153,23 @@ def test_3d_ellipsoids_random_orientations():
     expected = np.array([c for c, _, _ in specs])
     order = match(b.centre, expected, g)
     dx = g.spacing[0]
+    radius_tolerance = 0.06 * dx
     for k, (centre, radii, axes) in enumerate(specs):
         i = order[k]
         a, bb, c = radii
-        assert b.measure[i] == pytest.approx(4 / 3 * np.pi * a * bb * c, rel=0.04)
-        assert np.abs(g.minimum_image(b.centre[i] - centre)).max() < 0.3 * dx
-        np.testing.assert_allclose(b.radii[i], radii, atol=0.5 * dx)
-        assert b.equivalent_diameter[i] == pytest.approx(2 * np.cbrt(a * bb * c), rel=0.015)
-        ecc_m = np.sqrt(a * a - c * c) / a
+        assert b.measure[i] == pytest.approx(4 / 3 * np.pi * a * bb * c, rel=0.006)   # Eq. 25
+        assert np.abs(periodic_difference(b.centre[i] - centre, g)).max() < 0.06 * dx  # Eq. 26
+        np.testing.assert_allclose(b.radii[i], radii, rtol=0, atol=radius_tolerance)  # Eqs. 27-30
+        assert b.equivalent_diameter[i] == pytest.approx(2 * np.cbrt(a * bb * c), rel=0.002)
+        ecc_m = np.sqrt(a * a - c * c) / a  # Eqs. 31-32
         ecc_e = np.sqrt(a * a - bb * bb) / a
-        # near ecc = 0 a radius error dr gives ecc ~ sqrt(2 dr / a): the tolerance says so
-        near_round = np.sqrt(2 * 0.5 * dx / a)
-        assert b.eccentricity_meridional[i] == pytest.approx(ecc_m, abs=0.04 if ecc_m > 0 else near_round)
-        assert b.eccentricity_equatorial[i] == pytest.approx(ecc_e, abs=0.04 if ecc_e > 0 else near_round)
+        # near ecc = 0 radii apart by up to 2 dr read as ecc ~ sqrt(4 dr / a): ill-conditioned
+        near_round = np.sqrt(4 * radius_tolerance / a)
+        assert b.eccentricity_meridional[i] == pytest.approx(ecc_m, abs=0.003 if ecc_m > 0 else near_round)
+        assert b.eccentricity_equatorial[i] == pytest.approx(ecc_e, abs=0.003 if ecc_e > 0 else near_round)
         assert b.eccentricity_meridional[i] >= b.eccentricity_equatorial[i]
-        if a > bb * 1.2:
-            assert abs(b.principal_axes[i][:, 0] @ axes[:, 0]) > 0.99
+        if a > bb * 1.2:  # the major axis, within half a degree
+            assert abs(b.principal_axes[i][:, 0] @ axes[:, 0]) > COS_HALF_DEGREE
     # corrected Eqs. 28-30 from the principal moments of the inertia tensor
     i = order[1]
     I1, I2, I3 = b.principal_moments[i]
@@ -172,12 +178,14 @@ def test_3d_ellipsoids_random_orientations():
 
 
 def test_3d_radii_error_shrinks_with_refinement():
+    """Largest radius error in cells: documented 0.18 dx on 40³, 0.06 dx on 80³."""
     errs = []
     for n in (40, 80):
         g, eps = field3d(n)
         b = identify_bubbles(eps, g)
         specs = ellipsoids()
         order = match(b.centre, np.array([c for c, _, _ in specs]), g)
-        errs.append(max(np.abs(b.radii[order[k]] - np.array(r)).max() / r[2]
+        errs.append(max(np.abs(b.radii[order[k]] - np.array(r)).max() / g.spacing[0]
                         for k, (_, r, _) in enumerate(specs)))
-    assert errs[1] < errs[0]
+    print("3-D largest radius error / dx on 40³, 80³:", errs)
+    assert errs[0] < 0.18 and errs[1] < 0.06
