@@ -1,9 +1,11 @@
 """Particle -> gas mollification (Eqs. 17-19): exact normalisation, conservation, folding at
-periodic and wall boundaries, tabulation error against direct quadrature, determinism."""
+periodic and wall boundaries, tabulation error against direct quadrature, the weights against
+an independent integration of Eq. 17, determinism."""
 import itertools
 
 import numpy as np
 import pytest
+from scipy.integrate import cubature
 
 from fluidbed import Case, _core
 from fluidbed.simulation.initial import lattice_particles
@@ -72,6 +74,103 @@ def test_weights_sum_to_one_everywhere(which, mollifier_3d, mollifier_2d):
             worst = max(worst, abs(gamma.sum() - 1.0))
     print(f"{which}: max |sum gamma - 1| = {worst:.2e}")
     assert worst <= 1e-12
+
+
+# Eq. 17 piece by piece as polynomials in s: {power: coefficient}, on (lower knot, upper knot]
+ZETA_PIECES = ((0.0, 0.5, {0: 115 / 192, 2: -5 / 8, 4: 1 / 4}),
+               (0.5, 1.5, {0: 55 / 96, 1: 5 / 24, 2: -5 / 4, 3: 5 / 6, 4: -1 / 6}),
+               (1.5, 2.5, {0: 2.5**4 / 24, 1: -4 * 2.5**3 / 24, 2: 6 * 2.5**2 / 24, 3: -4 * 2.5 / 24,
+                           4: 1 / 24}))  # (2.5 - s)^4 / 24 expanded
+
+
+def _power_antiderivatives(z, rho2):
+    """int_0^z s^n dz' for n = 0..4, s = sqrt(rho^2 + z'^2), in closed form."""
+    s = np.sqrt(rho2 + z * z)
+    rho = np.sqrt(rho2)
+    asinh = np.where(rho2 > 0, rho2 * np.arcsinh(z / np.where(rho2 > 0, rho, 1.0)), 0.0)
+    return {0: z, 1: 0.5 * (z * s + asinh), 2: rho2 * z + z**3 / 3,
+            3: z * s**3 / 4 + 3 * rho2 * z * s / 8 + 3 * rho2 * asinh / 8,
+            4: rho2**2 * z + 2 * rho2 * z**3 / 3 + z**5 / 5}
+
+
+def zeta_line_integral(rho2, z):
+    """int_0^z zeta(sqrt(rho^2 + z'^2)) dz' (Eq. 17), exactly: on each piece zeta is a
+    polynomial in s, whose powers have closed-form antiderivatives along a line."""
+    sign, z = np.sign(z), np.abs(z)
+    total = 0.0
+    for lower, upper, poly in ZETA_PIECES:
+        # the piece lies at sqrt(lower^2 - rho^2) <= |z'| <= sqrt(upper^2 - rho^2)
+        a = np.minimum(np.sqrt(np.maximum(lower**2 - rho2, 0.0)), z)
+        b = np.minimum(np.sqrt(np.maximum(upper**2 - rho2, 0.0)), z)
+        fa, fb = _power_antiderivatives(a, rho2), _power_antiderivatives(b, rho2)
+        total = total + sum(c * (fb[n] - fa[n]) for n, c in poly.items())
+    return sign * total
+
+
+def independent_weights(point, lo, length, cells, periodic, delta, atol=1e-10):
+    """gamma of Eqs. 18-19 by direct integration of Eq. 17 over each cell: along z in closed
+    form, over x and y by scipy's adaptive cubature (Gauss-Kronrod), then normalised per
+    particle; periodic images are folded into the box. A single periodic cell along z (2-D)
+    collects the whole line. Cells beyond a wall are not folded: use points >= 2.5 delta away."""
+    p = (np.asarray(point, float) - lo) / delta
+    h = np.asarray(length, float) / np.asarray(cells) / delta
+    base = np.floor(p / h).astype(int)
+    reach = np.arange(-3, 4)  # the support, 2.5 delta, spans at most 3 cells on each side
+    lower = [(base[a] + reach) * h[a] - p[a] for a in range(3)]  # cell faces, particle at 0
+    if cells[2] == 1 and periodic[2]:
+        z_faces, k_index = np.array([-3.0, 3.0]), np.array([0])
+    else:
+        z_faces, k_index = np.append(lower[2], lower[2][-1] + h[2]), base[2] + reach
+
+    def integrand(ut):  # ut: (m, 2) in the unit square, mapped into every (x, y) cell at once
+        x = lower[0][None, :] + ut[:, :1] * h[0]
+        y = lower[1][None, :] + ut[:, 1:] * h[1]
+        rho2 = (x[:, :, None] ** 2 + y[:, None, :] ** 2)[..., None]
+        along_z = zeta_line_integral(rho2, z_faces)
+        return np.diff(along_z, axis=-1) * (h[0] * h[1])
+
+    raw = cubature(integrand, [0.0, 0.0], [1.0, 1.0], atol=atol, rtol=0.0).estimate
+    weights = {}
+    for a, i in enumerate(base[0] + reach):
+        for b, j in enumerate(base[1] + reach):
+            for c, k in enumerate(k_index):
+                if raw[a, b, c] > 0:
+                    key = (int(i), int(j) % cells[1], int(k) % cells[2])
+                    weights[key] = weights.get(key, 0.0) + raw[a, b, c]
+    total = sum(weights.values())
+    return {key: v / total for key, v in weights.items()}
+
+# gamma against the independent integration of Eq. 17 (docs/coupling.md, "Quadrature"): the
+# default Gauss quadrature within 1e-8 (3-D) and 1e-6 (2-D, where the z integral runs over the
+# whole line), the table within its tested tolerance.
+DIRECT_TOLERANCE = {"3d": 1e-8, "2d": 1e-6}
+
+
+@pytest.mark.parametrize("which,offset", [("2d", (6.5, 6.5, 0.5)), ("2d", (5.0, 5.0, 0.5)),
+                                          ("2d", (5.625, 5.897, 0.776)), ("3d", (6.0, 6.0, 6.0)),
+                                          ("3d", (5.468, 5.303, 5.278))])
+def test_weights_match_an_independent_integration_of_eq17(which, offset, mollifier_3d, mollifier_2d):
+    """The kernel's shape: every cell weight (Eqs. 18-19) against Eq. 17 integrated over the
+    cell independently of the package, at a cell centre, a cell corner and off-symmetry points;
+    the share of the nearest 3 x 3 (x 3) cells and the cells reached are the documented ones."""
+    if which == "3d":
+        m, cells, lengths, tolerance = mollifier_3d, (12, 12, 12), np.array([12 * DX] * 3), TABLE_TOLERANCE_3D
+    else:
+        m, cells, lengths, tolerance = mollifier_2d, (16, 16, 1), np.array([16 * DX, 16 * DX, LAYER]), TABLE_TOLERANCE_2D
+    point = np.array(offset) * lengths / np.array(cells)
+    reference = independent_weights(point, np.zeros(3), lengths, cells, (False, True, True), DX)
+    assert abs(sum(reference.values()) - 1.0) < 1e-14
+    direct, table = max_difference(dense(m, point, direct=True), reference), max_difference(dense(m, point), reference)
+    print(f"{which} {offset}: max |gamma - independent| default quadrature {direct:.1e}, table {table:.1e}")
+    assert direct <= DIRECT_TOLERANCE[which]
+    assert table <= tolerance
+    home = np.floor(np.array(offset)).astype(int)
+    active = 3 if which == "3d" else 2
+    near = sum(v for k, v in reference.items() if np.max(np.abs(np.array(k) - home)[:active]) <= 1)
+    if which == "3d" and offset == (6.0, 6.0, 6.0):   # a corner: 84.4 %, 160 cells reached
+        assert near == pytest.approx(0.844, abs=5e-4) and len(reference) == 160
+    if which == "2d" and offset == (6.5, 6.5, 0.5):   # a cell centre: 97.6 %, 25 columns
+        assert near == pytest.approx(0.976, abs=5e-4) and len(reference) == 25
 
 
 def test_tabulated_weights_agree_with_direct_quadrature(mollifier_3d, mollifier_2d):
