@@ -37,8 +37,40 @@ def test_superficial_reynolds_uses_eps_times_slip():
     assert sup == pytest.approx(inter, rel=1e-14)
 
 
-def test_wen_yu_and_gidaspow_agree_above_eps_08():
-    assert _core.drag_coefficient("gidaspow", 0.85, 20.0) == _core.drag_coefficient("wen_yu", 0.85, 20.0)
-    # Ergun below: 150 phi / (18 eps^2) + 1.75 Re / (18 eps)
-    eps, re = 0.5, 4.0
-    assert _core.drag_coefficient("gidaspow", eps, re) == pytest.approx(150 * 0.5 / (18 * 0.25) + 1.75 * re / (18 * 0.5))
+RHO, MU, D = 1.13, 1.77e-5, 2.1e-4  # the paper's gas and particles (Table 1)
+
+
+def per_particle(beta_per_volume, eps):
+    """Two-fluid drag coefficients are per unit volume of mixture: one particle's share is
+    V_p / (1 - eps) of it."""
+    return beta_per_volume * math.pi / 6 * D**3 / (1 - eps)
+
+
+def wen_yu_beta(eps, slip):
+    """Wen & Yu (1966) in its two-fluid form: beta = 3/4 C_d eps (1 - eps) rho |w| / d
+    eps^-2.65, C_d = 24 / Re_s (1 + 0.15 Re_s^0.687) below Re_s = 1000 and 0.44 above,
+    Re_s = eps rho d |w| / mu, w the interstitial slip."""
+    re_s = eps * RHO * D * slip / MU
+    cd = 24 / re_s * (1 + 0.15 * re_s**0.687) if re_s < 1000 else 0.44
+    return per_particle(0.75 * cd * eps * (1 - eps) * RHO * slip / D * eps**-2.65, eps)
+
+
+def ergun_beta(eps, slip):
+    """Ergun's law as Gidaspow (1994) writes it for dense beds:
+    beta = 150 (1 - eps)^2 mu / (eps d^2) + 1.75 (1 - eps) rho |w| / d."""
+    return per_particle(150 * (1 - eps) ** 2 * MU / (eps * D**2) + 1.75 * (1 - eps) * RHO * slip / D, eps)
+
+
+# slips giving Re_s from 0.01 to beyond 1000, where C_d is the constant 0.44
+CASES = [(eps, slip) for eps in (0.45, 0.6, 0.79, 0.81, 0.95) for slip in (1e-3, 0.3, 5.0, 150.0)]
+
+
+@pytest.mark.parametrize("eps,slip", CASES)
+def test_wen_yu_matches_its_closed_form(eps, slip):
+    assert _core.drag_beta("wen_yu", "interstitial", RHO, MU, D, eps, slip) == pytest.approx(wen_yu_beta(eps, slip), rel=1e-12)
+
+
+@pytest.mark.parametrize("eps,slip", CASES)
+def test_gidaspow_is_ergun_below_eps_08_and_wen_yu_above(eps, slip):
+    expected = ergun_beta(eps, slip) if eps < 0.8 else wen_yu_beta(eps, slip)
+    assert _core.drag_beta("gidaspow", "interstitial", RHO, MU, D, eps, slip) == pytest.approx(expected, rel=1e-12)
