@@ -54,9 +54,21 @@ def test_semi_implicit_viscous_step_beyond_explicit_limit():
 
 
 def test_taylor_green_keeps_discrete_divergence_zero():
-    _, _, gas = taylor_green(32, 0.02, 0.2)
+    """Every sub-iteration ends with a projection (docs/gas.md): each of the last step's two
+    pressure solves reaches the relative tolerance 1e-10, and the divergence of the face
+    velocities, computed here from the faces, is zero to round-off: below 1e-13 U_max / h
+    (measured 1e-15; a pressure tolerance of 1e-6 leaves 2e-11)."""
+    n = 32
+    _, _, gas = taylor_green(n, 0.02, 0.2)
+    reports = gas.last_pressure_reports
+    assert len(reports) == 2  # sub_iterations
+    assert all(r["relative_residual"] <= 1e-10 and r["rhs_norm"] > 0 for r in reports), reports
+    h = 2 * np.pi / n
+    U, V = gas.superficial_velocity[0][:, :, 0], gas.superficial_velocity[1][:, :, 0]
+    # periodic: face i is the lower face of cell i, and the upper face of the last cell is face 0
+    divergence = (np.roll(U, -1, axis=0) - U) / h + (np.roll(V, -1, axis=1) - V) / h
+    assert np.abs(divergence).max() < 1e-13 * np.abs(U).max() / h
     assert np.abs(gas.continuity_residual).max() < 1e-8
-    assert all(r["relative_residual"] <= 1e-10 or r["iterations"] >= 1 for r in gas.last_pressure_reports)
 
 
 @pytest.mark.parametrize("n", [8, 16])
