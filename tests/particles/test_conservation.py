@@ -45,15 +45,29 @@ def elastic_energy(core):
     return 0.5 * K * np.sum(delta**2)
 
 
+def particle_momenta(core):
+    return np.array(core.velocity) / np.array(core.inverse_mass)[:, None]
+
+
 @pytest.mark.parametrize("integrator", ["rk2", "verlet"])
 def test_momentum_conserved_to_round_off(rng, integrator):
+    """Newton's third law in every contact: the total momentum stays put to round-off while the
+    contacts (Eq. 14) redistribute it among the particles."""
     core = make_gas(rng, integrator)
     p0 = momentum(core)
-    scale = np.abs(np.array(core.velocity) / np.array(core.inverse_mass)[:, None]).sum()
+    start = {int(i): p for i, p in zip(np.array(core.id), particle_momenta(core))}
+    scale = np.abs(particle_momenta(core)).sum()
     core.advance(2000)
     drift = np.abs(momentum(core) - p0).max()
     assert drift < 1e-13 * scale
-    assert core.list_builds > 1  # contacts and list rebuilds happened
+    # contacts did happen: some pair is compressed on most steps (seen on 99 % of them) ...
+    overlap = core.step_diagnostics()["max_overlap_ratio"]
+    assert np.count_nonzero(overlap > 0) > 0.5 * len(overlap)
+    # ... and they moved momentum between particles: each particle's momentum changed by, on
+    # the sum, more than half of what they started with (seen 0.90; sorting reorders storage:
+    # match ids)
+    exchanged = sum(np.abs(p - start[int(i)]).sum() for i, p in zip(np.array(core.id), particle_momenta(core)))
+    assert exchanged > 0.5 * scale
 
 
 @pytest.mark.parametrize("integrator", ["rk2", "verlet"])
