@@ -34,6 +34,24 @@ def listed_pairs(core, length, periodic):
     return pairs
 
 
+def assert_touching_pairs_listed(core, length, periodic):
+    """Every pair within the force range (here 0: touching) is in the half list: a vectorised
+    brute-force search, fast enough to run after every step."""
+    position = np.array(core.position)
+    radius = np.array(core.radius)
+    d = position[:, None, :] - position[None, :, :]
+    for axis in range(3):
+        if periodic[axis]:
+            d[..., axis] -= length[axis] * np.rint(d[..., axis] / length[axis])
+    i, j = np.nonzero(np.triu((d**2).sum(-1) < (radius[:, None] + radius[None, :]) ** 2, k=1))
+    row_start, partner, _ = (np.array(a) for a in core.neighbor_list())
+    rows = np.repeat(np.arange(core.count), np.diff(row_start))
+    listed = rows.astype(np.int64) * core.count + partner   # rows hold partners j > i
+    missing = ~np.isin(i.astype(np.int64) * core.count + j, listed)
+    assert not missing.any(), list(zip(i[missing], j[missing]))
+    return len(i)
+
+
 @pytest.mark.parametrize("periodic", [[False, True, True], [True, True, True], [False, False, True]])
 @pytest.mark.parametrize("polydisperse", [False, True])
 def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisperse):
@@ -68,10 +86,12 @@ def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
         stiffness=1e-9, restitution=0.9, force_range=0.0, time_step=2e-6, skin=4e-5,
         integrator="rk2", sort_interval=50, position=position, velocity=velocity,
         radius=np.full(n, 5e-5), inverse_mass=np.ones(n), id=np.arange(n))
-    for _ in range(20):
-        core.advance(7)
-        contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, [True] * 3, 0.0)
-        assert contacts <= listed_pairs(core, length, [True] * 3)
+    touching = 0
+    for _ in range(140):  # after every step
+        core.advance(1)
+        touching += assert_touching_pairs_listed(core, length, [True] * 3)
+    print("touching pairs met over the steps:", touching)
+    assert touching > 100  # the check did meet touching pairs
     assert core.list_builds > 2
 
 
@@ -113,10 +133,11 @@ def test_a_bed_moving_as_a_whole_along_the_walls_needs_no_extra_rebuilds(rng):
             restitution=0.9, force_range=0.0, time_step=2e-6, skin=skin, integrator="verlet",
             sort_interval=50, position=position, velocity=velocity + [common, 0, 0],
             radius=np.full(n, 5e-5), inverse_mass=np.ones(n), id=np.arange(n))
-        for _ in range(20):
-            core.advance(7)
-            contacts = brute_force_pairs(np.array(core.position), np.array(core.radius), length, periodic, 0.0)
-            assert contacts <= listed_pairs(core, length, periodic)
+        touching = 0
+        for _ in range(140):  # after every step
+            core.advance(1)
+            touching += assert_touching_pairs_listed(core, length, periodic)
+        assert touching > 100
         return core.list_builds
 
     resting = run(0.0)
