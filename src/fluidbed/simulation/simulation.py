@@ -22,6 +22,7 @@ from ..io.checkpoints import checkpoint_name
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
+from ..parallel import refuse_several_ranks
 from .coupling import TwoWayCoupling
 from .health import RunFailure, failure_message
 from .initial import initial_particles
@@ -81,6 +82,7 @@ class Simulation:
 
     def __init__(self, case: Case | str | Path, run_dir: str | Path | None = None,
                  particles: dict | None = None, hooks=(), overwrite: bool = False):
+        refuse_several_ranks()
         case = case if isinstance(case, Case) else Case.load(case)
         run_dir = Path(run_dir) if run_dir is not None else None
         init = initial_particles(case, particles)
@@ -260,6 +262,7 @@ class Simulation:
     @classmethod
     def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
         """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
+        refuse_several_ranks()
         run_dir = Path(run_dir)
         found = latest_valid_checkpoint(run_dir)
         if found is None:

@@ -1,0 +1,48 @@
+"""Under mpirun: the MPI installation works, and a run started on several ranks is refused by
+each of them before anything is written (they would otherwise run the whole case N times over
+into one folder)."""
+
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from fluidbed import Case, CaseError, Simulation
+from fluidbed.parallel import launched_ranks
+
+MPIRUN = shutil.which("mpirun")
+needs_mpi = pytest.mark.skipif(MPIRUN is None, reason="no mpirun (Open MPI) on this machine")
+
+
+def mpirun(ranks: int, *args, timeout=120):
+    cmd = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), sys.executable, *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+@needs_mpi
+def test_mpi4py_sees_every_rank():
+    pytest.importorskip("mpi4py")
+    code = "from mpi4py import MPI; c = MPI.COMM_WORLD; print(c.allreduce(c.Get_rank() + 1))"
+    done = mpirun(3, "-c", code)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ["6", "6", "6"]  # 1 + 2 + 3 on every rank
+
+
+@needs_mpi
+def test_a_run_on_several_ranks_is_refused_before_anything_is_written(tmp_path):
+    out = tmp_path / "run"
+    done = mpirun(2, "-m", "fluidbed.cli", "run", "demo-2d", "--steps", "5", "--out", str(out))
+    assert done.returncode != 0
+    assert done.stderr.count("fluidbed: error: mpirun -np = 2") == 2  # one line from each rank
+    assert not out.exists()
+
+
+def test_one_process_is_one_rank(monkeypatch):
+    for name in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"):
+        monkeypatch.delenv(name, raising=False)
+    assert launched_ranks() == 1
+    monkeypatch.setenv("PMI_SIZE", "4")
+    assert launched_ranks() == 4
+    with pytest.raises(CaseError, match="one process"):
+        Simulation(Case.load("demo-2d", ["analysis.enabled=false"]))
