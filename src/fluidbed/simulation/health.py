@@ -37,9 +37,10 @@ def _largest_overlap(sim, value: float) -> str:
     wall = _deepest_wall_contact(sim)
     pair = _deepest_pair(sim)
     if wall is not None and (pair is None or wall[0] >= pair[0]):
-        return f"{head}: {_particle(sim, wall[1])} is {wall[0]:.3g} d_p into the wall at {wall[2]}"
+        return f"{head}; deepest now: {_particle(sim, wall[1])}, {wall[0]:.3g} d_p into the wall at {wall[2]}"
     if pair is not None:
-        return f"{head}: {_particle(sim, pair[1])} and {_particle(sim, pair[2])} overlap by {pair[0]:.3g} of their contact diameter"
+        return (f"{head}; deepest now: {_particle(sim, pair[1])} and {_particle(sim, pair[2])}, their centres "
+                f"{1.0 - pair[0]:.3g} of a contact diameter apart")
     return head
 
 
