@@ -13,6 +13,8 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 # FFTW3 for the direct pressure solver of lateral-periodic boxes (libfftw3-dev).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
+# MPI for the halo exchange across ranks (Debian: libopenmpi-dev); optional, one process without.
+find_package(MPI COMPONENTS CXX)
 
 # The compute core: every .cpp under cpp/ except the bindings.
 file(GLOB_RECURSE FLUIDBED_CORE_SOURCES CONFIGURE_DEPENDS cpp/*.cpp)
@@ -20,6 +22,10 @@ list(FILTER FLUIDBED_CORE_SOURCES EXCLUDE REGEX "cpp/bindings/")
 add_library(fluidbed_core STATIC ${FLUIDBED_CORE_SOURCES})
 target_include_directories(fluidbed_core PUBLIC cpp)
 target_link_libraries(fluidbed_core PUBLIC OpenMP::OpenMP_CXX PkgConfig::FFTW3)
+if(MPI_CXX_FOUND)
+  target_link_libraries(fluidbed_core PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(fluidbed_core PUBLIC FLUIDBED_WITH_MPI)
+endif()
 set_target_properties(fluidbed_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # -fno-math-errno: sqrt compiles to one instruction (errno is never read)
 target_compile_options(fluidbed_core PUBLIC -O3 -fno-math-errno -Wall -Wextra)

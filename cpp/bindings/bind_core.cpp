@@ -1,7 +1,11 @@
 #include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 
+#include <stdexcept>
+
 #include "bindings/register.hpp"
+#include "core/block_halo.hpp"
 #include "core/decomposition.hpp"
 #include "core/parallel.hpp"
 
@@ -45,6 +49,29 @@ void bind_core(nb::module_& m) {
       .def("neighbor", &Decomposition::neighbor, nb::arg("rank"), nb::arg("axis"), nb::arg("high"),
            "The rank across a side: itself for its own periodic image, -1 for a wall.")
       .def("owner_of_cell", &Decomposition::owner_of_cell, nb::arg("cell"));
+#ifdef FLUIDBED_WITH_MPI
+  m.attr("with_mpi") = true;
+  using Block = nb::ndarray<double, nb::numpy, nb::c_contig, nb::ndim<3>>;
+  auto checked = [](const BlockHalo& h, Block& field) {
+    const Layout& L = h.layout();
+    if (field.shape(0) != static_cast<std::size_t>(L.e[0]) || field.shape(1) != static_cast<std::size_t>(L.e[1]) ||
+        field.shape(2) != static_cast<std::size_t>(L.e[2]))
+      throw std::invalid_argument("the field must have the block's shape with its ghost layer (BlockHalo.shape)");
+    return field.data();
+  };
+  nb::class_<BlockHalo>(m, "BlockHalo", "Halo exchange of one rank's block over MPI (cpp/core/block_halo.hpp).")
+      .def("__init__",
+           [](BlockHalo* self, const Decomposition& d, int rank, int fortran_comm) {
+             new (self) BlockHalo(d, rank, MPI_Comm_f2c(fortran_comm));
+           },
+           nb::arg("decomposition"), nb::arg("rank"), nb::arg("comm"),
+           "comm: the communicator's Fortran handle (mpi4py: comm.py2f()).")
+      .def_prop_ro("shape", [](const BlockHalo& h) { return h.layout().e; }, "The block's cells with ghosts.")
+      .def("fill", [=](const BlockHalo& h, Block field) { h.fill(checked(h, field)); }, nb::arg("field"))
+      .def("fold", [=](const BlockHalo& h, Block field) { h.fold(checked(h, field)); }, nb::arg("field"));
+#else
+  m.attr("with_mpi") = false;
+#endif
   m.def("choose_decomposition", &choose_decomposition, nb::arg("cells"), nb::arg("periodic"), nb::arg("ranks"),
         nb::arg("min_cells") = 2, "The split into `ranks` blocks with the fewest seam faces.");
 }

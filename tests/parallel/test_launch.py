@@ -2,6 +2,7 @@
 each of them before anything is written (they would otherwise run the whole case N times over
 into one folder)."""
 
+import re
 import shutil
 import subprocess
 import sys
@@ -23,10 +24,10 @@ def mpirun(ranks: int, *args, timeout=120):
 @needs_mpi
 def test_mpi4py_sees_every_rank():
     pytest.importorskip("mpi4py")
-    code = "from mpi4py import MPI; c = MPI.COMM_WORLD; print(c.allreduce(c.Get_rank() + 1))"
+    code = "from mpi4py import MPI; c = MPI.COMM_WORLD; print(f'<{c.allreduce(c.Get_rank() + 1)}>')"
     done = mpirun(3, "-c", code)
     assert done.returncode == 0, done.stderr
-    assert done.stdout.split() == ["6", "6", "6"]  # 1 + 2 + 3 on every rank
+    assert re.findall(r"<(\d+)>", done.stdout) == ["6", "6", "6"]  # 1 + 2 + 3 on every rank (lines may interleave)
 
 
 @needs_mpi
