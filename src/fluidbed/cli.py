@@ -32,11 +32,12 @@ def _setup_logging() -> None:
 # runs several times slower on a loaded machine: set only for beds of that size, never over the
 # user's own setting, and before the core (libgomp) is loaded.
 SPIN_FROM_PARTICLES = 200_000
+SPIN_COUNT = "3000000"  # the setting the benchmark figures were taken with
 
 
 def _spin_for(particles: int | None) -> None:
     if particles is not None and particles >= SPIN_FROM_PARTICLES:
-        os.environ.setdefault("GOMP_SPINCOUNT", "3000000")
+        os.environ.setdefault("GOMP_SPINCOUNT", SPIN_COUNT)
 
 
 def _checkpoint_particles(run_dir: str) -> int | None:
@@ -107,7 +108,7 @@ def cmd_cases(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    os.environ.setdefault("GOMP_SPINCOUNT", "3000000")  # the setting the benchmark figures were taken with
+    os.environ.setdefault("GOMP_SPINCOUNT", SPIN_COUNT)
     module = importlib.import_module(f"fluidbed.bench.{args.what}")
     return module.main(args.rest)
 

@@ -5,11 +5,8 @@ so it may take the passes over the state that the per-step check avoids."""
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from ..errors import RunFailure
-
-__all__ = ["RunFailure", "failure_message", "likely_cause"]
+from .pair_search import pairs_within
 
 
 def failure_message(sim, issue: str, step: int, value: float) -> str:
@@ -63,21 +60,11 @@ def _deepest_wall_contact(sim):
 
 def _deepest_pair(sim):
     """(overlap over contact diameter, i, j) of the most compressed pair, or None."""
-    x = np.array(sim.wrapped_position())
     d = np.asarray(sim.particles.diameter)
-    box = np.array(sim.grid.length, dtype=float)
-    lo = np.array(sim.grid.lo, dtype=float)
-    # periodic axes wrap; walled ones get a box wide enough that nothing wraps across them
-    span = np.where(sim.grid.periodic, box, np.ptp(x, axis=0) + 4.0 * d.max() + box)
-    shifted = np.where(sim.grid.periodic, x - lo, x - x.min(axis=0) + 2.0 * d.max())
-    tree = cKDTree(np.mod(shifted, span), boxsize=span)
-    pairs = tree.query_pairs(d.max(), output_type="ndarray")
+    pairs, distance = pairs_within(sim.particles.position, d.max(), sim.grid.lo, sim.grid.length, sim.grid.periodic)
     if len(pairs) == 0:
         return None
-    delta = shifted[pairs[:, 0]] - shifted[pairs[:, 1]]
-    delta -= np.round(delta / span) * span * np.array(sim.grid.periodic)
-    contact = 0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]])
-    ratio = 1.0 - np.linalg.norm(delta, axis=1) / contact
+    ratio = 1.0 - distance / (0.5 * (d[pairs[:, 0]] + d[pairs[:, 1]]))
     k = int(np.argmax(ratio))
     return (ratio[k], int(pairs[k, 0]), int(pairs[k, 1])) if ratio[k] > 0 else None
 

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..case import Case, CaseError
 from ..case.resolve import PARTICLE_FILE_SUFFIXES
+from .pair_search import pairs_within
 
 
 def lattice_particles(case: Case) -> dict:
@@ -157,17 +157,10 @@ def _first_bad(name: str, values: np.ndarray, bad: np.ndarray, allowed: str) -> 
 
 def _check_overlaps(position: np.ndarray, diameter: np.ndarray, length: np.ndarray, periodic) -> None:
     """No two centres closer than MIN_CENTRE_DISTANCE (r_a + r_b), periodic images included."""
-    periodic = np.asarray(periodic, dtype=bool)
     reach = MIN_CENTRE_DISTANCE * float(diameter.max())
-    # A periodic axis wraps at its length; a walled one is padded so far that no image is near.
-    points = np.where(periodic, np.mod(position, length), position)
-    boxsize = np.where(periodic, length, 2.0 * length + 4.0 * reach)
-    pairs = cKDTree(points, boxsize=boxsize).query_pairs(reach, output_type="ndarray")
+    pairs, distance = pairs_within(position, reach, np.zeros(3), length, periodic)
     if not len(pairs):
         return
-    delta = points[pairs[:, 0]] - points[pairs[:, 1]]
-    delta -= np.where(periodic, length * np.round(delta / length), 0.0)
-    distance = np.linalg.norm(delta, axis=1)
     limit = MIN_CENTRE_DISTANCE * 0.5 * (diameter[pairs[:, 0]] + diameter[pairs[:, 1]])
     close = np.flatnonzero(distance < limit)
     if len(close):

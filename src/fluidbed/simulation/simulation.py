@@ -15,6 +15,7 @@ import numpy as np
 from .. import _core
 from ..case import Case, CaseError
 from ..case.run_target import check_run_target
+from ..errors import RunFailure
 from ..analysis.bed_height import bed_height
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..io.atomic import write_text_atomic
@@ -24,7 +25,7 @@ from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
 from ..parallel import refuse_several_ranks
 from .coupling import TwoWayCoupling
-from .health import RunFailure, failure_message
+from .health import failure_message
 from .initial import initial_particles
 from .particles import ParticleArrays
 from .preflight import preflight
