@@ -68,7 +68,7 @@ def test_no_valid_checkpoint_is_one_clear_error(interrupted):
 def test_a_torn_csv_row_does_not_survive_a_restart(interrupted):
     run_dir, whole = interrupted
     diagnostics = run_dir / "diagnostics.csv"
-    diagnostics.write_text(diagnostics.read_text() + "301,0.00632")  # a crash mid-row
+    diagnostics.write_text(diagnostics.read_text() + "30")  # a crash mid-row: "301,..." torn in its step
     continue_run(run_dir, STEPS + 100)
     rows = [line.split(",") for line in diagnostics.read_text().splitlines()]
     assert all(len(r) == len(rows[0]) for r in rows)
