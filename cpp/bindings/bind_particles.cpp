@@ -12,6 +12,7 @@
 
 #include "bindings/register.hpp"
 #include "particles/dem_solver.hpp"
+#include "particles/rank_exchange.hpp"
 
 namespace nb = nanobind;
 
@@ -71,7 +72,34 @@ nb::ndarray<nb::numpy, double> copy_series(const std::vector<double>& series) {
 
 }  // namespace
 
+std::unique_ptr<ParticleExchange> exchange_for(const Decomposition* decomposition, int fortran_comm, const Box& box) {
+  if (decomposition == nullptr) return nullptr;
+#ifdef FLUIDBED_WITH_MPI
+  MPI_Comm comm = MPI_Comm_f2c(fortran_comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  return std::make_unique<RankExchange>(*decomposition, box, rank, comm);
+#else
+  (void)fortran_comm, (void)box;
+  throw std::invalid_argument("this build has no MPI: a decomposition cannot be run");
+#endif
+}
+
 void bind_particles(nb::module_& m) {
+  m.def("particle_owners", [](const Decomposition& dec, std::array<double, 3> lo, std::array<double, 3> length,
+                              std::array<bool, 3> periodic, Vectors position) {
+    const Box box{lo, length, periodic};
+    const auto n = position.shape(0);
+    auto* owner = new std::int32_t[n];
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x[3] = {position(i, 0), position(i, 1), position(i, 2)};
+      owner[i] = owner_of_centre(dec, box, x);
+    }
+    nb::capsule keep(owner, [](void* p) noexcept { delete[] static_cast<std::int32_t*>(p); });
+    return nb::ndarray<nb::numpy, std::int32_t>(owner, {n}, keep);
+  }, nb::arg("decomposition"), nb::arg("lo"), nb::arg("length"), nb::arg("periodic"), nb::arg("position"),
+     "The rank owning each centre: the block of the gas cell it lies in (folded into the box).");
+
   nb::class_<DemSolver>(m, "DemSolver", "Soft-sphere particle solver (paper §2.2, §2.4)")
       .def(
           "__init__",
@@ -79,7 +107,8 @@ void bind_particles(nb::module_& m) {
              std::array<bool, 3> periodic, std::array<double, 3> gravity, double stiffness,
              double restitution, double force_range, double time_step, double skin,
              const std::string& integrator, std::int64_t sort_interval, Vectors position,
-             Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio) {
+             Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio,
+             const Decomposition* decomposition, int fortran_comm) {
             if (!(restitution > 0.0 && restitution < 1.0))
               throw std::invalid_argument("restitution must lie in (0, 1)");
             DemSettings s;
@@ -92,20 +121,35 @@ void bind_particles(nb::module_& m) {
             s.integrator = integrator_from(integrator);
             s.sort_interval = sort_interval;
             s.max_overlap_ratio = max_overlap_ratio;
-            new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id));
+            new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id),
+                                 exchange_for(decomposition, fortran_comm, s.box));
           },
           nb::arg("lo"), nb::arg("length"), nb::arg("periodic"), nb::arg("gravity"),
           nb::arg("stiffness"), nb::arg("restitution"), nb::arg("force_range"),
           nb::arg("time_step"), nb::arg("skin"), nb::arg("integrator"), nb::arg("sort_interval"),
           nb::arg("position"), nb::arg("velocity"), nb::arg("radius"), nb::arg("inverse_mass"),
-          nb::arg("id"), nb::arg("max_overlap_ratio") = HUGE_VAL)
+          nb::arg("id"), nb::arg("max_overlap_ratio") = HUGE_VAL, nb::arg("decomposition") = nb::none(),
+          nb::arg("comm") = 0,
+          "With a decomposition (and comm, an mpi4py communicator's py2f()), the particles given are "
+          "this rank's own (particle_owners) and the solver exchanges them with the other ranks.")
       .def("advance", &DemSolver::advance, nb::arg("steps"),
            nb::call_guard<nb::gil_scoped_release>(), "Advance by a number of particle steps.")
       .def("refresh", &DemSolver::refresh,
            "Rebuild neighbour lists after the particle state was overwritten in place.")
       .def_rw("time", &DemSolver::time)
       .def_rw("step", &DemSolver::step)
-      .def_prop_ro("count", [](DemSolver& s) { return s.particles().count; })
+      .def_prop_ro("count", [](DemSolver& s) { return s.particles().count; },
+                   "Rows of the store: the rank's own particles and, on several ranks, ghost copies.")
+      .def_prop_ro("owned_count", [](DemSolver& s) { return s.particles().owned_count(); })
+      .def_prop_ro("ranks", &DemSolver::ranks)
+      .def_prop_ro("ghost", [](DemSolver& s) {
+        const auto& g = s.particles().ghost;
+        const auto n = static_cast<std::size_t>(s.particles().count);
+        auto* data = new std::uint8_t[n]();
+        std::copy(g.begin(), g.end(), data);
+        nb::capsule owner(data, [](void* p) noexcept { delete[] static_cast<std::uint8_t*>(p); });
+        return nb::ndarray<nb::numpy, std::uint8_t>(data, {n}, owner);
+      }, nb::rv_policy::move, "A copy: 1 for the ghost rows (copies of other ranks' particles), 0 for the rank's own.")
       .def_prop_ro("position", [](DemSolver& s) { return vector_view(s, s.particles().position); })
       .def_prop_ro("velocity", [](DemSolver& s) { return vector_view(s, s.particles().velocity); })
       .def_prop_ro("force", [](DemSolver& s) { return vector_view(s, s.particles().force); })

@@ -6,13 +6,28 @@
 
 namespace fluidbed {
 
-void CellBins::setup(const Box& b, double minimum_bin_size) {
-  box = b;
+std::array<std::int32_t, 3> CellBins::bins_for(const Box& b, double minimum_bin_size) {
+  std::array<std::int32_t, 3> n{};
   for (int d = 0; d < 3; ++d) {
     const double size = minimum_bin_size / stencil_reach[d];
-    const auto n = static_cast<std::int32_t>(std::floor(b.length[d] / size));
-    bins[d] = std::max<std::int32_t>(1, n);
-    inverse_bin_size[d] = bins[d] / b.length[d];
+    n[d] = std::max<std::int32_t>(1, static_cast<std::int32_t>(std::floor(b.length[d] / size)));
+  }
+  return n;
+}
+
+void CellBins::setup(const Box& b, double minimum_bin_size, const std::array<BinWindow, 3>& windows) {
+  box = b;
+  global_bins = bins_for(b, minimum_bin_size);
+  window = windows;
+  for (int d = 0; d < 3; ++d) {
+    inverse_bin_size[d] = global_bins[d] / b.length[d];
+    bins[d] = window[d].extent > 0 ? window[d].extent : global_bins[d];
+    canonical_start[d] = 0;
+    if (window[d].extent > 0 && b.periodic[d]) {
+      const std::int32_t n = global_bins[d];
+      const std::int32_t zero_at = ((n - window[d].lo) % n + n) % n;  // where global bin 0 sits
+      canonical_start[d] = zero_at < bins[d] ? zero_at : 0;
+    }
   }
   bin_start.assign(static_cast<std::size_t>(bin_count() + 1), 0);
   for (int d = 0; d < 3; ++d) {
@@ -64,7 +79,7 @@ int CellBins::stencil(int d, std::int32_t c, std::int32_t* out) const {
   int count = 0;
   for (int offset = -stencil_reach[d]; offset <= stencil_reach[d]; ++offset) {
     std::int32_t b = c + offset;
-    if (box.periodic[d]) {
+    if (wraps(d)) {
       b = (b + bins[d]) % bins[d];
     } else if (b < 0 || b >= bins[d]) {
       continue;
@@ -74,6 +89,32 @@ int CellBins::stencil(int d, std::int32_t c, std::int32_t* out) const {
     if (!seen) out[count++] = b;
   }
   return count;
+}
+
+void CellBins::canonical_order(const std::int64_t* id, std::vector<std::int32_t>& order) const {
+  order.resize(members.size());
+  std::int32_t* out = order.data();
+  const std::int32_t* member = members.data();
+  std::size_t filled = 0;
+  // Window coordinate of the q-th bin along d in global order.
+  auto nth = [&](int d, std::int32_t q) {
+    const std::int32_t c = q + canonical_start[d];
+    return c < bins[d] ? c : c - bins[d];
+  };
+  for (std::int32_t qa = 0; qa < bins[0]; ++qa)
+    for (std::int32_t qb = 0; qb < bins[1]; ++qb)
+      for (std::int32_t qc = 0; qc < bins[2]; ++qc) {
+        const std::int32_t b = linear(nth(0, qa), nth(1, qb), nth(2, qc));
+        const std::int32_t first = bin_start[static_cast<std::size_t>(b)], end = bin_start[static_cast<std::size_t>(b) + 1];
+        // A bin holds a few particles: insertion sort by id.
+        const std::size_t bin_begin = filled;
+        for (std::int32_t t = first; t < end; ++t, ++filled) {
+          const std::int32_t row = member[t];
+          std::size_t k = filled;
+          for (; k > bin_begin && id[out[k - 1]] > id[row]; --k) out[k] = out[k - 1];
+          out[k] = row;
+        }
+      }
 }
 
 std::size_t CellBins::memory_bytes() const {

@@ -11,30 +11,51 @@
 namespace fluidbed {
 
 
-DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles)
-    : settings_(settings), particles_(std::move(particles)), block_(settings.box) {
+DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::unique_ptr<ParticleExchange> exchange)
+    : settings_(settings), particles_(std::move(particles)),
+      exchange_(exchange ? std::move(exchange) : std::make_unique<LocalExchange>(settings.box)), block_(settings.box) {
   if (settings_.integrator == Integrator::velocity_verlet) particles_.release_position_stage();
   if (settings_.time_step <= 0.0) throw std::invalid_argument("time_step must be positive");
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   if (!(settings_.max_overlap_ratio > 0.0)) throw std::invalid_argument("max_overlap_ratio must be positive");
-  double max_radius = 0.0;
-  for (double r : particles_.radius) max_radius = std::max(max_radius, r);
-  auto all_equal = [](const std::vector<double>& v) {
-    return !v.empty() && std::all_of(v.begin(), v.end(), [&](double x) { return x == v[0]; });
-  };
-  if (all_equal(particles_.inverse_mass)) {
-    uniformity_ = {true, false, 1.0 / particles_.inverse_mass[0], 0.0};
-    settings_.contact.set_uniform_mass(uniformity_.mass_value);
-  }
-  if (all_equal(particles_.radius)) {
-    uniformity_.diameter = true;
-    uniformity_.diameter_value = 2.0 * particles_.radius[0];
-  }
-  bins_.setup(settings_.box, 2.0 * max_radius + settings_.contact.force_range + settings_.skin);
+  // Several ranks reassemble their stores at every scheduled build, so that is when canonical
+  // order is restored; one rank with a longer interval would sum in another order.
+  if (exchange_->ranks() > 1 && settings_.sort_interval != 1)
+    throw std::invalid_argument("sort_interval must be 1 on several ranks");
+  set_uniformity();
+  double largest_radius = 0.0;
+  for (double r : particles_.radius) largest_radius = std::max(largest_radius, r);
+  exchange_->max_all(&largest_radius, 1);
+  const double reach = 2.0 * largest_radius + settings_.contact.force_range + settings_.skin;
+  const auto global_bins = CellBins::bins_for(settings_.box, reach);
+  double bin_size[3];
+  for (int d = 0; d < 3; ++d) bin_size[d] = settings_.box.length[d] / global_bins[d];
+  bins_.setup(settings_.box, reach, exchange_->windows(global_bins, bin_size[0], bin_size[1], bin_size[2]));
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
-  build_lists(true, particles_.velocity.data(), {});
+  build_lists(true, &particles_.velocity, {});
+  exchange_->refresh(particles_, {&particles_.velocity});
   refresh_start_of_step();
   compute_forces();
+}
+
+// One mass or one diameter for every particle of every rank (from the extremes across ranks).
+void DemSolver::set_uniformity() {
+  double extremes[4] = {-HUGE_VAL, -HUGE_VAL, -HUGE_VAL, -HUGE_VAL};  // max, -min of 1/m, then of r
+  for (index_t i = 0; i < particles_.count; ++i) {
+    extremes[0] = std::max(extremes[0], particles_.inverse_mass[static_cast<std::size_t>(i)]);
+    extremes[1] = std::max(extremes[1], -particles_.inverse_mass[static_cast<std::size_t>(i)]);
+    extremes[2] = std::max(extremes[2], particles_.radius[static_cast<std::size_t>(i)]);
+    extremes[3] = std::max(extremes[3], -particles_.radius[static_cast<std::size_t>(i)]);
+  }
+  exchange_->max_all(extremes, 4);
+  if (extremes[0] == -extremes[1] && std::isfinite(extremes[0])) {
+    uniformity_ = {true, false, 1.0 / extremes[0], 0.0};
+    settings_.contact.set_uniform_mass(uniformity_.mass_value);
+  }
+  if (extremes[2] == -extremes[3] && std::isfinite(extremes[2])) {
+    uniformity_.diameter = true;
+    uniformity_.diameter_value = 2.0 * extremes[2];
+  }
 }
 
 void DemSolver::refresh() {
@@ -49,9 +70,11 @@ void DemSolver::refresh() {
 void DemSolver::refresh_start_of_step() {
   ParticleView p = particles_.view();
   const auto frame = schedule_.frame_velocity;
-  lookahead_speed_ = std::sqrt(for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
-                                 acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, p.stride, i, frame));
-                               }).frame_speed2);
+  double frame_speed2 = for_each_reduce<dem_detail::StepReduction>(p.count, [&](index_t i, dem_detail::StepReduction& acc) {
+                          if (p.owned(i)) acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, p.stride, i, frame));
+                        }).frame_speed2;
+  exchange_->max_all(&frame_speed2, 1);
+  lookahead_speed_ = std::sqrt(frame_speed2);
 }
 
 namespace {
@@ -72,38 +95,48 @@ struct VelocityRange {
 void DemSolver::set_list_frame(const double* velocity) {
   const ParticleView p = particles_.view();
   const BoxView box = block_.view();
-  const VelocityRange range = for_each_reduce<VelocityRange>(p.count, [=](index_t i, VelocityRange& acc) {
+  VelocityRange range = for_each_reduce<VelocityRange>(p.count, [=](index_t i, VelocityRange& acc) {
+    if (!p.owned(i)) return;
     for (int d = 0; d < 3; ++d) {
       acc.lo[d] = std::min(acc.lo[d], velocity[d * p.stride + i]);
       acc.hi[d] = std::max(acc.hi[d], velocity[d * p.stride + i]);
     }
   });
+  double extremes[6];
+  for (int d = 0; d < 3; ++d) extremes[d] = -range.lo[d], extremes[3 + d] = range.hi[d];
+  exchange_->max_all(extremes, 6);
   for (int d = 0; d < 3; ++d)
-    schedule_.frame_velocity[d] = box.wall[d] && p.count > 0 ? 0.5 * (range.lo[d] + range.hi[d]) : 0.0;
+    schedule_.frame_velocity[d] = box.wall[d] && std::isfinite(extremes[3 + d]) ? 0.5 * (extremes[3 + d] - extremes[d]) : 0.0;
 }
 
-// A scheduled build (allow_sort) first migrates particles (with one block: wraps positions into
-// the box) and, every sort_interval steps, re-sorts them by bin, which also lets the search take
-// half the stencil (neighbor_list.cpp). Between builds they may pass a periodic side by up to
-// half the skin; the list's images account for that. With frame_from_velocity, the frame of the
-// travel bound is set from those velocities (the ones the particles will move with next). `skip`
-// names the arrays the sort may leave as they are at this point of the step.
-void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity, PermuteSkip skip) {
+// A scheduled build (allow_sort) first redistributes the particles (with one block: wraps
+// positions into the box; particle_exchange.hpp) and, every sort_interval steps, sorts them
+// into canonical order (cell_bins.hpp), which also lets the search take half the stencil
+// (neighbor_list.cpp). Between builds they may pass a periodic side by up to half the skin; the
+// list's images account for that. With frame_from_velocity, the frame of the travel bound is
+// set from those velocities (the ones the particles will move with next). `skip` names the
+// arrays the sort may leave as they are at this point of the step.
+void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
+  if (allow_sort) exchange_->redistribute(particles_, bins_);
   ParticleView p = particles_.view();
-  if (allow_sort) block_.migrate(p);
   bins_.assign(p.position, p.stride, p.count);
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
     skip.radius_uniform = uniformity_.diameter;
     skip.inverse_mass_uniform = uniformity_.mass;
-    particles_.permute(bins_.members, skip);
-    bins_.mark_sorted();
+    bins_.canonical_order(particles_.id.data(), order_);
+    particles_.permute(order_, skip);
+    exchange_->permuted(order_);
+    // The bins list the rows as they were before: in window order they still hold, as ranges,
+    // for the half-stencil search; otherwise (a window across a periodic seam) bin them again.
+    if (bins_.canonical_is_window_order()) bins_.mark_sorted();
+    else bins_.assign(p.position, p.stride, p.count);
     schedule_.steps_since_sort = 0;
     ++schedule_.sorts;
   }
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads());
-  if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity);
+  if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
   schedule_.build_seconds += omp_get_wtime() - start;
@@ -111,7 +144,7 @@ void DemSolver::build_lists(bool allow_sort, const double* frame_from_velocity, 
 
 // Rebuild when some particle may have moved (or will move within `lookahead`) by more than
 // half the skin since the last build: then no pair can have entered the force range unlisted.
-void DemSolver::ensure_lists(double lookahead, const double* frame_from_velocity, const PermuteSkip& skip) {
+void DemSolver::ensure_lists(double lookahead, const std::vector<double>* frame_from_velocity, const PermuteSkip& skip) {
   if (schedule_.displacement_bound + lookahead > 0.5 * settings_.skin) build_lists(true, frame_from_velocity, skip);
 }
 
@@ -125,6 +158,19 @@ void DemSolver::compute_forces() {
                                             });
 }
 
+void DemSolver::reduce_across_ranks(dem_detail::StepReduction& r) const {
+  if (exchange_->ranks() == 1) return;
+  double largest[6] = {r.overlap, r.travel_speed2, r.speed2, r.frame_speed2, r.speed2_per_diameter2,
+                       std::isfinite(r.kinetic) ? 0.0 : 1.0};
+  exchange_->max_all(largest, 6);
+  r.overlap = largest[0];
+  r.travel_speed2 = largest[1];
+  r.speed2 = largest[2];
+  r.frame_speed2 = largest[3];
+  r.speed2_per_diameter2 = largest[4];
+  if (largest[5] > 0.0) r.kinetic = HUGE_VAL * 0.0;  // NaN: some rank's energy is not finite
+}
+
 void DemSolver::finish_step(const dem_detail::StepReduction& r) {
   lookahead_speed_ = std::sqrt(r.frame_speed2);
   const double kinetic = 0.5 * r.kinetic * (uniformity_.mass ? uniformity_.mass_value : 1.0);
@@ -135,7 +181,7 @@ void DemSolver::finish_step(const dem_detail::StepReduction& r) {
 
 void DemSolver::record(double kinetic, double overlap, double max_speed_per_diameter) {
   diagnostics_.time.push_back(time);
-  diagnostics_.kinetic_energy.push_back(kinetic);
+  diagnostics_.kinetic_energy.push_back(kinetic);  // the rank's share until advance() ends
   diagnostics_.max_overlap_ratio.push_back(overlap);
   diagnostics_.max_cfl.push_back(settings_.time_step * max_speed_per_diameter);
   // A non-finite velocity makes the energy sum non-finite, and a non-finite position comes only
@@ -150,10 +196,14 @@ double DemSolver::kinetic_energy() const {
   const index_t s = particles_.count;
   const double* v = particles_.velocity.data();
   const double* inv_m = particles_.inverse_mass.data();
-  return reduce_sum(s, [=](index_t i) {
+  const std::uint8_t* ghost = particles_.ghost.empty() ? nullptr : particles_.ghost.data();
+  double energy = reduce_sum(s, [=](index_t i) {
+    if (ghost != nullptr && ghost[i]) return 0.0;
     const double v2 = v[i] * v[i] + v[s + i] * v[s + i] + v[2 * s + i] * v[2 * s + i];
     return 0.5 * v2 / inv_m[i];
   });
+  exchange_->sum_all(&energy, 1);
+  return energy;
 }
 
 std::size_t DemSolver::memory_bytes() const {

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "core/box.hpp"
@@ -12,6 +13,7 @@
 #include "particles/contact_law.hpp"
 #include "particles/neighbor_list.hpp"
 #include "particles/particle_block.hpp"
+#include "particles/particle_exchange.hpp"
 #include "particles/particle_store.hpp"
 
 namespace fluidbed {
@@ -82,7 +84,9 @@ struct StepReduction;
 
 class DemSolver {
  public:
-  DemSolver(const DemSettings& settings, ParticleStore particles);
+  // `exchange`: the decomposition's share of the particles (particle_exchange.hpp); null: one
+  // rank. With several ranks `particles` are the rank's own.
+  DemSolver(const DemSettings& settings, ParticleStore particles, std::unique_ptr<ParticleExchange> exchange = nullptr);
 
   void advance(std::int64_t steps);
   // The same with an external force law: external.force(i, u[3], f[3]) gives the force on
@@ -102,16 +106,17 @@ class DemSolver {
   double time = 0.0;
   std::int64_t step = 0;
 
-  double kinetic_energy() const;
+  double kinetic_energy() const;  // of all ranks' particles
+  int ranks() const { return exchange_->ranks(); }
   std::size_t memory_bytes() const;
   std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }  // listed pairs (half list)
   const NeighborList& neighbor_list() const { return neighbors_; }
 
  private:
-  void build_lists(bool allow_sort, const double* frame_from_velocity, PermuteSkip skip);
+  void build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip);
   void set_list_frame(const double* velocity);
   void refresh_start_of_step();
-  void ensure_lists(double lookahead, const double* frame_from_velocity, const PermuteSkip& skip);
+  void ensure_lists(double lookahead, const std::vector<double>* frame_from_velocity, const PermuteSkip& skip);
   template <class External>
   void step_rk2(const External& external, bool first_of_advance, bool last_of_advance);
   template <class External>
@@ -123,9 +128,16 @@ class DemSolver {
   }
   void finish_step(const dem_detail::StepReduction& r);
   void record(double kinetic, double overlap, double max_speed_per_diameter);
+  // The largest values of a step's reduction across ranks (the sum, kinetic, stays the rank's
+  // own until the end of advance()); a non-finite energy on any rank is flagged to all, so all
+  // stop at the same step.
+  void reduce_across_ranks(dem_detail::StepReduction& r) const;
+  void set_uniformity();
 
   DemSettings settings_;
   ParticleStore particles_;
+  std::unique_ptr<ParticleExchange> exchange_;
+  std::vector<std::int32_t> order_;  // scratch of the sorts
   ParticleBlock block_;  // the decomposition's block: migration (periodic wrap) and partner images
   CellBins bins_;
   NeighborList neighbors_;

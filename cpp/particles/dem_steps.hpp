@@ -75,6 +75,7 @@ struct LaneSpeeds {
   void reduce_into(StepReduction& acc, index_t first, int n, bool travel, bool frame, const ParticleView& p,
                    const Uniformity& same) const {
     for (int k = 0; k < n; ++k) {
+      if (!p.owned(first + k)) continue;  // a ghost: its owner counts it
       if (travel) acc.travel_speed2 = max_of(acc.travel_speed2, travel2[k]);
       if (frame) acc.frame_speed2 = max_of(acc.frame_speed2, frame2[k]);
       finish_particle(first + k, v2[k], p, same, acc);
@@ -109,7 +110,8 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
   // At the start of a step the stages are dead, and force is zero or about to be cleared.
   PermuteSkip dead;
   dead.stages_dead = dead.force_dead_or_zero = true;
-  ensure_lists(0.5 * dt * lookahead_speed_, particles_.velocity.data(), dead);
+  ensure_lists(0.5 * dt * lookahead_speed_, &particles_.velocity, dead);
+  exchange_->refresh(particles_, {&particles_.position, &particles_.velocity});
   ParticleView p = particles_.view();
   const auto frame = schedule_.frame_velocity;
   const index_t s = p.stride;
@@ -135,6 +137,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
       }
     });
   });
+  exchange_->refresh(particles_, {&particles_.position_stage, &particles_.velocity_stage});
   auto second = sweep_contacts<Reduction>(half, neighbors_, law, box, p.force, cross_value_, false,
                                           [=](index_t i0, int n, const ForceBatch& fb, Reduction& acc) {
     dem_detail::LaneSpeeds lanes;
@@ -156,6 +159,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
     lanes.reduce_into(acc, i0, n, true, true, p, same);
   });
   second.overlap = first.overlap;
+  reduce_across_ranks(second);
   schedule_.displacement_bound += dt * std::sqrt(second.travel_speed2);
   finish_step(second);
 }
@@ -173,7 +177,7 @@ template <class External>
 void DemSolver::step_verlet(const External& external, bool drifted, bool drift_next) {
   const double dt = settings_.time_step;
   ParticleView p = particles_.view();
-  const index_t s = p.stride;
+  index_t s = p.stride;
   const BoxView box = block_.view();
   const SpringDashpot law = settings_.contact;
   const auto g = settings_.gravity;
@@ -189,14 +193,17 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
         p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
         p.force[k] = 0.0;  // the sweep accumulates into it
       }
-      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+      if (p.owned(i)) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     }).travel_speed2;
+  if (!drifted) exchange_->max_all(&pending_travel2_, 1);
   schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
   // After the drift, force is zero and u_n is dead (u_{n+1} is written from velocity_stage).
   PermuteSkip dead;
   dead.velocity_dead = dead.force_dead_or_zero = true;
-  ensure_lists(0.0, particles_.velocity_stage.data(), dead);  // the frame from u_{n+1/2}
-  p = particles_.view();
+  ensure_lists(0.0, &particles_.velocity_stage, dead);  // the frame from u_{n+1/2}
+  exchange_->refresh(particles_, {&particles_.position, &particles_.velocity_stage});
+  p = particles_.view();  // a redistribution may have resized the store
+  s = p.stride;
   frame = schedule_.frame_velocity;
   const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
   constexpr bool simd = !External::active;
@@ -234,6 +241,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
       });
     lanes.reduce_into(acc, i0, n, drift_next, false, p, same);
   });
+  reduce_across_ranks(kick);
   pending_travel2_ = kick.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(kick);
 }
@@ -251,6 +259,8 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
       step_verlet(external, n > 0, n + 1 < steps);
     ++schedule_.steps_since_sort;
   }
+  auto& energy = diagnostics_.kinetic_energy;
+  exchange_->sum_all(energy.data(), static_cast<int>(energy.size()));
 }
 
 }  // namespace fluidbed

@@ -7,13 +7,15 @@ namespace fluidbed {
 void ParticleStore::resize(index_t n) {
   count = n;
   const auto n3 = static_cast<std::size_t>(3 * n);
-  for (auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage}) v->assign(n3, 0.0);
+  for (auto* v : {&position, &velocity, &force, &velocity_stage}) v->assign(n3, 0.0);
+  if (position_stage_kept) position_stage.assign(n3, 0.0);
   radius.assign(static_cast<std::size_t>(n), 0.0);
   inverse_mass.assign(static_cast<std::size_t>(n), 0.0);
   id.assign(static_cast<std::size_t>(n), 0);
 }
 
 void ParticleStore::enable_fluid() {
+  fluid_enabled = true;
   const auto n = static_cast<std::size_t>(count);
   fluid.velocity.assign(3 * n, 0.0);
   fluid.volume_fraction.assign(n, 1.0);
@@ -24,13 +26,21 @@ void ParticleStore::enable_fluid() {
 }
 
 void ParticleStore::release_position_stage() {
+  position_stage_kept = false;
   position_stage.clear();
   position_stage.shrink_to_fit();
 }
 
 ParticleView ParticleStore::view() {
   return {count,          count,          position.data(),       velocity.data(), force.data(),
-          position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data()};
+          position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data(),
+          ghost.empty() ? nullptr : ghost.data()};
+}
+
+index_t ParticleStore::owned_count() const {
+  index_t ghosts = 0;
+  for (std::uint8_t g : ghost) ghosts += g;
+  return count - ghosts;
 }
 
 namespace {
@@ -66,6 +76,10 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
   if (!skip.radius_uniform) permute_rows(radius, order, count, 1, scratch);
   if (!skip.inverse_mass_uniform) permute_rows(inverse_mass, order, count, 1, scratch);
   permute_rows(id, order, count, 1, scratch);
+  if (!ghost.empty()) {
+    const std::vector<std::uint8_t> old = ghost;
+    for (index_t r = 0; r < count; ++r) ghost[static_cast<std::size_t>(r)] = old[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])];
+  }
   if (has_fluid()) {
     for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
     for (auto* v : {&fluid.volume_fraction, &fluid.drag_coefficient, &fluid.drag_coefficient_now})
@@ -81,7 +95,7 @@ std::size_t ParticleStore::memory_bytes() const {
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
                         &fluid.drag_coefficient, &fluid.drag_coefficient_now})
     bytes += v->capacity() * sizeof(double);
-  return bytes + id.capacity() * sizeof(std::int64_t);
+  return bytes + id.capacity() * sizeof(std::int64_t) + ghost.capacity();
 }
 
 }  // namespace fluidbed

@@ -20,6 +20,8 @@ struct ParticleView {
   double* velocity_stage;  // RK2 midpoint / Verlet half step
   const double* radius;
   const double* inverse_mass;
+  const std::uint8_t* ghost;  // 1 for a ghost row (particle_exchange.hpp); null on one rank
+  FLUIDBED_INLINE bool owned(index_t i) const { return ghost == nullptr || ghost[i] == 0; }
 };
 
 // What a particle sees of the gas, sampled once per gas step (empty without a gas phase).
@@ -48,14 +50,20 @@ struct ParticleStore {
   std::vector<double> position, velocity, force, position_stage, velocity_stage;
   std::vector<double> radius, inverse_mass;
   std::vector<std::int64_t> id;  // stable identity; storage order changes when sorted
+  std::vector<std::uint8_t> ghost;  // 1: a ghost copy of another rank's particle (empty on one rank)
   FluidSamples fluid;
+  // Which optional arrays exist (a store of no particles has them empty either way).
+  bool position_stage_kept = true;
+  bool fluid_enabled = false;
 
   void resize(index_t n);
   void enable_fluid();
   // Velocity Verlet needs no stage positions: 24 bytes per particle less.
   void release_position_stage();
-  bool has_fluid() const { return !fluid.volume_fraction.empty(); }
+  bool has_fluid() const { return fluid_enabled; }
+  bool has_position_stage() const { return position_stage_kept; }
   index_t stride() const { return count; }
+  index_t owned_count() const;
   ParticleView view();
   // Reorder every array (but those skipped) so that new row r holds old row order[r].
   void permute(const std::vector<std::int32_t>& order, const PermuteSkip& skip = {});

@@ -34,7 +34,7 @@ def case_with(**sections):
 def settled():
     sim = Simulation(case_with(gas={"enabled": False}, time={"end_time": 0.06}))
     sim.run(progress=False)
-    return {"position": np.array(sim.particles.position), "velocity": np.zeros((sim.particles.count, 3))}
+    return {"position": sim.wrapped_position(), "velocity": np.zeros((sim.particles.count, 3))}
 
 
 def beetstra(eps, re):

@@ -51,11 +51,14 @@ class GridInfo:
         return cls((0.0, 0.0, 0.0), tuple(case.box_length), tuple(case.cells), tuple(case.periodic))
 
 
-def _make_core(case: Case, init: dict):
+def _make_core(case: Case, init: dict, decomposition=None, comm: int = 0):
+    """The particle solver; with a decomposition, init holds this rank's particles with their
+    global ids (init["id"]) and comm is the communicator's py2f()."""
     p, t, n = case.particles, case.time, case.numerics
     count = len(init["position"])
     radius = 0.5 * init["diameter"]
     mass = np.pi / 6.0 * p.density * init["diameter"] ** 3
+    ids = init.get("id")
     return _core.DemSolver(
         lo=[0.0, 0.0, 0.0], length=case.box_length, periodic=case.periodic,
         gravity=[-case.physics.gravity, 0.0, 0.0], stiffness=p.stiffness, restitution=p.restitution,
@@ -63,7 +66,8 @@ def _make_core(case: Case, init: dict):
         integrator=t.integrator, sort_interval=n.sort_interval,
         position=np.ascontiguousarray(init["position"]), velocity=np.ascontiguousarray(init["velocity"]),
         radius=np.ascontiguousarray(radius), inverse_mass=np.ascontiguousarray(1.0 / mass),
-        id=np.arange(count, dtype=np.int64), max_overlap_ratio=n.max_overlap_ratio)
+        id=np.arange(count, dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64),
+        max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm)
 
 
 def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:

@@ -1,0 +1,73 @@
+// The particles' share of the decomposition across MPI ranks (particle_exchange.hpp): each rank
+// owns the particles whose centres lie in its block of the gas grid (core/decomposition.hpp),
+// and holds ghost copies of the particles in the window of bins around its block that the
+// neighbour search reaches (cell_bins.hpp). At each scheduled list build:
+//  - migration: particles that left the block go to the neighbour now holding them, one
+//    direction after the other (x, y, z), so a particle crossing a corner takes two hops;
+//  - ghosts: along each cut direction, a rank sends each neighbour the particles (its own and
+//    the ghosts it received along earlier directions) that lie in that neighbour's window;
+//    corners again come through two hops, and no rank receives a particle twice.
+// Between builds, refresh() repeats the same sends with the values of the moment, in the same
+// direction order, so ghosts of ghosts are current too.
+#pragma once
+#ifdef FLUIDBED_WITH_MPI
+#include <mpi.h>
+
+#include <array>
+#include <cstdint>
+#include <vector>
+
+#include "core/decomposition.hpp"
+#include "particles/particle_exchange.hpp"
+
+namespace fluidbed {
+
+// Particles and values moved, and the seconds spent moving them (for the benchmarks).
+struct ExchangeTraffic {
+  std::int64_t migrated = 0;          // particles sent to another rank
+  std::int64_t ghosts = 0;            // ghost rows received, summed over builds
+  std::int64_t refreshed_values = 0;  // doubles received by refresh()
+  double seconds = 0.0;               // wall time inside MPI calls and their packing
+};
+
+class RankExchange : public ParticleExchange {
+ public:
+  RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
+  std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
+                                   double bin_size_y, double bin_size_z) override;
+  void redistribute(ParticleStore& store, const CellBins& bins) override;
+  void permuted(const std::vector<std::int32_t>& order) override;
+  void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
+  void max_all(double* values, int n) const override;
+  void sum_all(double* values, int n) const override;
+  int ranks() const override { return decomposition_.rank_count(); }
+
+  const ExchangeTraffic& traffic() const { return traffic_; }
+
+ private:
+  struct Link {  // one neighbour rank along one direction
+    int rank = -1;
+    int block = 0;                   // its block coordinate along the direction
+    std::vector<std::int32_t> send;  // my rows whose values it receives
+    std::vector<std::int32_t> recv;  // my ghost rows its values fill
+  };
+  int block_along(int d, double x) const;
+  bool in_window(int d, int block, std::int32_t global_bin) const;
+  std::vector<Link> neighbours_along(int d) const;
+  void migrate(std::vector<double>& own, int width, int d);
+  void swap(std::vector<Link>& links, std::vector<std::vector<double>>& send,
+            std::vector<std::vector<double>>& recv, bool sizes_known, int tag);
+
+  Decomposition decomposition_;
+  Box box_;
+  int rank_;
+  MPI_Comm comm_;
+  std::array<int, 3> coordinate_;
+  std::array<std::vector<BinWindow>, 3> block_windows_;  // the window of every block along a cut direction
+  std::array<std::int32_t, 3> global_bins_{1, 1, 1};
+  std::array<std::vector<Link>, 3> links_;  // the ghost plan of the last build, per direction
+  ExchangeTraffic traffic_;
+};
+
+}  // namespace fluidbed
+#endif
