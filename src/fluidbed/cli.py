@@ -75,7 +75,8 @@ def cmd_run(args) -> int:
         sim = Simulation(case, run_dir=run_dir, overwrite=args.overwrite)
     try:
         sim.run(steps=args.steps) if args.steps is not None else sim.run()
-        print(f"run directory: {sim.run_dir}  (open {sim.run_dir / 'snapshots.xdmf'} in ParaView)")
+        if sim.ranks.root:
+            print(f"run directory: {sim.run_dir}  (open {sim.run_dir / 'snapshots.xdmf'} in ParaView)")
     finally:
         sim.close()
     return 0
@@ -157,13 +158,18 @@ def _print_error(kind: str, message) -> None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     _setup_logging()
+    rank = _rank_of_launch()
+    if rank > 0:
+        log.setLevel(logging.WARNING)  # rank 0 tells the story; the others only what goes wrong
     try:
         return args.func(args)
-    except CaseError as err:
-        _print_error("error", err)
+    except CaseError as err:  # the same on every rank (checks of identical input, or agreed on)
+        if rank == 0:
+            _print_error("error", err)
         return 2
-    except RunFailure as failure:
-        _print_error("run stopped", str(failure).removeprefix("run stopped "))
+    except RunFailure as failure:  # every rank stops at the same step (a reduction decides)
+        if rank == 0:
+            _print_error("run stopped", str(failure).removeprefix("run stopped "))
         return 3
     except BrokenPipeError:
         # the reader went away (`fluidbed cases --keys | head`): say nothing more
@@ -171,7 +177,33 @@ def main(argv=None) -> int:
         return 0
     except OSError as err:  # a folder or file the run cannot write or read
         _print_error("error", f"cannot write or read {err.filename or 'a file'}: {err.strerror or err}")
+        _abort_other_ranks(4)
         return 4
+    except BaseException:
+        _abort_other_ranks(1, traceback=True)
+        raise
+
+
+def _rank_of_launch() -> int:
+    for name in ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"):
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return int(value)
+    return 0
+
+
+def _abort_other_ranks(code: int, traceback: bool = False) -> None:
+    """A failure on one rank only (a file rank 0 cannot write, a fault): end every rank now
+    rather than leave the others waiting in a collective call."""
+    mpi = sys.modules.get("mpi4py.MPI")  # loaded only by a run on several ranks
+    if mpi is None or mpi.COMM_WORLD.Get_size() == 1:
+        return
+    if traceback:
+        import traceback as tb
+
+        tb.print_exc()
+    sys.stderr.flush()
+    mpi.COMM_WORLD.Abort(code)
 
 
 if __name__ == "__main__":

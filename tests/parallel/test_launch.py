@@ -1,6 +1,5 @@
-"""Under mpirun: the MPI installation works, and a run started on several ranks is refused by
-each of them before anything is written (they would otherwise run the whole case N times over
-into one folder)."""
+"""Under mpirun: the MPI installation works, and the launcher's rank count is read from its
+environment (a run under mpirun decomposes instead of running N times over into one folder)."""
 
 import re
 import shutil
@@ -9,7 +8,6 @@ import sys
 
 import pytest
 
-from fluidbed import Case, CaseError, Simulation
 from fluidbed.parallel import launched_ranks
 
 MPIRUN = shutil.which("mpirun")
@@ -30,20 +28,9 @@ def test_mpi4py_sees_every_rank():
     assert re.findall(r"<(\d+)>", done.stdout) == ["6", "6", "6"]  # 1 + 2 + 3 on every rank (lines may interleave)
 
 
-@needs_mpi
-def test_a_run_on_several_ranks_is_refused_before_anything_is_written(tmp_path):
-    out = tmp_path / "run"
-    done = mpirun(2, "-m", "fluidbed.cli", "run", "demo-2d", "--steps", "5", "--out", str(out))
-    assert done.returncode != 0
-    assert done.stderr.count("fluidbed: error: mpirun -np = 2") == 2  # one line from each rank
-    assert not out.exists()
-
-
 def test_one_process_is_one_rank(monkeypatch):
     for name in ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE"):
         monkeypatch.delenv(name, raising=False)
     assert launched_ranks() == 1
     monkeypatch.setenv("PMI_SIZE", "4")
     assert launched_ranks() == 4
-    with pytest.raises(CaseError, match="one process"):
-        Simulation(Case.load("demo-2d", ["analysis.enabled=false"]))

@@ -72,6 +72,10 @@ def _check_positive(sections: dict) -> None:
     for name in ("sort_interval",):
         v = sections["numerics"][name]
         _require(v >= 1, f"numerics.{name}", v, "must be >= 1")
+    v = sections["numerics"]["decomposition"]
+    dimension = sections["domain"]["dimension"]
+    _require(v is None or (len(v) == dimension and all(b >= 1 for b in v)), "numerics.decomposition", v,
+             f"must give {dimension} block counts >= 1, one per direction (a {dimension}-D case)")
     v = sections["numerics"]["max_overlap_ratio"]
     _require(0.0 < v <= 0.5, "numerics.max_overlap_ratio", v,
              "must lie in (0, 0.5]: beyond 0.5 a particle's centre may have crossed a wall unnoticed")

@@ -74,7 +74,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     "numerics": {
         "neighbor_skin": Key("float", 0.3, "neighbour-list skin as a fraction of d_p"),
         "sort_interval": Key("int", 1, "re-sort particles by bin at the first list build this many steps after the last sort; 1 sorts at every build, which also halves the neighbour search"),
-        "threads": Key("int", 0, "OpenMP threads; 0 uses all cores"),
+        "threads": Key("int", 0, "OpenMP threads (per rank under mpirun); 0 uses all cores"),
+        "decomposition": Key("ints", None, "blocks per direction [px, py(, pz)] across the ranks of `mpirun -np N` (their product is N); default: lateral cuts with the fewest seam faces (the vertical too if needed)"),
         "max_overlap_ratio": Key("float", 0.5, "the run stops when a contact's compression exceeds this fraction of the contact diameter (a wall's: of d_p, so 0.5 means a centre reached the wall); at most 0.5"),
     },
     "analysis": {

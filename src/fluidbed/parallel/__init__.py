@@ -1,6 +1,8 @@
-"""Running on several processes: the launch (how many ranks started this program) and the
-domain decomposition's geometry (cpp/core/decomposition.hpp, bound as fluidbed._core)."""
+"""Running on several processes: the launch (how many ranks started this program), the ranks
+and the decomposition of a case across them (cpp/core/decomposition.hpp, bound as
+fluidbed._core)."""
 
-from .launch import launched_ranks, refuse_several_ranks
+from .launch import launched_ranks
+from .ranks import Ranks, check_supported, decomposition_for, world
 
-__all__ = ["launched_ranks", "refuse_several_ranks"]
+__all__ = ["Ranks", "check_supported", "decomposition_for", "launched_ranks", "world"]

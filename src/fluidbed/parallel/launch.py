@@ -1,11 +1,11 @@
 """How many ranks a launcher started, read from the environment it sets (without starting MPI),
-so that a run started under `mpirun -np N` is never run N times over into the same folder."""
+so that a run started under `mpirun -np N` runs decomposed (ranks.py), never N times over into
+the same folder."""
 
 from __future__ import annotations
 
 import os
 
-from ..case.errors import CaseError
 
 # Open MPI's mpirun, then the PMI of MPICH's hydra and of Slurm's srun.
 RANK_COUNT_VARIABLES = ("OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_SIZE")
@@ -17,12 +17,3 @@ def launched_ranks() -> int:
         if value.isdigit():
             return int(value)
     return 1
-
-
-def refuse_several_ranks() -> None:
-    """A run is one process with threads (numerics.threads) until the decomposition across
-    processes runs: N processes would each run the whole case into the same run directory."""
-    ranks = launched_ranks()
-    if ranks > 1:
-        raise CaseError("mpirun -np", ranks, "a run takes one process (with numerics.threads threads) in this "
-                        "version: start it without mpirun")

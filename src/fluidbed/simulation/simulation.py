@@ -23,7 +23,7 @@ from ..io.checkpoints import checkpoint_name
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
-from ..parallel import refuse_several_ranks
+from ..parallel import Ranks, check_supported, decomposition_for, world
 from .coupling import TwoWayCoupling
 from .health import failure_message
 from .initial import initial_particles
@@ -87,28 +87,36 @@ class Simulation:
 
     def __init__(self, case: Case | str | Path, run_dir: str | Path | None = None,
                  particles: dict | None = None, hooks=(), overwrite: bool = False):
-        refuse_several_ranks()
+        ranks = world()
         case = case if isinstance(case, Case) else Case.load(case)
+        check_supported(case, ranks)
         run_dir = Path(run_dir) if run_dir is not None else None
         init = initial_particles(case, particles)
         preflight(case, len(init["position"]))  # memory, before anything is allocated
-        old_files = check_run_directory(run_dir, overwrite) if run_dir is not None else []
-        self._build(case, run_dir, init)
-        if run_dir is not None:  # only now, when everything was accepted, is anything written
+        old_files = ranks.on_root(lambda: check_run_directory(run_dir, overwrite)) if run_dir is not None else []
+        self._build(case, run_dir, init, ranks)
+        if run_dir is not None and ranks.root:  # only now, when everything was accepted, is anything written
             start_run_directory(run_dir, old_files, case.name)
             write_text_atomic(run_dir / "case.toml", case.to_toml())
         self.hooks = list(hooks) + self._analysis_hooks()
         self._open_outputs()
         self._log_parameters()
 
-    def _build(self, case: Case, run_dir: Path | None, init: dict) -> None:
-        """The state both a new run and a restart start from (before their own outputs)."""
+    def _build(self, case: Case, run_dir: Path | None, init: dict, ranks: Ranks = Ranks()) -> None:
+        """The state both a new run and a restart start from (before their own outputs). On
+        several ranks each keeps the particles its block holds, with their global ids."""
         self.case = case
+        self.ranks = ranks
         if case.numerics.threads > 0:
             _core.set_threads(case.numerics.threads)
         self.run_dir = run_dir
+        self.decomposition = decomposition_for(case, ranks) if ranks.several else None
         try:
-            self._core = _make_core(case, init)
+            if ranks.several:
+                init = self._own_particles(init)
+                self._core = _make_core(case, init, self.decomposition, ranks.fortran_comm)
+            else:
+                self._core = _make_core(case, init)
             self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
         except ValueError as err:  # a setting the core refuses (std::invalid_argument)
             raise CaseError(case.source, case.name, f"refused by the solver: {err}") from None
@@ -121,9 +129,25 @@ class Simulation:
         self._snapshots: list[tuple] = []
         self._chunk = 8
 
+    def _own_particles(self, init: dict) -> dict:
+        owner = _core.particle_owners(self.decomposition, [0.0, 0.0, 0.0], self.case.box_length, self.case.periodic,
+                                      np.ascontiguousarray(init["position"]))
+        ids = np.asarray(init["id"]) if "id" in init else np.arange(len(owner), dtype=np.int64)
+        mine = owner == self.ranks.rank
+        return {**{k: np.asarray(init[k])[mine] for k in ("position", "velocity", "diameter")}, "id": ids[mine]}
+
+    @property
+    def particle_count(self) -> int:
+        """Particles of the whole run (all ranks)."""
+        return self.ranks.total(self.particles.count)
+
     def _analysis_hooks(self) -> list:
         a = self.case.analysis
         if not a.enabled or self.run_dir is None:
+            return []
+        if self.ranks.several:
+            log.info("on-the-fly analyses run on one process in this version: `fluidbed report` computes them "
+                     "from the snapshots")
             return []
         from ..analysis.hooks import standard_hooks
 
@@ -168,7 +192,7 @@ class Simulation:
     def _open_outputs(self) -> None:
         self._diag_file = None
         self._coupling_file = None
-        if self.run_dir is None:
+        if self.run_dir is None or not self.ranks.root:
             return
         handler = logging.FileHandler(self.run_dir / "log.txt")
         handler.setFormatter(logging.Formatter("%(asctime)s %(levelname)s %(message)s"))
@@ -185,17 +209,31 @@ class Simulation:
             handler.handle(log.makeRecord(log.name, level, __file__, 0, message, (), None))
 
     def _log_parameters(self) -> None:
+        count = self.particle_count
+        per_rank = self.ranks.comm.gather(self.particles.count, root=0) if self.ranks.several else None
+        if not self.ranks.root:
+            return
         c, p = self.case, self.case.particles
         m_ab = 0.5 * c.particle_mass
         tc = contact_duration(p.stiffness, m_ab, p.restitution)
         log.info("case %s (%s): %d particles, box %s m, %s-D, integrator %s, %d threads",
-                 c.name, c.source, self.particles.count, [f"{x:.6g}" for x in c.box_length], c.dimension,
+                 c.name, c.source, count, [f"{x:.6g}" for x in c.box_length], c.dimension,
                  c.time.integrator, _core.max_threads())
         log.info("time step %.6g s (CFL_p limit %g at %g m/s); stiffness k = %.6g N/m, tau_col = %.6g s = %.3g dt "
                  "(Eq. 21); contact lasts %.3g steps; e = %g, force range %.3g d_p",
                  self.time_step, c.time.particle_cfl, c.time.velocity_scale, p.stiffness, c.collision_time,
                  c.collision_time / self.time_step, tc / self.time_step, p.restitution, p.force_range / p.diameter)
         log.info("memory %.1f bytes per particle", self.memory_bytes / max(1, self.particles.count))
+        if per_rank is not None:
+            self._log_decomposition(per_rank)
+
+    def _log_decomposition(self, per_rank: list) -> None:
+        dim, dec = self.case.dimension, self.decomposition
+        cells = [int(np.prod([r[1] - r[0] for r in dec.cell_range(rank)][:dim])) for rank in range(self.ranks.size)]
+        log.info("%d ranks, blocks %s (%s); particles per rank %s, cells per rank %s", self.ranks.size,
+                 " x ".join(str(b) for b in list(dec.blocks)[:dim]),
+                 "numerics.decomposition" if self.case.numerics.decomposition else "lateral cuts, fewest seam faces",
+                 per_rank, cells)
 
     # outputs -------------------------------------------------------------------------------
     def _particle_record(self) -> dict:
@@ -218,21 +256,35 @@ class Simulation:
         return {"lo": list(self.grid.lo), "length": list(self.grid.length), "cells": list(self.grid.cells)}
 
     def write_snapshot(self) -> Path | None:
+        """The snapshot of this step (on several ranks: every rank's particles, in id order,
+        gathered into one file by rank 0; every rank must call it)."""
         if self.run_dir is None:
             return None
         name = snapshot_name(self.step)
         fields = self.fields
+        record = self.ranks.gather_rows(self._particle_record())
+        if not self.ranks.root:
+            return None
         write_snapshot(self.run_dir / "snapshots" / name, time=self.time, step=self.step,
-                       case_toml=self.case.to_toml(), particles=self._particle_record(),
+                       case_toml=self.case.to_toml(), particles=record,
                        grid=self.grid_info(), fields=fields)
-        entry = (name, self.time, self.particles.count, self.grid_info(), sorted(fields) if fields else [])
+        entry = (name, self.time, len(record["id"]), self.grid_info(), sorted(fields) if fields else [])
         self._snapshots = [e for e in self._snapshots if e[0] != name] + [entry]
         write_xdmf(self.run_dir, self._snapshots)
         return self.run_dir / "snapshots" / name
 
-    def state(self) -> dict:
+    def state(self) -> dict | None:
+        """Everything a restart needs (on several ranks: gathered to rank 0, None elsewhere;
+        every rank must call it)."""
         core = self._core
-        state = {name: np.array(getattr(core, name)) for name in ("position", "velocity", "force", "radius", "inverse_mass", "id")}
+        names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
+        if self.ranks.several:
+            own = core.ghost == 0
+            state = self.ranks.gather_rows({name: np.array(getattr(core, name))[own] for name in names})
+            if state is None:
+                return None
+        else:
+            state = {name: np.array(getattr(core, name)) for name in names}
         state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
                      steps_since_sort=core.steps_since_sort,
                      list_frame_velocity=np.array(core.list_frame_velocity))
@@ -244,7 +296,10 @@ class Simulation:
         if self.run_dir is None:
             return None
         path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
-        write_checkpoint(path, self.state(), self.case.to_toml())
+        state = self.state()
+        if state is None:
+            return None
+        write_checkpoint(path, state, self.case.to_toml())
         log.info("checkpoint %s at t = %.6g s", path.name, self.time)
         return path
 
@@ -267,7 +322,8 @@ class Simulation:
     @classmethod
     def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
         """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
-        refuse_several_ranks()
+        ranks = world()
+        check_supported(None, ranks, restart=True)
         run_dir = Path(run_dir)
         found = latest_valid_checkpoint(run_dir)
         if found is None:
@@ -394,7 +450,7 @@ class Simulation:
         if self._diag_file is not None:
             self._diag_file.append(rows)
         exceeded = int(np.count_nonzero(rec["max_cfl"] > self.case.time.particle_cfl))
-        if exceeded and self.cfl_exceeded_steps == 0:
+        if exceeded and self.cfl_exceeded_steps == 0 and self.ranks.root:
             log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step",
                         rec["max_cfl"].max(), self.case.time.particle_cfl, self.time)
         self.cfl_exceeded_steps += exceeded
@@ -444,8 +500,8 @@ class Simulation:
         """Advance to end_time (default: the case's) or by a number of steps (rounded up to
         whole gas steps when the gas phase is on)."""
         target = self._target_step(end_time, steps)
-        bar = Progress(self.step, target, self.time_step, self.particles.count,
-                       interval=self.case.output.progress_interval, enabled=progress)
+        bar = Progress(self.step, target, self.time_step, self.particle_count,
+                       interval=self.case.output.progress_interval, enabled=progress and self.ranks.root)
         for hook in self.hooks:
             getattr(hook, "start", lambda sim: None)(self)
         if self.run_dir is not None and not self._snapshots:
@@ -478,6 +534,8 @@ class Simulation:
         if self.run_dir is not None:
             self.write_snapshot()
             self.write_checkpoint()
+        if not self.ranks.root:
+            return
         if self.cfl_exceeded_steps:
             log.warning("CFL_p exceeded its limit on %d steps", self.cfl_exceeded_steps)
         for name, seconds in self.hook_seconds.items():

@@ -1,0 +1,121 @@
+"""The ranks of a run started with `mpirun -np N`: the communicator, which rank this is, the
+decomposition of the case's grid into one block per rank, and the few collective steps the
+Python side takes (agreeing on a check made by rank 0, gathering particles for output)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..case.errors import CaseError
+from .launch import launched_ranks
+
+
+@dataclass(frozen=True)
+class Ranks:
+    comm: object | None = None  # mpi4py's COMM_WORLD; None for one process
+    rank: int = 0
+    size: int = 1
+
+    @property
+    def several(self) -> bool:
+        return self.size > 1
+
+    @property
+    def root(self) -> bool:
+        return self.rank == 0
+
+    @property
+    def fortran_comm(self) -> int:
+        return self.comm.py2f() if self.comm is not None else 0
+
+    def on_root(self, work):
+        """work() on rank 0, its result (or its exception) on every rank: a check that reads
+        the disk is made once, and every rank stops together when it fails."""
+        if not self.several:
+            return work()
+        outcome = None
+        if self.root:
+            try:
+                outcome = (True, work())
+            except (CaseError, OSError) as err:
+                outcome = (False, err)
+        ok, value = self.comm.bcast(outcome, root=0)
+        if not ok:
+            raise value
+        return value
+
+    def gather_rows(self, arrays: dict) -> dict | None:
+        """Every rank's rows of these arrays on rank 0, ordered by "id" (None elsewhere)."""
+        if not self.several:
+            return arrays
+        parts = self.comm.gather(arrays, root=0)
+        if not self.root:
+            return None
+        joined = {k: np.concatenate([p[k] for p in parts]) for k in arrays}
+        order = np.argsort(joined["id"], kind="stable")
+        return {k: v[order] for k, v in joined.items()}
+
+    def total(self, value):
+        return self.comm.allreduce(value) if self.several else value
+
+
+def world() -> Ranks:
+    """The ranks this process belongs to; one process without a launcher."""
+    n = launched_ranks()
+    if n == 1:
+        return Ranks()
+    if not getattr(_core, "with_mpi", False):
+        raise CaseError("mpirun -np", n, "needs fluidbed built with MPI: install Open MPI (Debian: apt-get install "
+                        "openmpi-bin libopenmpi-dev), then rerun ./setup.sh")
+    try:
+        from mpi4py import MPI
+    except ImportError:
+        raise CaseError("mpirun -np", n, "needs mpi4py: pip install 'fluidbed[mpi]' (./setup.sh installs it "
+                        "where Open MPI is found)") from None
+    comm = MPI.COMM_WORLD
+    return Ranks(comm, comm.Get_rank(), comm.Get_size())
+
+
+def decomposition_for(case, ranks: Ranks):
+    """numerics.decomposition, or by default lateral cuts only (a bed is about uniform across,
+    not up the vertical, so each block then holds a like share of the particles), with the
+    fewest seam faces; the vertical is cut too only when the lateral directions cannot take
+    the ranks."""
+    given = case.numerics.decomposition
+    if given is None:
+        lateral = [1, *case.cells[1:]]  # a direction of one cell is never cut
+        try:
+            blocks = _core.choose_decomposition(lateral, case.periodic, ranks.size).blocks
+            return _core.Decomposition(case.cells, blocks, case.periodic)
+        except ValueError:
+            pass
+        try:
+            return _core.choose_decomposition(case.cells, case.periodic, ranks.size)
+        except ValueError as err:
+            raise CaseError("mpirun -np", ranks.size, f"does not fit the grid {list(case.cells)}: {err}") from None
+    blocks = list(given) + [1] * (3 - len(given))
+    if int(np.prod(blocks)) != ranks.size:
+        raise CaseError("numerics.decomposition", list(given), f"must multiply to the {ranks.size} ranks of the run")
+    for d, (b, n) in enumerate(zip(blocks, case.cells)):
+        if b > n // 2 and b > 1:
+            raise CaseError("numerics.decomposition", list(given),
+                            f"cuts direction {'xyz'[d]} into {b} blocks, more than its {n} cells allow (2 cells per block at least)")
+    return _core.Decomposition(case.cells, blocks, case.periodic)
+
+
+def check_supported(case, ranks: Ranks, restart: bool = False) -> None:
+    """What several ranks cannot run yet, refused with the key to change."""
+    if not ranks.several:
+        return
+    if restart or case is None:
+        raise CaseError("--restart", f"on {ranks.size} ranks", "restarts run on one process in this version "
+                        "(a run from several ranks restarts there, from its gathered checkpoint)")
+    if case.gas.enabled:
+        raise CaseError("gas.enabled", True, f"must be false on {ranks.size} ranks in this version: the particles "
+                        "are decomposed across ranks, the gas phase not yet (run a coupled case on one process)")
+    if case.numerics.sort_interval != 1:
+        raise CaseError("numerics.sort_interval", case.numerics.sort_interval,
+                        "must be 1 on several ranks (each rank restores the common particle order at every list build)")

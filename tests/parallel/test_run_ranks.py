@@ -1,0 +1,86 @@
+"""`mpirun -np N fluidbed run` of a particle bed (no gas): the same run directory as on one
+process (one snapshot series, one checkpoint, particles bit for bit), what several ranks cannot
+run yet refused with one line, and a run from several ranks continued on one process."""
+
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+import pytest
+
+from fluidbed import _core
+
+MPIRUN = shutil.which("mpirun")
+pytestmark = pytest.mark.skipif(MPIRUN is None or not getattr(_core, "with_mpi", False),
+                                reason="no MPI: the core was built without it, or mpirun is missing")
+BED = ["--set", "gas.enabled=false", "--set", "time.integrator='verlet'", "--set", "output.snapshot_interval=0.002"]
+
+
+def fluidbed(ranks, *args, timeout=300):
+    pytest.importorskip("mpi4py")
+    cmd = [sys.executable, "-m", "fluidbed.cli", *args]
+    if ranks > 1:
+        cmd = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *cmd]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
+
+
+def final_particles(run_dir):
+    path = sorted((run_dir / "checkpoints").glob("checkpoint_*.h5"))[-1]
+    with h5py.File(path, "r") as f:
+        order = np.argsort(f["id"][...])
+        return {k: f[k][...][order] for k in ("id", "position", "velocity")}
+
+
+@pytest.fixture(scope="module")
+def one_process(tmp_path_factory):
+    out = tmp_path_factory.mktemp("one") / "run"
+    done = fluidbed(1, "run", "demo-2d", *BED, "--steps", "300", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.mark.parametrize("ranks, decomposition", [(2, None), (3, "[3, 1]")])
+def test_a_run_on_several_ranks_writes_the_run_of_one(tmp_path, one_process, ranks, decomposition):
+    out = tmp_path / "run"
+    extra = ["--set", f"numerics.decomposition={decomposition}"] if decomposition else []
+    done = fluidbed(ranks, "run", "demo-2d", *BED, *extra, "--steps", "300", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.count("run directory:") == 1  # rank 0 speaks for the run
+    assert f"{ranks} ranks, blocks" in done.stderr
+    got, want = final_particles(out), final_particles(one_process)
+    for name in ("id", "position", "velocity"):
+        np.testing.assert_array_equal(got[name], want[name])
+    snapshots = sorted(p.name for p in (out / "snapshots").glob("*.h5"))
+    assert snapshots == sorted(p.name for p in (one_process / "snapshots").glob("*.h5"))
+    with h5py.File(out / "snapshots" / snapshots[-1], "r") as f:
+        assert len(f["particles/id"]) == len(want["id"])
+    rows = [len(open(d / "diagnostics.csv").read().splitlines()) for d in (out, one_process)]
+    assert rows[0] == rows[1]
+
+
+@pytest.mark.parametrize("setting, key", [
+    ([], "gas.enabled"),  # the gas phase is not decomposed yet
+    (BED + ["--set", "numerics.decomposition=[1, 3]"], "numerics.decomposition"),  # 3 blocks, 2 ranks
+])
+def test_what_several_ranks_cannot_run_is_refused_before_anything_is_written(tmp_path, setting, key):
+    out = tmp_path / "run"
+    done = fluidbed(2, "run", "demo-2d", *setting, "--steps", "5", "--out", str(out))
+    assert done.returncode == 2
+    assert done.stderr.count(f"fluidbed: error: {key}") == 1, done.stderr  # one line, from rank 0
+    assert not out.exists()
+
+
+def test_a_run_from_several_ranks_continues_on_one_process(tmp_path, one_process):
+    out = tmp_path / "run"
+    assert fluidbed(2, "run", "demo-2d", *BED, "--steps", "150", "--out", str(out)).returncode == 0
+    refused = fluidbed(2, "run", "--restart", str(out), "--steps", "150")
+    assert refused.returncode == 2 and "--restart" in refused.stderr
+    done = fluidbed(1, "run", "--restart", str(out), "--steps", "150")
+    assert done.returncode == 0, done.stderr
+    got, want = final_particles(out), final_particles(one_process)
+    np.testing.assert_array_equal(got["id"], want["id"])
+    # a restart rebuilds the lists in another order than the run on two ranks had: the same
+    # trajectory to round-off, not bit for bit (docs/parallel.md)
+    np.testing.assert_allclose(got["position"], want["position"], rtol=0, atol=1e-9)
