@@ -14,22 +14,44 @@ from ..case.resolve import PARTICLE_FILE_SUFFIXES
 from .pair_search import pairs_within
 
 
-def lattice_particles(case: Case) -> dict:
-    """Simple-cubic sites at spacing s, centres at (i + 1/2) s from the bottom and the sides."""
+# Lattice sites generated per chunk of this many, so that a rank keeping a share of a large bed
+# never holds all of it.
+LATTICE_CHUNK = 1 << 20
+
+
+def lattice_particles(case: Case, keep=None) -> dict:
+    """Simple-cubic sites at spacing s, centres at (i + 1/2) s from the bottom and the sides.
+    With keep(position) -> mask, only the sites it keeps (a rank's own), with their ids (the
+    site numbers of the whole lattice), built a chunk at a time: the same particles and jitter
+    as the whole lattice, never all of it in memory."""
     s = case.lattice_spacing
     nx, ny, nz = case.lattice_sites
-    i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
-    position = (np.stack([i.ravel(), j.ravel(), k.ravel()], axis=1) + 0.5) * s
     jitter = case.particles.initial.jitter
-    if jitter > 0:
-        # displacements below half the gap keep every pair and the walls out of contact
-        gap = s - case.particles.diameter - case.particles.force_range
-        rng = np.random.default_rng(case.particles.initial.seed)
-        position += rng.uniform(-1.0, 1.0, position.shape) * 0.5 * jitter * gap
-    if case.dimension == 2:
-        position[:, 2] = 0.5 * case.box_length[2]  # centred in the layer
+    # displacements below half the gap keep every pair and the walls out of contact
+    gap = s - case.particles.diameter - case.particles.force_range
+    rng = np.random.default_rng(case.particles.initial.seed)  # drawn in site order, chunk after chunk
+    parts, ids = [], []
+    total = nx * ny * nz
+    for first in range(0, total, LATTICE_CHUNK):
+        site = np.arange(first, min(total, first + LATTICE_CHUNK), dtype=np.int64)
+        i, rest = np.divmod(site, ny * nz)
+        j, k = np.divmod(rest, nz)
+        position = (np.stack([i, j, k], axis=1) + 0.5) * s
+        if jitter > 0:
+            position += rng.uniform(-1.0, 1.0, position.shape) * 0.5 * jitter * gap
+        if case.dimension == 2:
+            position[:, 2] = 0.5 * case.box_length[2]  # centred in the layer
+        if keep is not None:
+            mask = keep(position)
+            position, site = position[mask], site[mask]
+        parts.append(position)
+        ids.append(site)
+    position = np.concatenate(parts)
     n = len(position)
-    return {"position": position, "velocity": np.zeros((n, 3)), "diameter": np.full(n, case.particles.diameter)}
+    out = {"position": position, "velocity": np.zeros((n, 3)), "diameter": np.full(n, case.particles.diameter)}
+    if keep is not None:
+        out["id"] = np.concatenate(ids)
+    return out
 
 
 FILE_KEY = "particles.initial.file"
@@ -196,9 +218,13 @@ def checked_particles(case: Case, given: dict) -> dict:
     return {"position": position, "velocity": velocity, "diameter": diameter}
 
 
-def initial_particles(case: Case, given: dict | None = None) -> dict:
-    if given is not None:
-        return checked_particles(case, given)
-    if case.particles.initial.kind == "file":
-        return checked_particles(case, read_particle_file(case.particles.initial.file))
-    return lattice_particles(case)
+def initial_particles(case: Case, given: dict | None = None, keep=None) -> dict:
+    """The case's initial particles; with keep(position) -> mask, only those it keeps, with
+    their global ids under "id" (a lattice is then built a chunk at a time)."""
+    if given is None and case.particles.initial.kind != "file":
+        return lattice_particles(case, keep)
+    particles = checked_particles(case, given if given is not None else read_particle_file(case.particles.initial.file))
+    if keep is not None:
+        mask = keep(particles["position"])
+        particles = {**{k: v[mask] for k, v in particles.items()}, "id": np.flatnonzero(mask).astype(np.int64)}
+    return particles

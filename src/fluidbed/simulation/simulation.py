@@ -70,6 +70,19 @@ def _make_core(case: Case, init: dict, decomposition=None, comm: int = 0):
         max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm)
 
 
+def _owned_by(case: Case, decomposition, rank: int):
+    """keep(position) -> mask of the centres the rank's block holds."""
+    def keep(position):
+        owner = _core.particle_owners(decomposition, [0.0, 0.0, 0.0], case.box_length, case.periodic,
+                                      np.ascontiguousarray(position))
+        return owner == rank
+    return keep
+
+
+def _keep(init: dict, mask: np.ndarray) -> dict:
+    return {k: np.asarray(v)[mask] for k, v in init.items()}
+
+
 def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:
     """Duration of a linear spring-dashpot contact: pi / sqrt(k/m - (eta / 2m)^2)."""
     log_e = math.log(restitution)
@@ -91,8 +104,10 @@ class Simulation:
         case = case if isinstance(case, Case) else Case.load(case)
         check_supported(case, ranks)
         run_dir = Path(run_dir) if run_dir is not None else None
-        init = initial_particles(case, particles)
-        preflight(case, len(init["position"]))  # memory, before anything is allocated
+        decomposition = decomposition_for(case, ranks) if ranks.several else None
+        keep = _owned_by(case, decomposition, ranks.rank) if decomposition is not None else None
+        init = initial_particles(case, particles, keep)
+        preflight(case, ranks.total(len(init["position"])))  # memory, before anything is allocated
         old_files = ranks.on_root(lambda: check_run_directory(run_dir, overwrite)) if run_dir is not None else []
         self._build(case, run_dir, init, ranks)
         if run_dir is not None and ranks.root:  # only now, when everything was accepted, is anything written
@@ -113,7 +128,9 @@ class Simulation:
         self.decomposition = decomposition_for(case, ranks) if ranks.several else None
         try:
             if ranks.several:
-                init = self._own_particles(init)
+                if "id" not in init:  # a restart's particles: all of them on every rank
+                    init = {**init, "id": np.arange(len(init["position"]), dtype=np.int64)}
+                init = _keep(init, _owned_by(case, self.decomposition, ranks.rank)(init["position"]))
                 self._core = _make_core(case, init, self.decomposition, ranks.fortran_comm)
             else:
                 self._core = _make_core(case, init)
@@ -128,13 +145,6 @@ class Simulation:
         self.cfl_exceeded_steps = 0
         self._snapshots: list[tuple] = []
         self._chunk = 8
-
-    def _own_particles(self, init: dict) -> dict:
-        owner = _core.particle_owners(self.decomposition, [0.0, 0.0, 0.0], self.case.box_length, self.case.periodic,
-                                      np.ascontiguousarray(init["position"]))
-        ids = np.asarray(init["id"]) if "id" in init else np.arange(len(owner), dtype=np.int64)
-        mine = owner == self.ranks.rank
-        return {**{k: np.asarray(init[k])[mine] for k in ("position", "velocity", "diameter")}, "id": ids[mine]}
 
     @property
     def particle_count(self) -> int:
