@@ -142,6 +142,16 @@ void bind_particles(nb::module_& m) {
                    "Rows of the store: the rank's own particles and, on several ranks, ghost copies.")
       .def_prop_ro("owned_count", [](DemSolver& s) { return s.particles().owned_count(); })
       .def_prop_ro("ranks", &DemSolver::ranks)
+      .def_prop_ro("exchange_traffic", [](DemSolver& s) {
+        const ExchangeTraffic t = s.exchange_traffic();
+        nb::dict out;
+        out["migrated"] = t.migrated;
+        out["ghosts"] = t.ghosts;
+        out["refreshed_values"] = t.refreshed_values;
+        out["seconds"] = t.seconds;
+        return out;
+      }, "This rank's exchanges so far: particles migrated, ghost rows received (summed over list builds), "
+         "doubles received by ghost refreshes, and the seconds spent in them.")
       .def_prop_ro("ghost", [](DemSolver& s) {
         const auto& g = s.particles().ghost;
         const auto n = static_cast<std::size_t>(s.particles().count);

@@ -108,6 +108,7 @@ class DemSolver {
 
   double kinetic_energy() const;  // of all ranks' particles
   int ranks() const { return exchange_->ranks(); }
+  ExchangeTraffic exchange_traffic() const { return exchange_->traffic(); }
   std::size_t memory_bytes() const;
   std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }  // listed pairs (half list)
   const NeighborList& neighbor_list() const { return neighbors_; }

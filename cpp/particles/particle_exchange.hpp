@@ -39,6 +39,14 @@ inline int owner_of_centre(const Decomposition& dec, const Box& box, const doubl
   return dec.rank_at(c);
 }
 
+// Particles and values moved between ranks, and the seconds spent moving them (benchmarks).
+struct ExchangeTraffic {
+  std::int64_t migrated = 0;          // particles sent to another rank
+  std::int64_t ghosts = 0;            // ghost rows received, summed over builds
+  std::int64_t refreshed_values = 0;  // doubles received by refresh()
+  double seconds = 0.0;               // wall time inside MPI calls and their packing
+};
+
 class ParticleExchange {
  public:
   virtual ~ParticleExchange() = default;
@@ -59,6 +67,7 @@ class ParticleExchange {
   virtual void max_all(double* values, int n) const { (void)values, (void)n; }
   virtual void sum_all(double* values, int n) const { (void)values, (void)n; }
   virtual int ranks() const { return 1; }
+  virtual ExchangeTraffic traffic() const { return {}; }
 };
 
 class LocalExchange : public ParticleExchange {

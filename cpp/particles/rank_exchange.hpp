@@ -22,14 +22,6 @@
 
 namespace fluidbed {
 
-// Particles and values moved, and the seconds spent moving them (for the benchmarks).
-struct ExchangeTraffic {
-  std::int64_t migrated = 0;          // particles sent to another rank
-  std::int64_t ghosts = 0;            // ghost rows received, summed over builds
-  std::int64_t refreshed_values = 0;  // doubles received by refresh()
-  double seconds = 0.0;               // wall time inside MPI calls and their packing
-};
-
 class RankExchange : public ParticleExchange {
  public:
   RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
@@ -42,7 +34,7 @@ class RankExchange : public ParticleExchange {
   void sum_all(double* values, int n) const override;
   int ranks() const override { return decomposition_.rank_count(); }
 
-  const ExchangeTraffic& traffic() const { return traffic_; }
+  ExchangeTraffic traffic() const override { return traffic_; }
 
  private:
   struct Link {  // one neighbour rank along one direction

@@ -12,6 +12,7 @@ from pathlib import Path
 from .case import BUILTIN, SCHEMA, Case, CaseError
 from .case.run_target import check_run_target
 from .errors import RunFailure
+from .parallel.launch import launched_rank
 
 log = logging.getLogger("fluidbed")
 
@@ -158,7 +159,7 @@ def _print_error(kind: str, message) -> None:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     _setup_logging()
-    rank = _rank_of_launch()
+    rank = launched_rank()
     if rank > 0:
         log.setLevel(logging.WARNING)  # rank 0 tells the story; the others only what goes wrong
     try:
@@ -182,14 +183,6 @@ def main(argv=None) -> int:
     except BaseException:
         _abort_other_ranks(1, traceback=True)
         raise
-
-
-def _rank_of_launch() -> int:
-    for name in ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"):
-        value = os.environ.get(name, "")
-        if value.isdigit():
-            return int(value)
-    return 0
 
 
 def _abort_other_ranks(code: int, traceback: bool = False) -> None:

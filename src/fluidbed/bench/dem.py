@@ -6,6 +6,8 @@ k from tau_col = 5 dt (k = 3.2 N/m):
   layer  the R3 layer: 652 x 326 sites, one particle thick (212,552 particles)
   3d     100 x 100 x 100 sites (1,000,000 particles)
 Each measurement: warm-up steps, then timed steps; the median over repeats is reported.
+Under `mpirun -np N fluidbed bench dem` the bed is decomposed (lateral cuts) and the time is the
+slowest rank's; exchange_seconds is the slowest rank's time in migration, ghosts and refreshes.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from pathlib import Path
 
 from .. import _core
 from ..case import Case
+from ..parallel.launch import launched_rank
 from .machine import machine_record
 
 DT = 2e-5
@@ -48,22 +51,40 @@ def workload_case(name: str, integrator: str) -> Case:
 
 
 def measure(name: str, integrator: str, threads: int, warmup: int, steps: int) -> dict:
+    """One timed run; under `mpirun -np N` every rank takes its block's particles and the time
+    is the slowest rank's."""
     from ..simulation import Simulation
 
     _core.set_threads(threads)
     sim = Simulation(workload_case(name, integrator))
-    sim._core.advance(warmup)
-    builds = sim._core.list_builds
+    ranks, core = sim.ranks, sim._core
+    core.advance(warmup)
+    builds = core.list_builds
+    before = core.exchange_traffic
+    if ranks.several:
+        ranks.comm.Barrier()
     t0 = time.perf_counter()
-    sim._core.advance(steps)
+    core.advance(steps)
     seconds = time.perf_counter() - t0
-    n = sim.particles.count
-    timed = sim._core.step_diagnostics()  # the timed steps: what was simulated, to compare with the peer
-    return {"workload": name, "integrator": integrator, "threads": threads, "particles": n,
+    after = core.exchange_traffic
+    n = sim.particle_count
+    timed = core.step_diagnostics()  # the timed steps: what was simulated, to compare with the peer
+    from_all = (lambda v: ranks.comm.allreduce(v)) if ranks.several else (lambda v: v)
+    if ranks.several:
+        from mpi4py import MPI
+
+        seconds = ranks.comm.allreduce(seconds, op=MPI.MAX)
+        exchange = ranks.comm.allreduce(after["seconds"] - before["seconds"], op=MPI.MAX)
+    else:
+        exchange = 0.0
+    return {"workload": name, "integrator": integrator, "ranks": ranks.size, "threads": threads, "particles": n,
             "steps": steps, "seconds": seconds, "particle_steps_per_second": n * steps / seconds,
-            "bytes_per_particle": sim.memory_bytes / n, "list_builds": sim._core.list_builds - builds,
-            "list_builds_total": sim._core.list_builds,
-            "neighbor_entries_per_particle": sim._core.neighbor_entries / n,
+            "exchange_seconds": exchange, "exchange_share": exchange / seconds,
+            "ghosts_per_build": from_all(after["ghosts"] - before["ghosts"]) / max(1, core.list_builds - builds),
+            "migrated": from_all(after["migrated"] - before["migrated"]),
+            "bytes_per_particle": from_all(sim.memory_bytes) / n, "list_builds": core.list_builds - builds,
+            "list_builds_total": core.list_builds,
+            "neighbor_entries_per_particle": from_all(core.neighbor_entries) / n,
             "final_kinetic_energy": float(timed["kinetic_energy"][-1]),
             # fluidbed's compression counts the force range: (d + lambda - distance) / d
             "max_overlap_ratio": float(timed["max_overlap_ratio"].max()),
@@ -84,7 +105,9 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     results = []
-    print(f"{'workload':8s} {'integ':6s} {'thr':>3s} {'particles':>10s} {'p-steps/s (median)':>19s} "
+    root = launched_rank() == 0
+    say = print if root else (lambda *a, **k: None)
+    say(f"{'workload':8s} {'integ':6s} {'thr':>3s} {'particles':>10s} {'p-steps/s (median)':>19s} "
           f"{'spread':>14s} {'B/particle':>10s} {'builds':>6s}")
     for name in args.workloads:
         for integrator in args.integrators:
@@ -93,9 +116,9 @@ def main(argv=None) -> int:
                 rates = [r["particle_steps_per_second"] for r in runs]
                 best = dict(runs[0], particle_steps_per_second=statistics.median(rates), all_rates=rates)
                 results.append(best)
-                print(f"{name:8s} {integrator:6s} {threads:3d} {best['particles']:10,d} {best['particle_steps_per_second']:19.3e} "
+                say(f"{name:8s} {integrator:6s} {threads:3d} {best['particles']:10,d} {best['particle_steps_per_second']:19.3e} "
                       f"{min(rates):.2e}-{max(rates):.2e} {best['bytes_per_particle']:10.1f} {best['list_builds']:6d}", flush=True)
-    if args.json:
+    if args.json and root:
         meta = {**machine_record(), "warmup": args.warmup, "steps": args.steps, "repeats": args.repeats}
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"meta": meta, "results": results}, indent=1))
