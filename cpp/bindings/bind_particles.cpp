@@ -134,6 +134,19 @@ void bind_particles(nb::module_& m) {
           "this rank's own (particle_owners) and the solver exchanges them with the other ranks.")
       .def("advance", &DemSolver::advance, nb::arg("steps"),
            nb::call_guard<nb::gil_scoped_release>(), "Advance by a number of particle steps.")
+      .def("load_particles", [](DemSolver& s, Vectors position, Vectors velocity, Vectors force, Scalars radius,
+                                Scalars inverse_mass, Ids id, Ids order_key) {
+        ParticleStore store = store_from(position, velocity, radius, inverse_mass, id);
+        if (force.shape(0) != position.shape(0) || order_key.shape(0) != position.shape(0))
+          throw std::invalid_argument("force and order_key must have a row per particle");
+        const auto n = static_cast<index_t>(position.shape(0));
+        for (index_t i = 0; i < n; ++i)
+          for (int d = 0; d < 3; ++d) store.force[d * n + i] = force(i, d);
+        store.order_key.assign(order_key.data(), order_key.data() + n);
+        s.load_particles(std::move(store));
+      }, nb::arg("position"), nb::arg("velocity"), nb::arg("force"), nb::arg("radius"), nb::arg("inverse_mass"),
+         nb::arg("id"), nb::arg("order_key"),
+         "Replace this rank's particles (a restart on several ranks; rows in the order of their keys); refresh() follows.")
       .def("refresh", &DemSolver::refresh,
            "Rebuild neighbour lists after the particle state was overwritten in place.")
       .def_rw("time", &DemSolver::time)
@@ -167,6 +180,8 @@ void bind_particles(nb::module_& m) {
       .def_prop_ro("inverse_mass",
                    [](DemSolver& s) { return scalar_view(s, s.particles().inverse_mass); })
       .def_prop_ro("id", [](DemSolver& s) { return scalar_view(s, s.particles().id); })
+      .def_prop_ro("order_key", [](DemSolver& s) { return scalar_view(s, s.particles().order_key); },
+                   "Several ranks: each row's key in the common storage order (empty on one rank).")
       .def_prop_ro("time_step", [](DemSolver& s) { return s.settings().time_step; })
       .def_prop_ro("stiffness", [](DemSolver& s) { return s.settings().contact.stiffness; })
       .def_prop_ro("damping_factor",

@@ -47,6 +47,7 @@ struct CellBins {
   static std::array<std::int32_t, 3> bins_for(const Box& b, double minimum_bin_size);
   void setup(const Box& b, double minimum_bin_size, const std::array<BinWindow, 3>& windows = {});
   std::int64_t bin_count() const { return std::int64_t(bins[0]) * bins[1] * bins[2]; }
+  std::int64_t global_bin_count() const { return std::int64_t(global_bins[0]) * global_bins[1] * global_bins[2]; }
   // The whole box's bin coordinate of a centre (folded into the box along periodic directions).
   std::int32_t global_coordinate(int d, double x) const {
     auto c = static_cast<std::int32_t>(std::floor((x - box.lo[d]) * inverse_bin_size[d]));

@@ -22,6 +22,10 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   // order is restored; one rank with a longer interval would sum in another order.
   if (exchange_->ranks() > 1 && settings_.sort_interval != 1)
     throw std::invalid_argument("sort_interval must be 1 on several ranks");
+  if (exchange_->ranks() > 1) {
+    particles_.keyed = true;
+    particles_.order_key.assign(static_cast<std::size_t>(particles_.count), 0);
+  }
   set_uniformity();
   double largest_radius = 0.0;
   for (double r : particles_.radius) largest_radius = std::max(largest_radius, r);
@@ -31,6 +35,12 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   double bin_size[3];
   for (int d = 0; d < 3; ++d) bin_size[d] = settings_.box.length[d] / global_bins[d];
   bins_.setup(settings_.box, reach, exchange_->windows(global_bins, bin_size[0], bin_size[1], bin_size[2]));
+  double largest_id = 0.0;
+  for (std::int64_t id : particles_.id) largest_id = std::max(largest_id, static_cast<double>(id));
+  exchange_->max_all(&largest_id, 1);
+  id_span_ = static_cast<std::int64_t>(largest_id) + 1;
+  if (particles_.keyed && static_cast<double>(bins_.global_bin_count()) * static_cast<double>(id_span_) > 9.0e18)
+    throw std::invalid_argument("too many bins and particle ids for the 64-bit order key of several ranks");
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
   build_lists(true, &particles_.velocity, {});
   exchange_->refresh(particles_, {&particles_.velocity});
@@ -60,11 +70,49 @@ void DemSolver::set_uniformity() {
 
 void DemSolver::refresh() {
   // An extra build that the uninterrupted run did not make: keep the travel bound, so the next
-  // rebuild (and re-sort) happens at the same step as it would have.
+  // rebuild (and re-sort) happens at the same step as it would have. On several ranks the
+  // particles are handed to their blocks and ghosts gathered first, then put in the order of
+  // their keys (the order of the last sort) rather than sorted anew.
   const double bound = schedule_.displacement_bound;
+  if (particles_.keyed) {
+    exchange_->redistribute(particles_, bins_);
+    std::vector<std::int32_t> by_key(static_cast<std::size_t>(particles_.count));
+    for (std::size_t r = 0; r < by_key.size(); ++r) by_key[r] = static_cast<std::int32_t>(r);
+    const auto& key = particles_.order_key;
+    std::sort(by_key.begin(), by_key.end(), [&](std::int32_t a, std::int32_t b) { return key[static_cast<std::size_t>(a)] < key[static_cast<std::size_t>(b)]; });
+    particles_.permute(by_key);
+    exchange_->permuted(by_key);
+  }
   build_lists(false, nullptr, {});
   schedule_.displacement_bound = bound;
+  exchange_->refresh(particles_, {&particles_.position, &particles_.velocity, &particles_.velocity_stage});
+  if (particles_.has_position_stage()) exchange_->refresh(particles_, {&particles_.position_stage});
   refresh_start_of_step();
+}
+
+void DemSolver::load_particles(ParticleStore particles) {
+  if (particles_.keyed && particles.order_key.size() != static_cast<std::size_t>(particles.count))
+    throw std::invalid_argument("on several ranks the particles need their order keys");
+  const bool keep_stage = particles_.has_position_stage();
+  particles.keyed = particles_.keyed;
+  particles_ = std::move(particles);
+  if (!keep_stage) particles_.release_position_stage();
+  else if (particles_.position_stage.size() != particles_.velocity.size()) particles_.position_stage.assign(particles_.velocity.size(), 0.0);
+}
+
+// The key of the common storage order, from the whole box's bin (at this sort) and the id.
+void DemSolver::set_order_keys() {
+  const ParticleView p = particles_.view();
+  std::int64_t* key = particles_.order_key.data();
+  const std::int64_t* id = particles_.id.data();
+  const CellBins& bins = bins_;
+  const std::int64_t span = id_span_;
+  for_each(p.count, [=, &bins](index_t i) {
+    const std::int64_t bin = (std::int64_t(bins.global_coordinate(0, p.position[i])) * bins.global_bins[1] +
+                              bins.global_coordinate(1, p.position[p.stride + i])) * bins.global_bins[2] +
+                             bins.global_coordinate(2, p.position[2 * p.stride + i]);
+    key[i] = bin * span + id[i];
+  });
 }
 
 void DemSolver::refresh_start_of_step() {
@@ -131,6 +179,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
     // for the half-stencil search; otherwise (a window across a periodic seam) bin them again.
     if (bins_.canonical_is_window_order()) bins_.mark_sorted();
     else bins_.assign(p.position, p.stride, p.count);
+    if (particles_.keyed) set_order_keys();
     schedule_.steps_since_sort = 0;
     ++schedule_.sorts;
   }

@@ -96,6 +96,9 @@ class DemSolver {
   void advance_with(std::int64_t steps, const External& external);
   // Re-derive lists and start-of-step quantities after the state was overwritten (restart).
   void refresh();
+  // Replace the particles (a restart on several ranks: this rank's own, with their order
+  // keys); refresh() follows.
+  void load_particles(ParticleStore particles);
 
   ParticleStore& particles() { return particles_; }
   const DemSettings& settings() const { return settings_; }
@@ -134,11 +137,13 @@ class DemSolver {
   // stop at the same step.
   void reduce_across_ranks(dem_detail::StepReduction& r) const;
   void set_uniformity();
+  void set_order_keys();
 
   DemSettings settings_;
   ParticleStore particles_;
   std::unique_ptr<ParticleExchange> exchange_;
   std::vector<std::int32_t> order_;  // scratch of the sorts
+  std::int64_t id_span_ = 1;         // largest id + 1 (the order key's factor)
   ParticleBlock block_;  // the decomposition's block: migration (periodic wrap) and partner images
   CellBins bins_;
   NeighborList neighbors_;

@@ -12,6 +12,7 @@ void ParticleStore::resize(index_t n) {
   radius.assign(static_cast<std::size_t>(n), 0.0);
   inverse_mass.assign(static_cast<std::size_t>(n), 0.0);
   id.assign(static_cast<std::size_t>(n), 0);
+  if (keyed) order_key.assign(static_cast<std::size_t>(n), 0);
 }
 
 void ParticleStore::enable_fluid() {
@@ -76,6 +77,7 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
   if (!skip.radius_uniform) permute_rows(radius, order, count, 1, scratch);
   if (!skip.inverse_mass_uniform) permute_rows(inverse_mass, order, count, 1, scratch);
   permute_rows(id, order, count, 1, scratch);
+  permute_rows(order_key, order, count, 1, scratch);
   if (!ghost.empty()) {
     const std::vector<std::uint8_t> old = ghost;
     for (index_t r = 0; r < count; ++r) ghost[static_cast<std::size_t>(r)] = old[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])];
@@ -95,7 +97,7 @@ std::size_t ParticleStore::memory_bytes() const {
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
                         &fluid.drag_coefficient, &fluid.drag_coefficient_now})
     bytes += v->capacity() * sizeof(double);
-  return bytes + id.capacity() * sizeof(std::int64_t) + ghost.capacity();
+  return bytes + (id.capacity() + order_key.capacity()) * sizeof(std::int64_t) + ghost.capacity();
 }
 
 }  // namespace fluidbed

@@ -51,10 +51,14 @@ struct ParticleStore {
   std::vector<double> radius, inverse_mass;
   std::vector<std::int64_t> id;  // stable identity; storage order changes when sorted
   std::vector<std::uint8_t> ghost;  // 1: a ghost copy of another rank's particle (empty on one rank)
+  // Several ranks: each particle's place in the common storage order (ascending key; set at
+  // every sort from the bin and the id, or from a checkpoint's row), empty on one rank.
+  std::vector<std::int64_t> order_key;
   FluidSamples fluid;
   // Which optional arrays exist (a store of no particles has them empty either way).
   bool position_stage_kept = true;
   bool fluid_enabled = false;
+  bool keyed = false;  // order_key is kept (several ranks)
 
   void resize(index_t n);
   void enable_fluid();

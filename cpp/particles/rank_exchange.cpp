@@ -16,7 +16,8 @@ namespace {
 // arrays, then one-component ones, then the id (its bits carried in a double).
 struct Fields {
   std::vector<std::vector<double>*> vectors, scalars;
-  int width() const { return static_cast<int>(3 * vectors.size() + scalars.size() + 1); }
+  bool keyed = false;  // the order key follows the id
+  int width() const { return static_cast<int>(3 * vectors.size() + scalars.size() + 1 + keyed); }
 };
 
 Fields fields_of(ParticleStore& s) {
@@ -24,6 +25,7 @@ Fields fields_of(ParticleStore& s) {
   f.vectors = {&s.position, &s.velocity, &s.force, &s.velocity_stage};
   if (s.has_position_stage()) f.vectors.push_back(&s.position_stage);
   f.scalars = {&s.radius, &s.inverse_mass};
+  f.keyed = s.keyed;
   if (s.has_fluid()) {
     for (auto* v : {&s.fluid.velocity, &s.fluid.stress_force, &s.fluid.exchange_force}) f.vectors.push_back(v);
     for (auto* v : {&s.fluid.volume_fraction, &s.fluid.drag_coefficient, &s.fluid.drag_coefficient_now})
@@ -37,7 +39,8 @@ void pack_record(const Fields& f, const ParticleStore& s, index_t row, double* o
   for (const auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) *out++ = (*v)[static_cast<std::size_t>(c * n + row)];
   for (const auto* v : f.scalars) *out++ = (*v)[static_cast<std::size_t>(row)];
-  *out = std::bit_cast<double>(s.id[static_cast<std::size_t>(row)]);
+  *out++ = std::bit_cast<double>(s.id[static_cast<std::size_t>(row)]);
+  if (f.keyed) *out = std::bit_cast<double>(s.order_key[static_cast<std::size_t>(row)]);
 }
 
 void unpack_record(const Fields& f, ParticleStore& s, index_t row, const double* in) {
@@ -45,11 +48,12 @@ void unpack_record(const Fields& f, ParticleStore& s, index_t row, const double*
   for (auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) (*v)[static_cast<std::size_t>(c * n + row)] = *in++;
   for (auto* v : f.scalars) (*v)[static_cast<std::size_t>(row)] = *in++;
-  s.id[static_cast<std::size_t>(row)] = std::bit_cast<std::int64_t>(*in);
+  s.id[static_cast<std::size_t>(row)] = std::bit_cast<std::int64_t>(*in++);
+  if (f.keyed) s.order_key[static_cast<std::size_t>(row)] = std::bit_cast<std::int64_t>(*in);
 }
 
 // A ghost's record at a build: what the neighbour search and the sort read.
-constexpr int border_width = 6;  // position, radius, inverse mass, id
+constexpr int border_width = 7;  // position, radius, inverse mass, id, order key
 
 }  // namespace
 
@@ -177,7 +181,7 @@ void RankExchange::migrate(std::vector<double>& own, int width, int d) {
       for (std::size_t k = 0; k < links.size(); ++k)
         if (links[k].block == b) to = &send[k];
       if (to == nullptr)
-        throw std::runtime_error("particle " + std::to_string(std::bit_cast<std::int64_t>(record[width - 1])) +
+        throw std::runtime_error("particle " + std::to_string(std::bit_cast<std::int64_t>(record[width - 1 - fields_keyed_])) +
                                  " moved from block " + std::to_string(mine) + " to block " + std::to_string(b) + " of " +
                                  std::to_string(blocks) + " along direction " + std::to_string(d) +
                                  " between two list builds: farther than the next block");
@@ -194,6 +198,7 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
   const double start = omp_get_wtime();
   Fields fields = fields_of(store);
   const int width = fields.width();
+  fields_keyed_ = fields.keyed ? 1 : 0;
   // The rank's own particles as records, centres folded into the box (as one rank does).
   std::vector<double> own;
   own.reserve(static_cast<std::size_t>(store.count * width));
@@ -229,9 +234,10 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
         links[k].send.push_back(static_cast<std::int32_t>(row));
         if (row < owned) {
           const double* r = own.data() + row * width;
-          // position, then radius, inverse mass and id, which follow the vectors in a record
-          const std::size_t scalars = 3 * fields.vectors.size();
-          send[k].insert(send[k].end(), {r[0], r[1], r[2], r[scalars], r[scalars + 1], r[width - 1]});
+          // position, then radius, inverse mass, id and key, which follow the vectors in a record
+          const std::size_t scalars = 3 * fields.vectors.size(), id_at = scalars + fields.scalars.size();
+          send[k].insert(send[k].end(), {r[0], r[1], r[2], r[scalars], r[scalars + 1], r[id_at],
+                                         fields.keyed ? r[id_at + 1] : 0.0});
         } else {
           const double* g = ghosts.data() + (row - owned) * border_width;
           send[k].insert(send[k].end(), g, g + border_width);
@@ -262,6 +268,7 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
     store.radius[static_cast<std::size_t>(i)] = r[3];
     store.inverse_mass[static_cast<std::size_t>(i)] = r[4];
     store.id[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[5]);
+    if (store.keyed) store.order_key[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[6]);
   }
   store.ghost.assign(static_cast<std::size_t>(n), 0);
   std::fill(store.ghost.begin() + owned, store.ghost.end(), 1);

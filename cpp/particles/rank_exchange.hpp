@@ -59,6 +59,7 @@ class RankExchange : public ParticleExchange {
   std::array<std::int32_t, 3> global_bins_{1, 1, 1};
   std::array<std::vector<Link>, 3> links_;  // the ghost plan of the last build, per direction
   ExchangeTraffic traffic_;
+  int fields_keyed_ = 0;  // 1 when records end with the order key (after the id)
 };
 
 }  // namespace fluidbed

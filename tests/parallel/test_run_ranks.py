@@ -1,6 +1,7 @@
 """`mpirun -np N fluidbed run` of a particle bed (no gas): the same run directory as on one
 process (one snapshot series, one checkpoint, particles bit for bit), what several ranks cannot
-run yet refused with one line, and a run from several ranks continued on one process."""
+run yet refused with one line, and restarts on another rank count (2 -> 1, 1 -> 2, 2 -> 3)
+that continue bit for bit."""
 
 import shutil
 import subprocess
@@ -72,15 +73,12 @@ def test_what_several_ranks_cannot_run_is_refused_before_anything_is_written(tmp
     assert not out.exists()
 
 
-def test_a_run_from_several_ranks_continues_on_one_process(tmp_path, one_process):
+@pytest.mark.parametrize("first, then", [(2, 1), (1, 2), (2, 3)])
+def test_a_restart_on_another_rank_count_continues_bit_for_bit(tmp_path, one_process, first, then):
     out = tmp_path / "run"
-    assert fluidbed(2, "run", "demo-2d", *BED, "--steps", "150", "--out", str(out)).returncode == 0
-    refused = fluidbed(2, "run", "--restart", str(out), "--steps", "150")
-    assert refused.returncode == 2 and "--restart" in refused.stderr
-    done = fluidbed(1, "run", "--restart", str(out), "--steps", "150")
+    assert fluidbed(first, "run", "demo-2d", *BED, "--steps", "150", "--out", str(out)).returncode == 0
+    done = fluidbed(then, "run", "--restart", str(out), "--steps", "150")
     assert done.returncode == 0, done.stderr
     got, want = final_particles(out), final_particles(one_process)
-    np.testing.assert_array_equal(got["id"], want["id"])
-    # a restart rebuilds the lists in another order than the run on two ranks had: the same
-    # trajectory to round-off, not bit for bit (docs/parallel.md)
-    np.testing.assert_allclose(got["position"], want["position"], rtol=0, atol=1e-9)
+    for name in ("id", "position", "velocity"):
+        np.testing.assert_array_equal(got[name], want[name])

@@ -47,15 +47,16 @@ class Ranks:
             raise value
         return value
 
-    def gather_rows(self, arrays: dict) -> dict | None:
-        """Every rank's rows of these arrays on rank 0, ordered by "id" (None elsewhere)."""
+    def gather_rows(self, arrays: dict, by: str = "id") -> dict | None:
+        """Every rank's rows of these arrays on rank 0, ordered by the array `by` (None
+        elsewhere)."""
         if not self.several:
             return arrays
         parts = self.comm.gather(arrays, root=0)
         if not self.root:
             return None
         joined = {k: np.concatenate([p[k] for p in parts]) for k in arrays}
-        order = np.argsort(joined["id"], kind="stable")
+        order = np.argsort(joined[by], kind="stable")
         return {k: v[order] for k, v in joined.items()}
 
     def total(self, value):
@@ -106,13 +107,10 @@ def decomposition_for(case, ranks: Ranks):
     return _core.Decomposition(case.cells, blocks, case.periodic)
 
 
-def check_supported(case, ranks: Ranks, restart: bool = False) -> None:
+def check_supported(case, ranks: Ranks) -> None:
     """What several ranks cannot run yet, refused with the key to change."""
     if not ranks.several:
         return
-    if restart or case is None:
-        raise CaseError("--restart", f"on {ranks.size} ranks", "restarts run on one process in this version "
-                        "(a run from several ranks restarts there, from its gathered checkpoint)")
     if case.gas.enabled:
         raise CaseError("gas.enabled", True, f"must be false on {ranks.size} ranks in this version: the particles "
                         "are decomposed across ranks, the gas phase not yet (run a coupled case on one process)")

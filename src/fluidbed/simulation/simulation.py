@@ -288,11 +288,13 @@ class Simulation:
         every rank must call it)."""
         core = self._core
         names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
-        if self.ranks.several:
+        if self.ranks.several:  # rows in the common storage order, as one process stores them
             own = core.ghost == 0
-            state = self.ranks.gather_rows({name: np.array(getattr(core, name))[own] for name in names})
+            rows = {name: np.array(getattr(core, name))[own] for name in (*names, "order_key")}
+            state = self.ranks.gather_rows(rows, by="order_key")
             if state is None:
                 return None
+            del state["order_key"]
         else:
             state = {name: np.array(getattr(core, name)) for name in names}
         state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
@@ -315,10 +317,18 @@ class Simulation:
 
     def _load_state(self, state: dict) -> None:
         core = self._core
-        if len(state["id"]) != core.count:
-            raise ValueError("checkpoint particle count differs from the case")
-        for name in ("position", "velocity", "force", "radius", "inverse_mass", "id"):
-            getattr(core, name)[...] = state[name]
+        names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
+        if self.ranks.several:
+            # this rank's rows, keyed by their row in the file (the order of the last sort)
+            mine = _owned_by(self.case, self.decomposition, self.ranks.rank)(state["position"])
+            core.load_particles(*(np.ascontiguousarray(state[name][mine]) for name in names),
+                                order_key=np.flatnonzero(mine).astype(np.int64))
+            self.particles = ParticleArrays(core)
+        else:
+            if len(state["id"]) != core.count:
+                raise ValueError("checkpoint particle count differs from the case")
+            for name in names:
+                getattr(core, name)[...] = state[name]
         core.step = int(state["step"])
         core.time = float(state["time"])
         core.displacement_bound = float(state["displacement_bound"])
@@ -333,7 +343,6 @@ class Simulation:
     def restart(cls, run_dir: str | Path, overrides=(), hooks=()) -> "Simulation":
         """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
         ranks = world()
-        check_supported(None, ranks, restart=True)
         run_dir = Path(run_dir)
         found = latest_valid_checkpoint(run_dir)
         if found is None:
@@ -345,27 +354,32 @@ class Simulation:
             log.warning("skipping a checkpoint that cannot be restarted from (the file is kept): %s", why)
         case = Case.from_dict(tomllib.loads(case_toml), f"checkpoint {path}")
         case = case.with_overrides(overrides) if overrides else case
+        check_supported(case, ranks)
         sim = cls.__new__(cls)
+        sim.ranks = ranks
         sim._init_restart(case, run_dir, state, hooks)
-        log.info("restarted from %s at t = %.6g s (step %d)", path.name, sim.time, sim.step)
+        if ranks.root:
+            log.info("restarted from %s at t = %.6g s (step %d)", path.name, sim.time, sim.step)
         return sim
 
     def _init_restart(self, case, run_dir, state, hooks) -> None:
-        init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"]}
+        init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"],
+                "id": state["id"]}
         preflight(case, len(init["position"]))
-        self._build(case, run_dir, init)
+        self._build(case, run_dir, init, self.ranks)
         self._load_state(state)
         self.hooks = list(hooks)
-        if not is_run(run_dir):  # a run written before the marker existed
+        if self.ranks.root and not is_run(run_dir):  # a run written before the marker existed
             start_run_directory(run_dir, [], case.name)
-        if case.analysis.enabled:
+        if case.analysis.enabled and self.ranks.root:
             log.info("on-the-fly analyses are not resumed after a restart: "
                      "`fluidbed report` recomputes them from the snapshots")
         self._open_outputs()
         for series in (self._diag_file, self._coupling_file):
             if series is not None and series.truncate_after(self.step):
                 log.info("%s: kept the complete rows up to step %d", series.path.name, self.step)
-        self._resume_snapshots(run_dir)
+        if self.ranks.root:
+            self._resume_snapshots(run_dir)
         self._log_parameters()
 
     def _resume_snapshots(self, run_dir: Path) -> None:
@@ -514,7 +528,8 @@ class Simulation:
                        interval=self.case.output.progress_interval, enabled=progress and self.ranks.root)
         for hook in self.hooks:
             getattr(hook, "start", lambda sim: None)(self)
-        if self.run_dir is not None and not self._snapshots:
+        # a new run's first snapshot (rank 0 knows the snapshots a restart found)
+        if self.run_dir is not None and self.ranks.on_root(lambda: not self._snapshots):
             self.write_snapshot()
         try:
             while self.step < target:
