@@ -7,6 +7,7 @@
 NB_MODULE(_core, m) {
   m.doc() = "fluidbed compute core (C++20, OpenMP)";
   fluidbed::bindings::bind_core(m);
+  fluidbed::bindings::bind_hypre(m);
   fluidbed::bindings::bind_particles(m);
   fluidbed::bindings::bind_gas(m);
   fluidbed::bindings::bind_coupling(m);

@@ -8,6 +8,7 @@
 
 namespace fluidbed::bindings {
 void bind_core(nanobind::module_& m);
+void bind_hypre(nanobind::module_& m);  // after core: takes its Decomposition
 void bind_particles(nanobind::module_& m);
 void bind_exchange(nanobind::module_& m);  // after particles and gas: extends DemSolver
 void bind_gas(nanobind::module_& m);
