@@ -63,7 +63,7 @@ void bind_hypre(nb::module_& m) {
            nb::arg("hi"), nb::arg("preconditioner") = "pfmg", nb::arg("tolerance") = 1e-10,
            nb::arg("max_iterations") = 200,
            "comm: the communicator's Fortran handle (mpi4py: comm.py2f()); length: the whole box; "
-           "lo, hi: periodic / neumann / dirichlet per direction; preconditioner: pfmg, pfmg-rb or smg.")
+           "lo, hi: periodic / neumann / dirichlet per direction; preconditioner: pfmg or smg.")
       .def_prop_ro("shape", [](const HyprePoisson& p) { return p.layout().e; }, "The block's cells with ghosts.")
       .def_prop_ro("name", &HyprePoisson::name)
       .def_rw("tolerance", &HyprePoisson::tolerance)

@@ -2,6 +2,7 @@
 
 #if defined(FLUIDBED_WITH_MPI) && defined(FLUIDBED_WITH_HYPRE)
 #include <HYPRE_struct_ls.h>
+#include <_hypre_struct_mv.h>  // hypre_StructInnerProd, hypre_StructAxpy: the projection below
 
 #include <cmath>
 #include <mutex>
@@ -32,7 +33,7 @@ void validate(const PoissonSpec& spec, const Decomposition& dec, int rank, MPI_C
   MPI_Comm_rank(comm, &me);
   if (size != dec.rank_count())
     throw std::invalid_argument("HyprePoisson: the communicator has " + std::to_string(size) +
-                                " ranks but the decomposition " + std::to_string(dec.rank_count()) +
+                                " ranks but the decomposition has " + std::to_string(dec.rank_count()) +
                                 " blocks; they must be equal");
   if (rank != me)
     throw std::invalid_argument("HyprePoisson: rank " + std::to_string(rank) + " is not this process's rank " +
@@ -69,13 +70,45 @@ void validate(const PoissonSpec& spec, const Decomposition& dec, int rank, MPI_C
     throw std::invalid_argument("HyprePoisson: the grid has a single cell; at least one direction needs two or more");
 }
 
+// SMG, given a periodic direction whose cell count is not a power of two or three times one,
+// returns wrong corrections without an error (measured with hypre 2.26: periods 3, 5, 7, 9, 10,
+// 14, 18, 20, 28 stall or stop at a residual of ~0.5; 2, 4, 6, 12, 16, 24, 48, 384 converge).
+bool smg_takes_period(index_t p) {
+  index_t odd = p;
+  while (odd % 2 == 0) odd /= 2;
+  return odd == 1 || (odd == 3 && p >= 6);
+}
+
+// The preconditioner of a singular problem with the constants projected out of its output.
+// Without it SMG's corrections carry a constant that CG accumulates in x, and the digits lost
+// under that constant left true residuals of 1e-9 where the recursive one said 1e-10 (16 x 16,
+// Neumann x periodic). hypre's PCG passes this object back as the "solver" it was given.
+struct Projection {
+  HYPRE_StructSolver inner = nullptr;
+  bool smg = false;
+  HYPRE_StructVector ones = nullptr;
+  double inverse_count = 0.0;  // 1 / cells of the whole grid
+};
+
+HYPRE_Int projected_setup(HYPRE_StructSolver self, HYPRE_StructMatrix A, HYPRE_StructVector b, HYPRE_StructVector x) {
+  const auto* p = reinterpret_cast<const Projection*>(self);
+  return p->smg ? HYPRE_StructSMGSetup(p->inner, A, b, x) : HYPRE_StructPFMGSetup(p->inner, A, b, x);
+}
+
+HYPRE_Int projected_solve(HYPRE_StructSolver self, HYPRE_StructMatrix A, HYPRE_StructVector b, HYPRE_StructVector x) {
+  const auto* p = reinterpret_cast<const Projection*>(self);
+  const HYPRE_Int code = p->smg ? HYPRE_StructSMGSolve(p->inner, A, b, x) : HYPRE_StructPFMGSolve(p->inner, A, b, x);
+  const double sum = hypre_StructInnerProd(x, p->ones);  // global: hypre reduces over comm
+  hypre_StructAxpy(-sum * p->inverse_count, p->ones, x);
+  return code;
+}
+
 }  // namespace
 
 HyprePreconditioner hypre_preconditioner_from(const std::string& name) {
   if (name == "pfmg") return HyprePreconditioner::pfmg;
-  if (name == "pfmg-rb") return HyprePreconditioner::pfmg_rb;
   if (name == "smg") return HyprePreconditioner::smg;
-  throw std::invalid_argument("hypre preconditioner '" + name + "' is not one of pfmg, pfmg-rb, smg");
+  throw std::invalid_argument("hypre preconditioner '" + name + "' is not one of pfmg, smg");
 }
 
 struct HyprePoisson::Handles {
@@ -84,6 +117,8 @@ struct HyprePoisson::Handles {
   HYPRE_StructMatrix A = nullptr;
   HYPRE_StructVector b = nullptr, x = nullptr, r = nullptr;
   HYPRE_StructSolver pcg = nullptr, precond = nullptr;
+  HYPRE_StructVector ones = nullptr;  // singular problems: the null space, for the projection
+  Projection projection;
 };
 
 HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& decomposition, int rank,
@@ -94,6 +129,13 @@ HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& 
       comm_(comm),
       halo_((validate(global_spec, decomposition, rank, comm), decomposition), rank, comm),
       h_(std::make_unique<Handles>()) {
+  if (preconditioner_ == HyprePreconditioner::smg)
+    for (int d = 0; d < 3; ++d)
+      if (spec_.cells[d] > 1 && spec_.lo[d] == PoissonBC::periodic && !smg_takes_period(spec_.cells[d]))
+        throw std::invalid_argument(std::string("HyprePoisson: smg cannot take the periodic ") + direction_name(d) +
+                                    " direction of " + std::to_string(spec_.cells[d]) +
+                                    " cells (hypre's SMG needs a power of two or three times one, >= 6, "
+                                    "along a periodic direction); use pfmg");
   // HYPRE_Init sets up hypre's global state (memory, execution policy); once per process.
   static std::once_flag init;
   std::call_once(init, [] { HYPRE_Init(); });
@@ -144,19 +186,16 @@ HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& 
   // preconditioned norm <r, M r>)
   check(HYPRE_StructPCGSetTwoNorm(h_->pcg, 1), "PCGSetTwoNorm");
   check(HYPRE_StructPCGSetRelChange(h_->pcg, 0), "PCGSetRelChange");
-  if (preconditioner_ != HyprePreconditioner::smg) {
+  if (preconditioner_ == HyprePreconditioner::pfmg) {
     check(HYPRE_StructPFMGCreate(comm_, &h_->precond), "PFMGCreate");
-    // one V-cycle from zero per CG iteration, one sweep each way: weighted Jacobi, or red-black
-    // Gauss-Seidel in the order red-black before and black-red after; both keep the cycle
-    // symmetric, as CG requires
+    // one V-cycle from zero per CG iteration, one weighted-Jacobi sweep each way: a symmetric
+    // cycle, as CG requires
     check(HYPRE_StructPFMGSetMaxIter(h_->precond, 1), "PFMGSetMaxIter");
     check(HYPRE_StructPFMGSetTol(h_->precond, 0.0), "PFMGSetTol");
     check(HYPRE_StructPFMGSetZeroGuess(h_->precond), "PFMGSetZeroGuess");
-    check(HYPRE_StructPFMGSetRelaxType(h_->precond, preconditioner_ == HyprePreconditioner::pfmg ? 1 : 2), "PFMGSetRelaxType");
+    check(HYPRE_StructPFMGSetRelaxType(h_->precond, 1), "PFMGSetRelaxType");
     check(HYPRE_StructPFMGSetNumPreRelax(h_->precond, 1), "PFMGSetNumPreRelax");
     check(HYPRE_StructPFMGSetNumPostRelax(h_->precond, 1), "PFMGSetNumPostRelax");
-    check(HYPRE_StructPCGSetPrecond(h_->pcg, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, h_->precond),
-          "PCGSetPrecond");
   } else {
     check(HYPRE_StructSMGCreate(comm_, &h_->precond), "SMGCreate");
     check(HYPRE_StructSMGSetMaxIter(h_->precond, 1), "SMGSetMaxIter");
@@ -164,8 +203,22 @@ HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& 
     check(HYPRE_StructSMGSetZeroGuess(h_->precond), "SMGSetZeroGuess");
     check(HYPRE_StructSMGSetNumPreRelax(h_->precond, 1), "SMGSetNumPreRelax");
     check(HYPRE_StructSMGSetNumPostRelax(h_->precond, 1), "SMGSetNumPostRelax");
-    check(HYPRE_StructPCGSetPrecond(h_->pcg, HYPRE_StructSMGSolve, HYPRE_StructSMGSetup, h_->precond),
+  }
+  const bool smg = preconditioner_ == HyprePreconditioner::smg;
+  if (spec_.singular()) {
+    check(HYPRE_StructVectorCreate(comm_, h_->grid, &h_->ones), "VectorCreate");
+    check(HYPRE_StructVectorInitialize(h_->ones), "VectorInitialize");
+    check(HYPRE_StructVectorSetConstantValues(h_->ones, 1.0), "VectorSetConstantValues");
+    check(HYPRE_StructVectorAssemble(h_->ones), "VectorAssemble");
+    h_->projection = {h_->precond, smg, h_->ones,
+                      1.0 / static_cast<double>(spec_.cells[0] * spec_.cells[1] * spec_.cells[2])};
+    check(HYPRE_StructPCGSetPrecond(h_->pcg, projected_solve, projected_setup,
+                                    reinterpret_cast<HYPRE_StructSolver>(&h_->projection)),
           "PCGSetPrecond");
+  } else if (smg) {
+    check(HYPRE_StructPCGSetPrecond(h_->pcg, HYPRE_StructSMGSolve, HYPRE_StructSMGSetup, h_->precond), "PCGSetPrecond");
+  } else {
+    check(HYPRE_StructPCGSetPrecond(h_->pcg, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, h_->precond), "PCGSetPrecond");
   }
   // The operator never changes: the multigrid hierarchy is built once, here.
   check(HYPRE_StructPCGSetup(h_->pcg, h_->A, h_->b, h_->x), "PCGSetup");
@@ -174,12 +227,12 @@ HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& 
 HyprePoisson::~HyprePoisson() {
   if (h_->pcg) HYPRE_StructPCGDestroy(h_->pcg);
   if (h_->precond) {
-    if (preconditioner_ != HyprePreconditioner::smg)
+    if (preconditioner_ == HyprePreconditioner::pfmg)
       HYPRE_StructPFMGDestroy(h_->precond);
     else
       HYPRE_StructSMGDestroy(h_->precond);
   }
-  for (HYPRE_StructVector v : {h_->b, h_->x, h_->r})
+  for (HYPRE_StructVector v : {h_->b, h_->x, h_->r, h_->ones})
     if (v) HYPRE_StructVectorDestroy(v);
   if (h_->A) HYPRE_StructMatrixDestroy(h_->A);
   if (h_->stencil) HYPRE_StructStencilDestroy(h_->stencil);
@@ -187,11 +240,7 @@ HyprePoisson::~HyprePoisson() {
 }
 
 std::string HyprePoisson::name() const {
-  switch (preconditioner_) {
-    case HyprePreconditioner::pfmg: return "hypre-pcg-pfmg";
-    case HyprePreconditioner::pfmg_rb: return "hypre-pcg-pfmg-rb";
-    default: return "hypre-pcg-smg";
-  }
+  return preconditioner_ == HyprePreconditioner::pfmg ? "hypre-pcg-pfmg" : "hypre-pcg-smg";
 }
 
 // A = -lap on this rank's cells. Couplings across a wall are zero (hypre ignores no entry, it

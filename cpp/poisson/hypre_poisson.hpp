@@ -32,12 +32,17 @@
 namespace fluidbed {
 
 enum class HyprePreconditioner : std::uint8_t {
-  pfmg,     // semicoarsening geometric multigrid, weighted-Jacobi smoothing, Galerkin coarse operators
-  pfmg_rb,  // the same with symmetric red-black Gauss-Seidel (hypre then uses non-Galerkin coarse operators)
-  smg,      // hypre's robust semicoarsening multigrid with line/plane solves: fewer, dearer iterations
+  // semicoarsening geometric multigrid, weighted-Jacobi smoothing, Galerkin coarse operators:
+  // the default, the fastest measured (benchmarks/README.md). Its red-black Gauss-Seidel
+  // variant (which hypre pairs with non-Galerkin coarse operators) was 10-15 % faster where it
+  // worked but stalled CG at 1e-8..1e-10 on small, mildly anisotropic layers (20 x 16).
+  pfmg,
+  // hypre's semicoarsening multigrid with line/plane solves: fewer, far dearer iterations, and
+  // periodic directions of 2^k or 3 * 2^k cells only
+  smg,
 };
 
-// "pfmg" / "pfmg-rb" / "smg"; throws std::invalid_argument naming the value otherwise.
+// "pfmg" / "smg"; throws std::invalid_argument naming the value otherwise.
 HyprePreconditioner hypre_preconditioner_from(const std::string& name);
 
 class HyprePoisson {

@@ -4,6 +4,7 @@ checks it against the single-process MultigridCG solution and against an indepen
 residual of the discrete Laplacian. Each rank prints 'ok <rank>' (an AssertionError otherwise).
 
     pressure_ranks.py CASE [BLOCKS] [PRECONDITIONER]     BLOCKS like 1x2x1, or 'auto'
+    pressure_ranks.py errors                              the refusals, on 3 ranks
 """
 
 import sys
@@ -26,11 +27,50 @@ CASES = {
     "periodic": ([8, 9, 10], [1.0, 1.0, 1.2], [(P, P), (P, P), (P, P)]),
     # the layer with an outflow (Dirichlet) top: not singular
     "outflow": ([22, 15, 1], [0.1, 0.07, 0.005], [(N, D), (P, P), (P, P)]),
+    # hypre's SMG takes periods of 2^k or 3 * 2^k cells only (hypre_poisson.cpp)
+    "box-smg": ([11, 12, 8], [1.1, 0.9, 1.0], [(N, N), (P, P), (P, P)]),
+    "outflow-smg": ([21, 16, 1], [0.1, 0.07, 0.005], [(N, D), (P, P), (P, P)]),
 }
 
 comm = MPI.COMM_WORLD
 rank, size = comm.Get_rank(), comm.Get_size()
 case = sys.argv[1]
+
+
+def abort_all(kind, value, trace):
+    """A failed check on one rank must not leave the others waiting in a collective."""
+    sys.__excepthook__(kind, value, trace)
+    sys.stderr.flush()
+    comm.Abort(1)
+
+
+sys.excepthook = abort_all
+
+
+def refusal(cells, blocks, lo, hi, preconditioner="pfmg", rank_count=None):
+    """The message HyprePoisson's constructor refuses with (every rank alike)."""
+    dec = _core.Decomposition(cells, blocks, [b == P for b in lo])
+    try:
+        _core.HyprePoisson(dec, rank, comm.py2f(), [1.0, 1.0, 1.0], lo, hi, preconditioner)
+    except ValueError as error:
+        return str(error)
+    raise AssertionError(f"HyprePoisson accepted {cells} in {blocks} blocks ({preconditioner})")
+
+
+if case == "errors":
+    assert size == 3
+    walls = [N, P, P], [N, P, P]
+    for message in (
+        refusal([5, 8, 1], [3, 1, 1], *walls),       # blocks of 1 or 2 cells along x
+        refusal([9, 5, 1], [1, 3, 1], *walls),       # across the periodic direction
+        refusal([9, 8, 1], [1, 1, 3], *walls),       # cutting the single cell of a 2-D layer
+        refusal([9, 8, 1], [1, 1, 1], *walls),       # one block for three ranks
+        refusal([9, 15, 1], [3, 1, 1], *walls, "smg"),
+        refusal([9, 8, 1], [3, 1, 1], *walls, "amg"),
+    ):
+        print(f"refused: {message}", flush=True)
+    print(f"ok {rank}", flush=True)
+    sys.exit(0)
 blocks = sys.argv[2] if len(sys.argv) > 2 else "auto"
 preconditioner = sys.argv[3] if len(sys.argv) > 3 else "pfmg"
 cells, length, bcs = CASES[case]
