@@ -94,6 +94,11 @@ rhs_block = np.full(solver.shape, np.nan)  # ghosts must not be read
 rhs_block[inner] = rhs[mine]
 x_block = np.zeros(solver.shape)
 report = solver.solve(rhs_block, x_block)
+# x is the initial guess: solving again from the solution, the solver reused, changes nothing
+again = x_block.copy()
+second = solver.solve(rhs_block, again)
+assert second["iterations"] <= 1, f"{second['iterations']} iterations from the converged solution"
+assert np.abs(again - x_block).max() <= 1e-12 * np.abs(x_block).max(), "a second solve moved the solution"
 
 # ghosts that are not beyond a wall hold the neighbour's (or periodic image's) solution
 pieces = comm.gather((ranges, x_block), root=0)
