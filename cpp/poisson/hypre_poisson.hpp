@@ -16,6 +16,17 @@
 // hypre sees A = -lap (symmetric positive semi-definite, as PCG requires) and b = -rhs; its
 // grid has one box per rank and the period set along the periodic directions, so the
 // wrap-around couplings are hypre's own. Compiled only where CMake found MPI and hypre.
+//
+// Periodic cell counts matter to hypre's multigrid (measured with hypre 2.26, walled x,
+// periodic y, tolerance 1e-10): PFMG halves a periodic direction only while its count is even,
+// so what is left, the count's odd factor m, bounds its coarsening. With m = 1 or 3 (256, 384,
+// 48) PCG takes 13-15 iterations; 252 = 4 * 63 takes 35 and 254 = 2 * 127 takes 92 (on 256
+// cells along x); an odd count of a few hundred (251, 383) does not reach 1e-10 in 200, and
+// 96 x 47 x 47 (two odd periodic directions) stalls CG after two iterations. Small odd counts
+// (the tests' 9, 15, 19) still converge. The report always carries the true residual, so a
+// stalled solve is seen, not hidden; choose periodic counts 2^k * (1 or 3), as the paper's
+// grids are, or use MultigridCG, which coarsens any count. SMG fails outright on such counts
+// and is refused there (hypre_poisson.cpp).
 #pragma once
 #if defined(FLUIDBED_WITH_MPI) && defined(FLUIDBED_WITH_HYPRE)
 #include <mpi.h>
