@@ -24,8 +24,8 @@ void check(HYPRE_Int code, const char* call) {
 
 const char* direction_name(int d) { return d == 0 ? "x" : (d == 1 ? "y" : "z"); }
 
-// The checks every rank makes alike (they depend on shared inputs only), so that all ranks
-// throw together instead of some entering hypre's collectives alone.
+// The checks every rank makes alike (all but the rank's own depend on shared inputs only), so
+// that all ranks throw together instead of some entering hypre's collectives alone.
 void validate(const PoissonSpec& spec, const Decomposition& dec, int rank, MPI_Comm comm) {
   spec.validate();
   int size = 0, me = -1;
@@ -124,7 +124,6 @@ struct HyprePoisson::Handles {
 HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& decomposition, int rank,
                            MPI_Comm comm, HyprePreconditioner preconditioner)
     : spec_(global_spec),
-      decomposition_(decomposition),
       preconditioner_(preconditioner),
       comm_(comm),
       halo_((validate(global_spec, decomposition, rank, comm), decomposition), rank, comm),

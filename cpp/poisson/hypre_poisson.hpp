@@ -88,7 +88,6 @@ class HyprePoisson {
   double global_sum(double local) const;
 
   PoissonSpec spec_;
-  Decomposition decomposition_;
   HyprePreconditioner preconditioner_;
   MPI_Comm comm_;
   BlockHalo halo_;
