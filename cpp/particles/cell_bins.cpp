@@ -77,13 +77,15 @@ void CellBins::assign(const double* position, index_t stride, index_t count) {
 
 int CellBins::stencil(int d, std::int32_t c, std::int32_t* out) const {
   int count = 0;
+  const std::int32_t t = to_spatial(d, c);
   for (int offset = -stencil_reach[d]; offset <= stencil_reach[d]; ++offset) {
-    std::int32_t b = c + offset;
+    std::int32_t b = t + offset;
     if (wraps(d)) {
       b = (b + bins[d]) % bins[d];
     } else if (b < 0 || b >= bins[d]) {
       continue;
     }
+    b = to_canonical(d, b);
     bool seen = false;
     for (int q = 0; q < count; ++q) seen = seen || out[q] == b;
     if (!seen) out[count++] = b;
@@ -96,25 +98,17 @@ void CellBins::canonical_order(const std::int64_t* id, std::vector<std::int32_t>
   std::int32_t* out = order.data();
   const std::int32_t* member = members.data();
   std::size_t filled = 0;
-  // Window coordinate of the q-th bin along d in global order.
-  auto nth = [&](int d, std::int32_t q) {
-    const std::int32_t c = q + canonical_start[d];
-    return c < bins[d] ? c : c - bins[d];
-  };
-  for (std::int32_t qa = 0; qa < bins[0]; ++qa)
-    for (std::int32_t qb = 0; qb < bins[1]; ++qb)
-      for (std::int32_t qc = 0; qc < bins[2]; ++qc) {
-        const std::int32_t b = linear(nth(0, qa), nth(1, qb), nth(2, qc));
-        const std::int32_t first = bin_start[static_cast<std::size_t>(b)], end = bin_start[static_cast<std::size_t>(b) + 1];
-        // A bin holds a few particles: insertion sort by id.
-        const std::size_t bin_begin = filled;
-        for (std::int32_t t = first; t < end; ++t, ++filled) {
-          const std::int32_t row = member[t];
-          std::size_t k = filled;
-          for (; k > bin_begin && id[out[k - 1]] > id[row]; --k) out[k] = out[k - 1];
-          out[k] = row;
-        }
-      }
+  for (std::int32_t b = 0; b < static_cast<std::int32_t>(bin_count()); ++b) {
+    const std::int32_t first = bin_start[static_cast<std::size_t>(b)], end = bin_start[static_cast<std::size_t>(b) + 1];
+    // A bin holds a few particles: insertion sort by id.
+    const std::size_t bin_begin = filled;
+    for (std::int32_t t = first; t < end; ++t, ++filled) {
+      const std::int32_t row = member[t];
+      std::size_t k = filled;
+      for (; k > bin_begin && id[out[k - 1]] > id[row]; --k) out[k] = out[k - 1];
+      out[k] = row;
+    }
+  }
 }
 
 std::size_t CellBins::memory_bytes() const {

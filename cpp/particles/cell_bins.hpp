@@ -9,6 +9,8 @@
 // Storage order (canonical_order): bins in ascending index of the whole box's bins, particles
 // of one bin by ascending id. Every rank orders the particles it holds the same way, so each
 // particle's force is summed in the same order whatever the decomposition (contact_sweep.hpp).
+// A window's coordinates follow the whole box's order (to_canonical), so canonical order is
+// also the window's own bin order and the half-stencil search applies on every rank.
 #pragma once
 #include <algorithm>
 #include <array>
@@ -70,16 +72,25 @@ struct CellBins {
       if (c < 0) c += global_bins[d];
       if (c >= global_bins[d]) c -= global_bins[d];
     }
-    return std::clamp<std::int32_t>(c, 0, bins[d] - 1);
+    return to_canonical(d, std::clamp<std::int32_t>(c, 0, bins[d] - 1));
+  }
+  // A window across a periodic seam numbers its bins from global bin 0 on (then wraps to the
+  // bins before the seam), so that the window's bin order is the whole box's: spatial offset t
+  // from the window's low end becomes coordinate (t - canonical_start) mod extent.
+  std::int32_t to_canonical(int d, std::int32_t t) const {
+    t -= canonical_start[d];
+    return t < 0 ? t + bins[d] : t;
+  }
+  std::int32_t to_spatial(int d, std::int32_t c) const {
+    c += canonical_start[d];
+    return c >= bins[d] ? c - bins[d] : c;
   }
   // Whether the stencil wraps around direction d (periodic and held whole).
   bool wraps(int d) const { return box.periodic[d] && window[d].extent == 0; }
   // The particles in storage order (see the top of this file), from the bins of the last
   // assign(): order[r] is the row that goes to row r.
   void canonical_order(const std::int64_t* id, std::vector<std::int32_t>& order) const;
-  // Whether canonical order is also the window's own bin order (true without a window across
-  // a periodic seam), which the half-stencil search needs (neighbor_list.cpp).
-  bool canonical_is_window_order() const { return canonical_start == std::array<std::int32_t, 3>{0, 0, 0}; }
+
   std::int32_t linear(std::int32_t i, std::int32_t j, std::int32_t k) const {
     return (i * bins[1] + j) * bins[2] + k;
   }
@@ -99,8 +110,8 @@ struct CellBins {
   // The stencil's bins along the last (fastest) direction merged into runs of consecutive
   // bins, whose members are contiguous in `members`: z_runs[5 c] runs, then (first, last) pairs.
   std::vector<std::int32_t> z_runs;
-  // Window coordinate of global bin 0 along each direction where the window crosses the
-  // periodic seam (canonical order starts there), else 0.
+  // Spatial offset, from the window's low end, of global bin 0 where the window crosses the
+  // periodic seam (its coordinates start there: to_canonical), else 0.
   std::array<std::int32_t, 3> canonical_start{0, 0, 0};
   std::size_t memory_bytes() const;
 };

@@ -175,10 +175,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
     bins_.canonical_order(particles_.id.data(), order_);
     particles_.permute(order_, skip);
     exchange_->permuted(order_);
-    // The bins list the rows as they were before: in window order they still hold, as ranges,
-    // for the half-stencil search; otherwise (a window across a periodic seam) bin them again.
-    if (bins_.canonical_is_window_order()) bins_.mark_sorted();
-    else bins_.assign(p.position, p.stride, p.count);
+    bins_.mark_sorted();
     if (particles_.keyed) set_order_keys();
     schedule_.steps_since_sort = 0;
     ++schedule_.sorts;

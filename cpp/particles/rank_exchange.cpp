@@ -10,18 +10,18 @@
 
 namespace fluidbed {
 
-namespace {
-
 // The allocated per-particle arrays of a store, as one record per particle: three-component
-// arrays, then one-component ones, then the id (its bits carried in a double).
-struct Fields {
+// arrays, then one-component ones, then the id and the order key (their bits carried in doubles).
+struct ExchangeFields {
   std::vector<std::vector<double>*> vectors, scalars;
   bool keyed = false;  // the order key follows the id
   int width() const { return static_cast<int>(3 * vectors.size() + scalars.size() + 1 + keyed); }
 };
 
-Fields fields_of(ParticleStore& s) {
-  Fields f;
+namespace {
+
+ExchangeFields fields_of(ParticleStore& s) {
+  ExchangeFields f;
   f.vectors = {&s.position, &s.velocity, &s.force, &s.velocity_stage};
   if (s.has_position_stage()) f.vectors.push_back(&s.position_stage);
   f.scalars = {&s.radius, &s.inverse_mass};
@@ -34,7 +34,7 @@ Fields fields_of(ParticleStore& s) {
   return f;
 }
 
-void pack_record(const Fields& f, const ParticleStore& s, index_t row, double* out) {
+void pack_record(const ExchangeFields& f, const ParticleStore& s, index_t row, double* out) {
   const index_t n = s.count;
   for (const auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) *out++ = (*v)[static_cast<std::size_t>(c * n + row)];
@@ -43,7 +43,7 @@ void pack_record(const Fields& f, const ParticleStore& s, index_t row, double* o
   if (f.keyed) *out = std::bit_cast<double>(s.order_key[static_cast<std::size_t>(row)]);
 }
 
-void unpack_record(const Fields& f, ParticleStore& s, index_t row, const double* in) {
+void unpack_record(const ExchangeFields& f, ParticleStore& s, index_t row, const double* in) {
   const index_t n = s.count;
   for (auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) (*v)[static_cast<std::size_t>(c * n + row)] = *in++;
@@ -163,64 +163,94 @@ void RankExchange::swap(std::vector<Link>& links, std::vector<std::vector<double
   MPI_Waitall(static_cast<int>(requests.size()), requests.data(), MPI_STATUSES_IGNORE);
 }
 
-// Records (width doubles each, position first) that left this block along d go to the
-// neighbour holding them; arrivals are appended.
-void RankExchange::migrate(std::vector<double>& own, int width, int d) {
+// Particles that left this block along d go to the neighbour holding them: kept rows of the
+// store and records that arrived along earlier directions (width doubles each, position
+// first); arrivals are appended to `arrived`.
+void RankExchange::migrate(const ParticleStore& store, const ExchangeFields& fields, std::vector<std::int32_t>& keep,
+                           std::vector<double>& arrived, int d) {
+  const int width = fields.width();
   std::vector<Link> links = neighbours_along(d);
   std::vector<std::vector<double>> send(links.size()), recv(links.size());
-  std::vector<double> stay;
-  stay.reserve(own.size());
-  const int mine = coordinate_[d], blocks = decomposition_.blocks[d];
-  const std::size_t count = own.size() / static_cast<std::size_t>(width);
-  for (std::size_t r = 0; r < count; ++r) {
-    const double* record = own.data() + r * static_cast<std::size_t>(width);
-    const int b = block_along(d, record[d]);
-    std::vector<double>* to = &stay;
-    if (b != mine) {
-      to = nullptr;
-      for (std::size_t k = 0; k < links.size(); ++k)
-        if (links[k].block == b) to = &send[k];
-      if (to == nullptr)
-        throw std::runtime_error("particle " + std::to_string(std::bit_cast<std::int64_t>(record[width - 1 - fields_keyed_])) +
-                                 " moved from block " + std::to_string(mine) + " to block " + std::to_string(b) + " of " +
-                                 std::to_string(blocks) + " along direction " + std::to_string(d) +
-                                 " between two list builds: farther than the next block");
-      ++traffic_.migrated;
+  const int mine = coordinate_[d];
+  auto destination = [&](int b, std::int64_t id) -> std::vector<double>* {
+    for (std::size_t k = 0; k < links.size(); ++k)
+      if (links[k].block == b) return &send[k];
+    throw std::runtime_error("particle " + std::to_string(id) + " moved from block " + std::to_string(mine) + " to block " +
+                             std::to_string(b) + " of " + std::to_string(decomposition_.blocks[d]) + " along direction " +
+                             std::to_string(d) + " between two list builds: farther than the next block");
+  };
+  std::vector<double> record(static_cast<std::size_t>(width));
+  std::size_t kept = 0;
+  for (std::int32_t row : keep) {
+    const int b = block_along(d, store.position[static_cast<std::size_t>(d * store.count + row)]);
+    if (b == mine) {
+      keep[kept++] = row;
+      continue;
     }
-    to->insert(to->end(), record, record + width);
+    pack_record(fields, store, row, record.data());
+    auto* to = destination(b, store.id[static_cast<std::size_t>(row)]);
+    to->insert(to->end(), record.begin(), record.end());
+    ++traffic_.migrated;
+  }
+  keep.resize(kept);
+  std::vector<double> still;
+  for (std::size_t r = 0; r < arrived.size(); r += static_cast<std::size_t>(width)) {
+    const double* rec = arrived.data() + r;
+    const int b = block_along(d, rec[d]);
+    auto* to = b == mine ? &still : destination(b, std::bit_cast<std::int64_t>(rec[width - 1 - fields.keyed]));
+    to->insert(to->end(), rec, rec + width);
+    if (b != mine) ++traffic_.migrated;
   }
   swap(links, send, recv, false, 100 + 4 * d);
-  own = std::move(stay);
-  for (const auto& r : recv) own.insert(own.end(), r.begin(), r.end());
+  arrived = std::move(still);
+  for (const auto& r : recv) arrived.insert(arrived.end(), r.begin(), r.end());
 }
 
 void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
   const double start = omp_get_wtime();
-  Fields fields = fields_of(store);
+  const ExchangeFields fields = fields_of(store);
   const int width = fields.width();
-  fields_keyed_ = fields.keyed ? 1 : 0;
-  // The rank's own particles as records, centres folded into the box (as one rank does).
-  std::vector<double> own;
-  own.reserve(static_cast<std::size_t>(store.count * width));
-  std::vector<double> record(static_cast<std::size_t>(width));
-  for (index_t i = 0; i < store.count; ++i) {
+  const index_t n_old = store.count;
+  // The rank's own rows, centres folded into the box (as one rank does); most stay.
+  std::vector<std::int32_t> keep;
+  keep.reserve(static_cast<std::size_t>(n_old));
+  for (index_t i = 0; i < n_old; ++i) {
     if (!store.ghost.empty() && store.ghost[static_cast<std::size_t>(i)]) continue;
-    pack_record(fields, store, i, record.data());
     for (int d = 0; d < 3; ++d) {
-      double& x = record[static_cast<std::size_t>(d)];
+      double& x = store.position[static_cast<std::size_t>(d * n_old + i)];
       if (box_.periodic[d] && !(x >= box_.lo[d] && x < box_.hi(d))) x = wrap_periodic(x, box_.lo[d], box_.length[d]);
     }
-    own.insert(own.end(), record.begin(), record.end());
+    keep.push_back(static_cast<std::int32_t>(i));
   }
+  std::vector<double> arrived;  // full records
   for (int d = 0; d < 3; ++d)
-    if (decomposition_.blocks[d] > 1) migrate(own, width, d);
-  const auto owned = static_cast<index_t>(own.size() / static_cast<std::size_t>(width));
+    if (decomposition_.blocks[d] > 1) migrate(store, fields, keep, arrived, d);
+  const auto kept = static_cast<index_t>(keep.size());
+  const index_t owned = kept + static_cast<index_t>(arrived.size() / static_cast<std::size_t>(width));
 
-  // Ghosts, direction by direction: rows [0, owned) are the own records, then the ghosts.
-  std::vector<double> ghosts;  // border records
+  // Ghosts, direction by direction. Rows: [0, kept) the kept rows, then the arrived records,
+  // then the ghosts received so far (border records).
+  std::vector<double> ghosts;
+  const std::size_t scalars = 3 * fields.vectors.size(), id_at = scalars + fields.scalars.size();
   auto position_of = [&](index_t row, int d) {
-    return row < owned ? own[static_cast<std::size_t>(row * width + d)]
-                       : ghosts[static_cast<std::size_t>((row - owned) * border_width + d)];
+    if (row < kept) return store.position[static_cast<std::size_t>(d * n_old + keep[static_cast<std::size_t>(row)])];
+    if (row < owned) return arrived[static_cast<std::size_t>((row - kept) * width + d)];
+    return ghosts[static_cast<std::size_t>((row - owned) * border_width + d)];
+  };
+  auto append_border = [&](index_t row, std::vector<double>& out) {
+    if (row < kept) {
+      const auto i = static_cast<std::size_t>(keep[static_cast<std::size_t>(row)]);
+      const auto n = static_cast<std::size_t>(n_old);
+      out.insert(out.end(), {store.position[i], store.position[n + i], store.position[2 * n + i], store.radius[i],
+                             store.inverse_mass[i], std::bit_cast<double>(store.id[i]),
+                             store.keyed ? std::bit_cast<double>(store.order_key[i]) : 0.0});
+    } else if (row < owned) {
+      const double* r = arrived.data() + (row - kept) * width;  // radius, inverse mass, id, key follow the vectors
+      out.insert(out.end(), {r[0], r[1], r[2], r[scalars], r[scalars + 1], r[id_at], fields.keyed ? r[id_at + 1] : 0.0});
+    } else {
+      const double* g = ghosts.data() + (row - owned) * border_width;
+      out.insert(out.end(), g, g + border_width);
+    }
   };
   for (int d = 0; d < 3; ++d) {
     links_[d].clear();
@@ -232,47 +262,65 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
       for (index_t row = 0; row < present; ++row) {
         if (!in_window(d, links[k].block, bins.global_coordinate(d, position_of(row, d)))) continue;
         links[k].send.push_back(static_cast<std::int32_t>(row));
-        if (row < owned) {
-          const double* r = own.data() + row * width;
-          // position, then radius, inverse mass, id and key, which follow the vectors in a record
-          const std::size_t scalars = 3 * fields.vectors.size(), id_at = scalars + fields.scalars.size();
-          send[k].insert(send[k].end(), {r[0], r[1], r[2], r[scalars], r[scalars + 1], r[id_at],
-                                         fields.keyed ? r[id_at + 1] : 0.0});
-        } else {
-          const double* g = ghosts.data() + (row - owned) * border_width;
-          send[k].insert(send[k].end(), g, g + border_width);
-        }
+        append_border(row, send[k]);
       }
     swap(links, send, recv, false, 200 + 4 * d);
     for (std::size_t k = 0; k < links.size(); ++k) {
       const auto first = owned + static_cast<index_t>(ghosts.size() / border_width);
-      const auto arrived = static_cast<index_t>(recv[k].size() / border_width);
-      for (index_t g = 0; g < arrived; ++g) links[k].recv.push_back(static_cast<std::int32_t>(first + g));
+      const auto count = static_cast<index_t>(recv[k].size() / border_width);
+      for (index_t g = 0; g < count; ++g) links[k].recv.push_back(static_cast<std::int32_t>(first + g));
       ghosts.insert(ghosts.end(), recv[k].begin(), recv[k].end());
     }
     links_[d] = std::move(links);
   }
   const auto ghost_count = static_cast<index_t>(ghosts.size() / border_width);
   traffic_.ghosts += ghost_count;
-
-  // The new store: own records, then ghosts (sorted into canonical order by the caller).
-  store.resize(owned + ghost_count);
-  if (store.has_fluid()) store.enable_fluid();
-  fields = fields_of(store);
-  for (index_t i = 0; i < owned; ++i) unpack_record(fields, store, i, own.data() + i * width);
-  const index_t n = store.count;
-  for (index_t g = 0; g < ghost_count; ++g) {
-    const index_t i = owned + g;
-    const double* r = ghosts.data() + g * border_width;
-    for (int c = 0; c < 3; ++c) store.position[static_cast<std::size_t>(c * n + i)] = r[c];
-    store.radius[static_cast<std::size_t>(i)] = r[3];
-    store.inverse_mass[static_cast<std::size_t>(i)] = r[4];
-    store.id[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[5]);
-    if (store.keyed) store.order_key[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[6]);
-  }
-  store.ghost.assign(static_cast<std::size_t>(n), 0);
-  std::fill(store.ghost.begin() + owned, store.ghost.end(), 1);
+  store = assemble(store, fields, keep, arrived, ghosts, owned + ghost_count);
   traffic_.seconds += omp_get_wtime() - start;
+}
+
+// The new store: the kept rows (gathered array by array), the arrived records, then the ghosts
+// (the caller sorts them into canonical order).
+ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFields& fields, const std::vector<std::int32_t>& keep,
+                                     const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n) {
+  ParticleStore next;
+  next.position_stage_kept = old.position_stage_kept;
+  next.keyed = old.keyed;
+  next.resize(n);
+  if (old.has_fluid()) next.enable_fluid();
+  const ExchangeFields to = fields_of(next);
+  const auto kept = static_cast<index_t>(keep.size());
+  const std::int32_t* from = keep.data();
+  const index_t m = old.count;
+  for (std::size_t f = 0; f < fields.vectors.size(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const double* src = fields.vectors[f]->data() + c * m;
+      double* dst = to.vectors[f]->data() + c * n;
+      for_each(kept, [=](index_t r) { dst[r] = src[from[r]]; });
+    }
+  for (std::size_t f = 0; f < fields.scalars.size(); ++f) {
+    const double* src = fields.scalars[f]->data();
+    double* dst = to.scalars[f]->data();
+    for_each(kept, [=](index_t r) { dst[r] = src[from[r]]; });
+  }
+  for (index_t r = 0; r < kept; ++r) {
+    next.id[static_cast<std::size_t>(r)] = old.id[static_cast<std::size_t>(from[r])];
+    if (next.keyed) next.order_key[static_cast<std::size_t>(r)] = old.order_key[static_cast<std::size_t>(from[r])];
+  }
+  const int width = fields.width();
+  const index_t owned = kept + static_cast<index_t>(arrived.size() / static_cast<std::size_t>(width));
+  for (index_t i = kept; i < owned; ++i) unpack_record(to, next, i, arrived.data() + (i - kept) * width);
+  for (index_t i = owned; i < n; ++i) {
+    const double* r = ghosts.data() + (i - owned) * border_width;
+    for (int c = 0; c < 3; ++c) next.position[static_cast<std::size_t>(c * n + i)] = r[c];
+    next.radius[static_cast<std::size_t>(i)] = r[3];
+    next.inverse_mass[static_cast<std::size_t>(i)] = r[4];
+    next.id[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[5]);
+    if (next.keyed) next.order_key[static_cast<std::size_t>(i)] = std::bit_cast<std::int64_t>(r[6]);
+  }
+  next.ghost.assign(static_cast<std::size_t>(n), 0);
+  std::fill(next.ghost.begin() + owned, next.ghost.end(), 1);
+  return next;
 }
 
 void RankExchange::permuted(const std::vector<std::int32_t>& order) {

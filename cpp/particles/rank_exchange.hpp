@@ -22,6 +22,8 @@
 
 namespace fluidbed {
 
+struct ExchangeFields;  // the store's arrays as one record per particle (rank_exchange.cpp)
+
 class RankExchange : public ParticleExchange {
  public:
   RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
@@ -46,7 +48,10 @@ class RankExchange : public ParticleExchange {
   int block_along(int d, double x) const;
   bool in_window(int d, int block, std::int32_t global_bin) const;
   std::vector<Link> neighbours_along(int d) const;
-  void migrate(std::vector<double>& own, int width, int d);
+  void migrate(const ParticleStore& store, const ExchangeFields& fields, std::vector<std::int32_t>& keep,
+               std::vector<double>& arrived, int d);
+  static ParticleStore assemble(const ParticleStore& old, const ExchangeFields& fields, const std::vector<std::int32_t>& keep,
+                                const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n);
   void swap(std::vector<Link>& links, std::vector<std::vector<double>>& send,
             std::vector<std::vector<double>>& recv, bool sizes_known, int tag);
 
@@ -59,7 +64,6 @@ class RankExchange : public ParticleExchange {
   std::array<std::int32_t, 3> global_bins_{1, 1, 1};
   std::array<std::vector<Link>, 3> links_;  // the ghost plan of the last build, per direction
   ExchangeTraffic traffic_;
-  int fields_keyed_ = 0;  // 1 when records end with the order key (after the id)
 };
 
 }  // namespace fluidbed
