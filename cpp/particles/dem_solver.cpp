@@ -181,7 +181,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
     ++schedule_.sorts;
   }
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
-                   settings_.contact.force_range + settings_.skin, omp_get_max_threads());
+                   settings_.contact.force_range + settings_.skin, omp_get_max_threads(), p.ghost);
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;

@@ -13,6 +13,7 @@ struct Candidate {
   const double* y;
   const double* z;
   const double* radius;
+  const std::uint8_t* ghost;  // ghost rows (several ranks), or null
 };
 
 // One particle's search: its centre and reach, and the particle arrays and bin offsets as plain
@@ -25,17 +26,20 @@ struct RowSearch {
   const double* z;
   const double* radius;
   const std::int32_t* start;  // bin offsets
+  const std::uint8_t* skip;   // partners left out (ghosts, for a ghost row), or null
   double xi[3];
   double reach_i;
 
   FLUIDBED_INLINE RowSearch(std::int32_t i, const Candidate& c, const CellBins& bins, double reach)
-      : x(c.x), y(c.y), z(c.z), radius(c.radius), start(bins.bin_start.data()), xi{c.x[i], c.y[i], c.z[i]},
+      : x(c.x), y(c.y), z(c.z), radius(c.radius), start(bins.bin_start.data()),
+        skip(c.ghost != nullptr && c.ghost[i] ? c.ghost : nullptr), xi{c.x[i], c.y[i], c.z[i]},
         reach_i(c.radius[i] + reach) {}
 
   // Appends candidate j to the row if it lies within the reach; returns 1 if so. The separation
   // uses the minimum image, since centres may lie slightly outside a periodic side between builds.
   FLUIDBED_INLINE std::int32_t test(std::int32_t j, const BoxView& box, std::vector<std::int32_t>& partners,
                             std::vector<std::uint8_t>& images) {
+    if (skip != nullptr && skip[j]) return 0;
     const double dx = box.separation(0, xi[0], x[j]);
     const double dy = box.separation(1, xi[1], y[j]);
     const double dz = box.separation(2, xi[2], z[j]);
@@ -117,12 +121,13 @@ FLUIDBED_INLINE void sort_row(std::int32_t* row, std::uint8_t* image, std::int32
 
 }  // namespace
 
+// A pair of two ghosts is left out: no rank's own particle feels it here (its owners list it).
 // One search pass: the threads take the blocks in turn; each block's rows (storage order, which
 // the sort makes bin order) append their partners to the block's own arrays, where they stay.
 // The row offsets are then a prefix sum.
 void NeighborList::build(const double* position, const double* radius, index_t stride,
                          index_t count, const CellBins& bins, const BoxView& box, double reach,
-                         int thread_count) {
+                         int thread_count, const std::uint8_t* ghost) {
   threads = count > parallel_threshold ? std::max(1, thread_count) : 1;
   blocks = count > parallel_threshold ? blocks_per_thread * threads : 1;
   block_start.resize(static_cast<std::size_t>(blocks + 1));
@@ -132,7 +137,7 @@ void NeighborList::build(const double* position, const double* radius, index_t s
   row_start.resize(static_cast<std::size_t>(count + 1));
   row_start[0] = 0;
   std::int32_t* start = row_start.data();
-  const Candidate c{position, position + stride, position + 2 * stride, radius};
+  const Candidate c{position, position + stride, position + 2 * stride, radius, ghost};
 #pragma omp parallel num_threads(threads)
   for (int b = omp_get_thread_num(); b < blocks; b += omp_get_num_threads()) {
     // Work on local vectors: the vectors' own bookkeeping sits side by side in memory, and

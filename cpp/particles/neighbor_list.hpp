@@ -41,8 +41,10 @@ struct NeighborList {
 
   // Pairs closer than r_a + r_b + reach (reach = force range + skin), rows split into
   // blocks_per_thread blocks per thread (one block when the system is small).
+  // With ghost (several ranks), pairs of two ghost rows are left out.
   void build(const double* position, const double* radius, index_t stride, index_t count,
-             const CellBins& bins, const BoxView& box, double reach, int threads);
+             const CellBins& bins, const BoxView& box, double reach, int threads,
+             const std::uint8_t* ghost = nullptr);
   std::int32_t block_entry_start(int b) const { return row_start[static_cast<std::size_t>(block_start[static_cast<std::size_t>(b)])]; }
   std::size_t pair_entries() const { return row_start.empty() ? 0 : static_cast<std::size_t>(row_start.back()); }
   std::size_t cross_entries() const { return cross_entry.size(); }

@@ -69,8 +69,8 @@ RankExchange::RankExchange(const Decomposition& decomposition, const Box& box, i
       throw std::invalid_argument("the decomposition and the box disagree on which directions are periodic");
 }
 
-// Along each cut direction, the bins that block b's particles can fall in (one bin of margin
-// for round-off at its faces) and the stencil's reach beyond them.
+// Along each cut direction, the bins that block b's particles can fall in and the stencil's
+// reach beyond them.
 std::array<BinWindow, 3> RankExchange::windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
                                                double bin_size_y, double bin_size_z) {
   global_bins_ = global_bins;
@@ -88,8 +88,10 @@ std::array<BinWindow, 3> RankExchange::windows(const std::array<std::int32_t, 3>
         throw std::invalid_argument(std::string("a block along ") + axis[d] + " is " + std::to_string(x1 - x0) +
                                     " m wide, less than the " + std::to_string((reach + 2) * bin_size[d]) +
                                     " m that the particles' contact reach needs: use fewer ranks along " + axis[d]);
-      std::int32_t lo = static_cast<std::int32_t>(std::floor(x0 / bin_size[d])) - 1 - reach;
-      std::int32_t hi = static_cast<std::int32_t>(std::floor(x1 / bin_size[d])) + 1 + reach;  // exclusive
+      // every bin that meets the block, widened by a hair for round-off at its faces
+      const double hair = 1e-9 * box_.length[d];
+      std::int32_t lo = static_cast<std::int32_t>(std::floor((x0 - hair) / bin_size[d])) - reach;
+      std::int32_t hi = static_cast<std::int32_t>(std::floor((x1 + hair) / bin_size[d])) + 1 + reach;  // exclusive
       if (!box_.periodic[d]) lo = std::max(lo, 0), hi = std::min(hi, n);
       if (hi - lo > n)
         throw std::invalid_argument(std::string("too many ranks along ") + axis[d] + " for the particles' contact reach: " +
