@@ -162,9 +162,11 @@ void bind_particles(nb::module_& m) {
         out["ghosts"] = t.ghosts;
         out["refreshed_values"] = t.refreshed_values;
         out["seconds"] = t.seconds;
+        out["reduction_seconds"] = t.reduction_seconds;
         return out;
       }, "This rank's exchanges so far: particles migrated, ghost rows received (summed over list builds), "
-         "doubles received by ghost refreshes, and the seconds spent in them.")
+         "doubles received by ghost refreshes, the seconds spent in them, and the seconds in the step's "
+         "reductions across ranks (where a rank waits for the slowest).")
       .def_prop_ro("ghost", [](DemSolver& s) {
         const auto& g = s.particles().ghost;
         const auto n = static_cast<std::size_t>(s.particles().count);

@@ -45,6 +45,7 @@ struct ExchangeTraffic {
   std::int64_t ghosts = 0;            // ghost rows received, summed over builds
   std::int64_t refreshed_values = 0;  // doubles received by refresh()
   double seconds = 0.0;               // wall time inside MPI calls and their packing
+  double reduction_seconds = 0.0;     // wall time in the step's reductions (waits for the slowest rank)
 };
 
 class ParticleExchange {

@@ -364,11 +364,15 @@ void RankExchange::refresh(ParticleStore& store, std::initializer_list<std::vect
 }
 
 void RankExchange::max_all(double* values, int n) const {
+  const double start = omp_get_wtime();
   MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_MAX, comm_);
+  traffic_.reduction_seconds += omp_get_wtime() - start;
 }
 
 void RankExchange::sum_all(double* values, int n) const {
+  const double start = omp_get_wtime();
   MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_DOUBLE, MPI_SUM, comm_);
+  traffic_.reduction_seconds += omp_get_wtime() - start;
 }
 
 }  // namespace fluidbed

@@ -63,7 +63,7 @@ class RankExchange : public ParticleExchange {
   std::array<std::vector<BinWindow>, 3> block_windows_;  // the window of every block along a cut direction
   std::array<std::int32_t, 3> global_bins_{1, 1, 1};
   std::array<std::vector<Link>, 3> links_;  // the ghost plan of the last build, per direction
-  ExchangeTraffic traffic_;
+  mutable ExchangeTraffic traffic_;
 };
 
 }  // namespace fluidbed

@@ -448,7 +448,9 @@ class Simulation:
 
     def _advance(self, steps: int) -> None:
         if self.coupling is None:
+            t0 = wallclock.perf_counter()
             self._core.advance(steps)
+            self._advance_seconds = getattr(self, "_advance_seconds", 0.0) + wallclock.perf_counter() - t0
             self._collect(self._core.step_diagnostics())
             self._check_health(self._core.health)
             return
@@ -553,12 +555,29 @@ class Simulation:
             rate = chunk / max(seconds, 1e-9)
             self._chunk = int(min(max(1, 0.2 * rate), 4 * self._chunk, 100_000))
 
+    def _log_rank_balance(self) -> None:
+        """Which rank is slow: each rank's time stepping, less its exchanges and its waits in the
+        step's reductions (where the others wait for the slowest)."""
+        t = self._core.exchange_traffic
+        total = getattr(self, "_advance_seconds", 0.0)
+        mine = (self.particles.count, self._core.count - self.particles.count, total - t["seconds"] - t["reduction_seconds"],
+                t["seconds"], t["reduction_seconds"])
+        rows = self.ranks.comm.gather(mine, root=0)
+        if not self.ranks.root:
+            return
+        slowest = max(range(len(rows)), key=lambda r: rows[r][2])
+        for r, (own, ghosts, busy, exchange, waiting) in enumerate(rows):
+            log.info("rank %d: %d particles + %d ghosts, computing %.3g s, exchanging %.3g s, waiting %.3g s%s",
+                     r, own, ghosts, busy, exchange, waiting, "  (slowest)" if r == slowest else "")
+
     def _finish(self) -> None:
         for hook in self.hooks:
             getattr(hook, "finish", lambda sim: None)(self)
         if self.run_dir is not None:
             self.write_snapshot()
             self.write_checkpoint()
+        if self.ranks.several:
+            self._log_rank_balance()
         if not self.ranks.root:
             return
         if self.cfl_exceeded_steps:
