@@ -52,7 +52,7 @@ LOW_BOX = ["domain.length=[0.009, 0.0096]", "domain.cells=[24, 24]", "particles.
 def test_particles_bit_for_bit_on_several_ranks(tmp_path, ranks, case_name, integrator, blocks, overrides):
     pytest.importorskip("mpi4py")
     out = tmp_path / "ranks.npz"
-    args = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), sys.executable, str(SCRIPT),
+    args = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-x", "OMP_NUM_THREADS=1", "-np", str(ranks), sys.executable, str(SCRIPT),
             case_name, integrator, str(STEPS), blocks, str(out), *overrides]
     done = subprocess.run(args, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr

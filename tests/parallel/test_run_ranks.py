@@ -23,7 +23,8 @@ def fluidbed(ranks, *args, timeout=300):
     pytest.importorskip("mpi4py")
     cmd = [sys.executable, "-m", "fluidbed.cli", *args]
     if ranks > 1:
-        cmd = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), *cmd]
+        # one thread per rank: ranks beyond the cores already share them
+        cmd = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-x", "OMP_NUM_THREADS=1", "-np", str(ranks), *cmd]
     return subprocess.run(cmd, capture_output=True, text=True, timeout=timeout)
 
 
