@@ -62,15 +62,21 @@ def test_a_run_on_several_ranks_writes_the_run_of_one(tmp_path, one_process, ran
     assert rows[0] == rows[1]
 
 
-@pytest.mark.parametrize("setting, key", [
-    ([], "gas.enabled"),  # the gas phase is not decomposed yet
-    (BED + ["--set", "numerics.decomposition=[1, 3]"], "numerics.decomposition"),  # 3 blocks, 2 ranks
+# blocks of two cells, 0.6 mm wide: narrower than the particles' contact reach and two bins
+NARROW = BED + ["--set", "domain.length=[0.009, 0.0018]", "--set", "domain.cells=[24, 6]",
+                "--set", "particles.initial.height=0.004", "--set", "numerics.decomposition=[1, 3]"]
+
+
+@pytest.mark.parametrize("ranks, setting, message", [
+    (2, [], "gas.enabled"),  # the gas phase is not decomposed yet
+    (2, BED + ["--set", "numerics.decomposition=[1, 3]"], "numerics.decomposition"),  # 3 blocks, 2 ranks
+    (3, NARROW, "built-in demo-2d = 'demo-2d': refused by the solver: a block along y is"),
 ])
-def test_what_several_ranks_cannot_run_is_refused_before_anything_is_written(tmp_path, setting, key):
+def test_what_several_ranks_cannot_run_is_refused_before_anything_is_written(tmp_path, ranks, setting, message):
     out = tmp_path / "run"
-    done = fluidbed(2, "run", "demo-2d", *setting, "--steps", "5", "--out", str(out))
+    done = fluidbed(ranks, "run", "demo-2d", *setting, "--steps", "5", "--out", str(out))
     assert done.returncode == 2
-    assert done.stderr.count(f"fluidbed: error: {key}") == 1, done.stderr  # one line, from rank 0
+    assert done.stderr.count(f"fluidbed: error: {message}") == 1, done.stderr  # one line, from rank 0
     assert not out.exists()
 
 
