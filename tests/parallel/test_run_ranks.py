@@ -16,7 +16,10 @@ from fluidbed import _core
 MPIRUN = shutil.which("mpirun")
 pytestmark = pytest.mark.skipif(MPIRUN is None or not getattr(_core, "with_mpi", False),
                                 reason="no MPI: the core was built without it, or mpirun is missing")
-BED = ["--set", "gas.enabled=false", "--set", "time.integrator='verlet'", "--set", "output.snapshot_interval=0.002"]
+# A lattice packed until its bottom row sits in the floor's force range (0.45): contacts from the first
+# step, so that the order of each particle's force sum shows in the result.
+BED = ["--set", "gas.enabled=false", "--set", "time.integrator='verlet'", "--set", "output.snapshot_interval=0.002",
+       "--set", "particles.initial.solid_fraction=0.45"]
 
 
 def fluidbed(ranks, *args, timeout=300):
