@@ -31,7 +31,11 @@ Decomposition choose_decomposition(const std::array<index_t, 3>& cells, const st
       if (!fits(2, pz)) continue;
       Decomposition d{cells, {px, py, pz}, periodic};
       const index_t faces = d.seam_faces();
-      if (faces < best_faces) {  // px ascending: a tie keeps the fewer cuts along x
+      // px ascending: a tie keeps the fewer cuts along x; within one px it goes to more cuts
+      // along y than z, since z is the contiguous direction of storage (cells, and particles
+      // in bin order): a cut across z scatters the halo and ghost rows
+      const bool tie_to_y = faces == best_faces && px == best.blocks[0] && py > best.blocks[1];
+      if (faces < best_faces || tie_to_y) {
         best = d;
         best_faces = faces;
         found = true;

@@ -70,8 +70,9 @@ struct Decomposition {
 
 // The decomposition of `ranks` blocks with the fewest seam faces, every block at least
 // `min_cells` wide along each direction it cuts; a direction of one cell is never cut. Ties go
-// to fewer cuts along x (the vertical), where the bed is densest. Throws std::invalid_argument
-// when no split fits.
+// to fewer cuts along x (the vertical), where the bed is densest, then to cuts along y rather
+// than z (z is the contiguous direction of storage). Throws std::invalid_argument when no split
+// fits.
 Decomposition choose_decomposition(const std::array<index_t, 3>& cells, const std::array<bool, 3>& periodic,
                                    int ranks, index_t min_cells = 2);
 

@@ -166,7 +166,7 @@ void DemSolver::set_list_frame(const double* velocity) {
 // arrays the sort may leave as they are at this point of the step.
 void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
-  if (allow_sort) exchange_->redistribute(particles_, bins_);
+  if (allow_sort) exchange_->redistribute(particles_, bins_, skip);
   ParticleView p = particles_.view();
   bins_.assign(p.position, p.stride, p.count);
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {

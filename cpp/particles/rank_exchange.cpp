@@ -208,7 +208,7 @@ void RankExchange::migrate(const ParticleStore& store, const ExchangeFields& fie
   for (const auto& r : recv) arrived.insert(arrived.end(), r.begin(), r.end());
 }
 
-void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
+void RankExchange::redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead) {
   const double start = omp_get_wtime();
   const ExchangeFields fields = fields_of(store);
   const int width = fields.width();
@@ -277,14 +277,15 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins) {
   }
   const auto ghost_count = static_cast<index_t>(ghosts.size() / border_width);
   traffic_.ghosts += ghost_count;
-  store = assemble(store, fields, keep, arrived, ghosts, owned + ghost_count);
+  store = assemble(store, fields, keep, arrived, ghosts, owned + ghost_count, dead);
   traffic_.seconds += omp_get_wtime() - start;
 }
 
 // The new store: the kept rows (gathered array by array), the arrived records, then the ghosts
 // (the caller sorts them into canonical order).
 ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFields& fields, const std::vector<std::int32_t>& keep,
-                                     const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n) {
+                                     const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n,
+                                     const PermuteSkip& dead) {
   ParticleStore next;
   next.position_stage_kept = old.position_stage_kept;
   next.keyed = old.keyed;
@@ -294,8 +295,12 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
   const auto kept = static_cast<index_t>(keep.size());
   const std::int32_t* from = keep.data();
   const index_t m = old.count;
+  auto is_dead = [&](const std::vector<double>* v) {
+    return (dead.velocity_dead && v == &old.velocity) || (dead.force_dead_or_zero && v == &old.force) ||
+           (dead.stages_dead && (v == &old.position_stage || v == &old.velocity_stage));
+  };
   for (std::size_t f = 0; f < fields.vectors.size(); ++f)
-    for (int c = 0; c < 3; ++c) {
+    for (int c = 0; c < 3 && !is_dead(fields.vectors[f]); ++c) {
       const double* src = fields.vectors[f]->data() + c * m;
       double* dst = to.vectors[f]->data() + c * n;
       for_each(kept, [=](index_t r) { dst[r] = src[from[r]]; });

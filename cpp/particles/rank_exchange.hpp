@@ -29,7 +29,7 @@ class RankExchange : public ParticleExchange {
   RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
   std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
                                    double bin_size_y, double bin_size_z) override;
-  void redistribute(ParticleStore& store, const CellBins& bins) override;
+  void redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead) override;
   void permuted(const std::vector<std::int32_t>& order) override;
   void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
   void max_all(double* values, int n) const override;
@@ -51,7 +51,8 @@ class RankExchange : public ParticleExchange {
   void migrate(const ParticleStore& store, const ExchangeFields& fields, std::vector<std::int32_t>& keep,
                std::vector<double>& arrived, int d);
   static ParticleStore assemble(const ParticleStore& old, const ExchangeFields& fields, const std::vector<std::int32_t>& keep,
-                                const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n);
+                                const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n,
+                                const PermuteSkip& dead);
   void swap(std::vector<Link>& links, std::vector<std::vector<double>>& send,
             std::vector<std::vector<double>>& recv, bool sizes_known, int tag);
 
