@@ -3,6 +3,7 @@
 #ifdef FLUIDBED_WITH_MPI
 #include <omp.h>
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <stdexcept>
@@ -333,10 +334,15 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
 void RankExchange::permuted(const std::vector<std::int32_t>& order) {
   std::vector<std::int32_t> new_row(order.size());
   for (std::size_t r = 0; r < order.size(); ++r) new_row[static_cast<std::size_t>(order[r])] = static_cast<std::int32_t>(r);
+  // Both sides hold the particles of a link in the common storage order, so the sender's rows
+  // and the receiver's, each sorted, still pair off one to one, and the refreshes then read
+  // and write them in ascending order.
   for (auto& links : links_)
     for (auto& link : links) {
       for (auto& row : link.send) row = new_row[static_cast<std::size_t>(row)];
       for (auto& row : link.recv) row = new_row[static_cast<std::size_t>(row)];
+      std::sort(link.send.begin(), link.send.end());
+      std::sort(link.recv.begin(), link.recv.end());
     }
 }
 
@@ -348,20 +354,25 @@ void RankExchange::refresh(ParticleStore& store, std::initializer_list<std::vect
     auto& links = links_[d];
     if (links.empty()) continue;
     std::vector<std::vector<double>> send(links.size()), recv(links.size());
+    // array by array and component by component, rows ascending
     for (std::size_t k = 0; k < links.size(); ++k) {
       send[k].resize(links[k].send.size() * per_row);
       double* out = send[k].data();
-      for (std::int32_t row : links[k].send)
-        for (const auto* a : arrays)
-          for (int c = 0; c < 3; ++c) *out++ = (*a)[static_cast<std::size_t>(c * n + row)];
+      for (const auto* a : arrays)
+        for (int c = 0; c < 3; ++c) {
+          const double* column = a->data() + c * n;
+          for (std::int32_t row : links[k].send) *out++ = column[row];
+        }
       recv[k].resize(links[k].recv.size() * per_row);
     }
     swap(links, send, recv, true, 300 + 4 * d);
     for (std::size_t k = 0; k < links.size(); ++k) {
       const double* in = recv[k].data();
-      for (std::int32_t row : links[k].recv)
-        for (auto* a : arrays)
-          for (int c = 0; c < 3; ++c) (*a)[static_cast<std::size_t>(c * n + row)] = *in++;
+      for (auto* a : arrays)
+        for (int c = 0; c < 3; ++c) {
+          double* column = a->data() + c * n;
+          for (std::int32_t row : links[k].recv) column[row] = *in++;
+        }
       traffic_.refreshed_values += static_cast<std::int64_t>(recv[k].size());
     }
   }
