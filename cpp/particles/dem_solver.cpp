@@ -34,7 +34,7 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   const auto global_bins = CellBins::bins_for(settings_.box, reach);
   double bin_size[3];
   for (int d = 0; d < 3; ++d) bin_size[d] = settings_.box.length[d] / global_bins[d];
-  bins_.setup(settings_.box, reach, exchange_->windows(global_bins, bin_size[0], bin_size[1], bin_size[2]));
+  bins_.setup(settings_.box, reach, exchange_->windows(global_bins, bin_size[0], bin_size[1], bin_size[2], reach));
   double largest_id = 0.0;
   for (std::int64_t id : particles_.id) largest_id = std::max(largest_id, static_cast<double>(id));
   exchange_->max_all(&largest_id, 1);

@@ -51,9 +51,10 @@ struct ExchangeTraffic {
 class ParticleExchange {
  public:
   virtual ~ParticleExchange() = default;
-  // The windows of the whole box's bins this rank holds (extent 0: the whole direction).
+  // The windows of the whole box's bins this rank holds (extent 0: the whole direction), for
+  // pairs listed up to `reach` apart (2 r_max + force range + skin).
   virtual std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
-                                           double bin_size_y, double bin_size_z) = 0;
+                                           double bin_size_y, double bin_size_z, double reach) = 0;
   // At a scheduled list build: centres folded into the box, particles handed to the blocks
   // holding them, ghosts gathered. The store may be reallocated; arrays that `dead` names are
   // then left zero (as the sort leaves them unmoved).
@@ -75,7 +76,7 @@ class ParticleExchange {
 class LocalExchange : public ParticleExchange {
  public:
   explicit LocalExchange(const Box& box) : block_(box) {}
-  std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>&, double, double, double) override { return {}; }
+  std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>&, double, double, double, double) override { return {}; }
   void redistribute(ParticleStore& store, const CellBins&, const PermuteSkip&) override { block_.migrate(store.view()); }
 
  private:

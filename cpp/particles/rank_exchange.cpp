@@ -73,8 +73,9 @@ RankExchange::RankExchange(const Decomposition& decomposition, const Box& box, i
 // Along each cut direction, the bins that block b's particles can fall in and the stencil's
 // reach beyond them.
 std::array<BinWindow, 3> RankExchange::windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
-                                               double bin_size_y, double bin_size_z) {
+                                               double bin_size_y, double bin_size_z, double reach) {
   global_bins_ = global_bins;
+  reach_ = reach;
   const double bin_size[3] = {bin_size_x, bin_size_y, bin_size_z};
   static const char* axis = "xyz";
   for (int d = 0; d < 3; ++d) {
@@ -108,14 +109,20 @@ std::array<BinWindow, 3> RankExchange::windows(const std::array<std::int32_t, 3>
 
 int RankExchange::block_along(int d, double x) const { return block_of_centre(decomposition_, box_, d, x); }
 
-bool RankExchange::in_window(int d, int block, std::int32_t global_bin) const {
-  const BinWindow& w = block_windows_[d][static_cast<std::size_t>(block)];
-  std::int32_t t = global_bin - w.lo;
-  if (box_.periodic[d]) {
-    const std::int32_t n = global_bins_[d];
-    t = ((t % n) + n) % n;
+// Whether a centre (folded into the box) lies within the list's reach of `block` along d: then
+// some pair of it with a particle of that block may be listed.
+bool RankExchange::within_reach(int d, int block, double x) const {
+  const double cell = box_.length[d] / static_cast<double>(decomposition_.cells[d]);
+  const double x0 = box_.lo[d] + cell * static_cast<double>(decomposition_.first_cell(d, block));
+  const double x1 = box_.lo[d] + cell * static_cast<double>(decomposition_.end_cell(d, block));
+  const double hair = 1e-9 * box_.length[d];  // round-off at the faces
+  double below = x0 - x, above = x - x1;
+  if (box_.periodic[d]) {  // the nearer image on either side
+    if (below < 0.0) below += box_.length[d];
+    if (above < 0.0) above += box_.length[d];
+    return std::min(below, above) < reach_ + hair;
   }
-  return t >= 0 && t < w.extent;
+  return std::max({below, above, 0.0}) < reach_ + hair;
 }
 
 // The distinct ranks across the low and high sides along d (one when both are the same rank,
@@ -209,7 +216,7 @@ void RankExchange::migrate(const ParticleStore& store, const ExchangeFields& fie
   for (const auto& r : recv) arrived.insert(arrived.end(), r.begin(), r.end());
 }
 
-void RankExchange::redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead) {
+void RankExchange::redistribute(ParticleStore& store, const CellBins&, const PermuteSkip& dead) {
   const double start = omp_get_wtime();
   const ExchangeFields fields = fields_of(store);
   const int width = fields.width();
@@ -263,7 +270,7 @@ void RankExchange::redistribute(ParticleStore& store, const CellBins& bins, cons
     const index_t present = owned + static_cast<index_t>(ghosts.size() / border_width);
     for (std::size_t k = 0; k < links.size(); ++k)
       for (index_t row = 0; row < present; ++row) {
-        if (!in_window(d, links[k].block, bins.global_coordinate(d, position_of(row, d)))) continue;
+        if (!within_reach(d, links[k].block, position_of(row, d))) continue;
         links[k].send.push_back(static_cast<std::int32_t>(row));
         append_border(row, send[k]);
       }

@@ -5,7 +5,8 @@
 //  - migration: particles that left the block go to the neighbour now holding them, one
 //    direction after the other (x, y, z), so a particle crossing a corner takes two hops;
 //  - ghosts: along each cut direction, a rank sends each neighbour the particles (its own and
-//    the ghosts it received along earlier directions) that lie in that neighbour's window;
+//    the ghosts it received along earlier directions) within the list's reach of that
+//    neighbour's block (they lie in the window of bins it holds);
 //    corners again come through two hops, and no rank receives a particle twice.
 // Between builds, refresh() repeats the same sends with the values of the moment, in the same
 // direction order, so ghosts of ghosts are current too.
@@ -28,7 +29,7 @@ class RankExchange : public ParticleExchange {
  public:
   RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
   std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
-                                   double bin_size_y, double bin_size_z) override;
+                                   double bin_size_y, double bin_size_z, double reach) override;
   void redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead) override;
   void permuted(const std::vector<std::int32_t>& order) override;
   void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
@@ -46,7 +47,7 @@ class RankExchange : public ParticleExchange {
     std::vector<std::int32_t> recv;  // my ghost rows its values fill
   };
   int block_along(int d, double x) const;
-  bool in_window(int d, int block, std::int32_t global_bin) const;
+  bool within_reach(int d, int block, double x) const;
   std::vector<Link> neighbours_along(int d) const;
   void migrate(const ParticleStore& store, const ExchangeFields& fields, std::vector<std::int32_t>& keep,
                std::vector<double>& arrived, int d);
@@ -63,6 +64,7 @@ class RankExchange : public ParticleExchange {
   std::array<int, 3> coordinate_;
   std::array<std::vector<BinWindow>, 3> block_windows_;  // the window of every block along a cut direction
   std::array<std::int32_t, 3> global_bins_{1, 1, 1};
+  double reach_ = 0.0;  // pairs are listed up to this distance apart
   std::array<std::vector<Link>, 3> links_;  // the ghost plan of the last build, per direction
   mutable ExchangeTraffic traffic_;
 };
