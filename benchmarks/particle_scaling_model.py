@@ -8,8 +8,10 @@ Measured inputs (benchmarks/README.md, 2026-12-16, 2-core AMD EPYC):
                   (ghost rows cost the same per row on two ranks: 530,000 rows in 9.5 ms)
   BUILD_SECONDS   about 9 ms more per build for 530,000 rows (1.7e-8 s per row), every
                   BUILD_EVERY = 36 steps (14 builds in 500 steps, the 3-D settling bed)
-  GHOST_DEPTH     1.75 lattice spacings of ghosts beyond each cut face (70,000 ghosts on two
-                  ranks with two periodic seams each through a 100 x 100-site face)
+  GHOST_DEPTH     ghosts are the particles within the list's reach of a neighbour's block:
+                  reach = 2 r + force range + skin = 1.23 lattice spacings (measured: one
+                  lattice layer per face, 40,000 ghosts on two ranks with two seams each
+                  through a 100 x 100-site face; a face between layers takes one or two)
 Assumed network (the issue's example): latency 2 us per message, 10 GB/s per rank; a
 reduction takes 2 log2(P) latencies.
 
@@ -23,7 +25,7 @@ import math
 ROW_SECONDS = 17.0e-9
 BUILD_ROW_SECONDS = 9e-3 / 530_000
 BUILD_EVERY = 36
-GHOST_DEPTH_SPACINGS = 1.75
+GHOST_DEPTH_SPACINGS = 1.23
 LATENCY = 2e-6
 BANDWIDTH = 10e9
 
@@ -68,9 +70,9 @@ def step_seconds(ranks: int, blocks, ghost_cost: float = 1.0, depth_spacings: fl
             "communication": refresh + rebuild + reduce, "step": total, "efficiency": ideal / total}
 
 
-# What the code does now, and ghosts that cost a fifth of an own row (not integrated, only read
-# as partners) in a layer as deep as the contact reach (2 r + force range + skin = 1.23 spacings).
-VARIANTS = (("as built", 1.0, GHOST_DEPTH_SPACINGS), ("lean ghosts", 0.2, 1.23))
+# What the code does now (a ghost row costs an own row: it is integrated and swept like one),
+# and ghosts that cost a fifth of an own row (not integrated, only read as partners).
+VARIANTS = (("as built", 1.0, GHOST_DEPTH_SPACINGS), ("lean ghosts", 0.2, GHOST_DEPTH_SPACINGS))
 
 
 def main() -> None:
