@@ -236,6 +236,9 @@ class Simulation:
         log.info("memory %.1f bytes per particle", self.memory_bytes / max(1, self.particles.count))
         if per_rank is not None:
             self._log_decomposition(per_rank)
+        elif c.numerics.decomposition is not None:
+            log.info("numerics.decomposition = %s applies under mpirun; this run is one process",
+                     list(c.numerics.decomposition))
 
     def _log_decomposition(self, per_rank: list) -> None:
         dim, dec = self.case.dimension, self.decomposition
