@@ -78,3 +78,18 @@ def test_the_estimate_covers_what_the_core_allocates(gas):
 def test_machine_memory_is_read():
     available, installed = pf.machine_memory()
     assert 0 < available <= installed
+
+
+def test_on_several_ranks_a_node_needs_its_ranks_shares(monkeypatch):
+    case = Case.load("3D")
+    whole = sum(pf.estimate_bytes(case, case.particle_count).values())
+    monkeypatch.setenv("OMPI_COMM_WORLD_LOCAL_SIZE", "4")  # 64 ranks, 4 on this node
+    node = sum(pf.node_estimate(case, case.particle_count, 64).values())
+    # four shares of a 64th of the particles (with the margin for ghosts and uneven blocks)
+    assert node == pytest.approx(whole * 4 / 64 * pf.RANK_SHARE_MARGIN, rel=0.02)
+    monkeypatch.delenv("OMPI_COMM_WORLD_LOCAL_SIZE")
+    for name in pf.LOCAL_RANK_COUNT_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    # without the launcher's word, every rank is counted on this node
+    assert sum(pf.node_estimate(case, case.particle_count, 64).values()) == pytest.approx(
+        whole * pf.RANK_SHARE_MARGIN, rel=0.02)

@@ -83,20 +83,49 @@ def _value_of(case: Case, key: str, particle_count: int):
             "domain.length": case.box_length[:case.dimension]}[key]
 
 
-def preflight(case: Case, particle_count: int) -> None:
-    """Raise CaseError if the run cannot fit in this machine's memory or the core's indices."""
-    parts = estimate_bytes(case, particle_count)
+# On several ranks a block's share may exceed the even split by its ghosts and an uneven cut.
+RANK_SHARE_MARGIN = 1.25
+# How many ranks of the run share this node, as the launcher tells it (Open MPI, MPICH, Slurm).
+LOCAL_RANK_COUNT_VARIABLES = ("OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS", "SLURM_NTASKS_PER_NODE")
+
+
+def ranks_on_this_node(ranks: int) -> int:
+    for name in LOCAL_RANK_COUNT_VARIABLES:
+        value = os.environ.get(name, "")
+        if value.isdigit():
+            return min(ranks, int(value))
+    return ranks  # unknown: all of them, the cautious guess
+
+
+def node_estimate(case: Case, particle_count: int, ranks: int) -> dict[str, int]:
+    """What the ranks of this node need together: each its share of the particles, the cells and
+    the bins (with RANK_SHARE_MARGIN); one process: the whole estimate."""
+    if ranks == 1:
+        return estimate_bytes(case, particle_count)
+    share = math.ceil(particle_count / ranks * RANK_SHARE_MARGIN)
+    local = ranks_on_this_node(ranks)
+    parts = estimate_bytes(case, share)
+    whole = estimate_bytes(case, 0)  # the grid's cells and bins, shared out like the particles
+    return {"particles": parts["particles"] * local,
+            **{key: math.ceil(whole[key] * RANK_SHARE_MARGIN * local / ranks) for key in ("domain.cells", "domain.length")}}
+
+
+def preflight(case: Case, particle_count: int, ranks: int = 1) -> None:
+    """Raise CaseError if the run cannot fit in this machine's memory or the core's indices.
+    On several ranks: what the ranks on this node need together, and each rank's indices."""
+    parts = node_estimate(case, particle_count, ranks)
     need = sum(parts.values())
     available, installed = machine_memory()
     if need > available:
         key = max(parts, key=parts.get)
         raise CaseError(key, _value_of(case, key, particle_count),
-                        f"the run needs about {need / GIB:.3g} GiB ({particle_count:,} particles: "
+                        f"{'the run needs' if ranks == 1 else f'the {ranks_on_this_node(ranks)} of {ranks} ranks on this node need'} "
+                        f"about {need / GIB:.3g} GiB ({particle_count:,} particles: "
                         f"{parts['particles'] / GIB:.3g} GiB, gas cells: {parts['domain.cells'] / GIB:.3g} GiB, "
                         f"neighbour bins: {parts['domain.length'] / GIB:.3g} GiB), more than the "
                         f"{available / GIB:.3g} GiB available ({installed / GIB:.3g} GiB installed)")
-    if particle_count > MAX_INDEX:
-        raise CaseError("particles", particle_count, f"at most {MAX_INDEX:,} particles (32-bit indices in the core)")
+    if particle_count / ranks * RANK_SHARE_MARGIN > MAX_INDEX:
+        raise CaseError("particles", particle_count, f"at most {MAX_INDEX:,} particles per rank (32-bit indices in the core)")
     bins = bin_count(case)
     if bins > MAX_INDEX:
         raise CaseError("domain.length", case.box_length[:case.dimension],

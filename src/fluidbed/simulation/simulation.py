@@ -107,7 +107,7 @@ class Simulation:
         decomposition = decomposition_for(case, ranks) if ranks.several else None
         keep = _owned_by(case, decomposition, ranks.rank) if decomposition is not None else None
         init = initial_particles(case, particles, keep)
-        preflight(case, ranks.total(len(init["position"])))  # memory, before anything is allocated
+        preflight(case, ranks.total(len(init["position"])), ranks.size)  # memory, before anything is allocated
         old_files = ranks.on_root(lambda: check_run_directory(run_dir, overwrite)) if run_dir is not None else []
         self._build(case, run_dir, init, ranks)
         if run_dir is not None and ranks.root:  # only now, when everything was accepted, is anything written
@@ -368,7 +368,7 @@ class Simulation:
     def _init_restart(self, case, run_dir, state, hooks) -> None:
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"],
                 "id": state["id"]}
-        preflight(case, len(init["position"]))
+        preflight(case, len(init["position"]), self.ranks.size)
         self._build(case, run_dir, init, self.ranks)
         self._load_state(state)
         self.hooks = list(hooks)
