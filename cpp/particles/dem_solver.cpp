@@ -20,9 +20,8 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   if (!(settings_.max_overlap_ratio > 0.0)) throw std::invalid_argument("max_overlap_ratio must be positive");
   // Several ranks reassemble their stores at every scheduled build, so that is when canonical
   // order is restored; one rank with a longer interval would sum in another order.
-  if (exchange_->ranks() > 1 && settings_.sort_interval != 1)
-    throw std::invalid_argument("sort_interval must be 1 on several ranks");
   if (exchange_->ranks() > 1) {
+    if (settings_.sort_interval != 1) throw std::invalid_argument("sort_interval must be 1 on several ranks");
     particles_.keyed = true;
     particles_.order_key.assign(static_cast<std::size_t>(particles_.count), 0);
   }
@@ -75,7 +74,7 @@ void DemSolver::refresh() {
   // their keys (the order of the last sort) rather than sorted anew.
   const double bound = schedule_.displacement_bound;
   if (particles_.keyed) {
-    exchange_->redistribute(particles_, bins_);
+    exchange_->redistribute(particles_);
     std::vector<std::int32_t> by_key(static_cast<std::size_t>(particles_.count));
     for (std::size_t r = 0; r < by_key.size(); ++r) by_key[r] = static_cast<std::int32_t>(r);
     const auto& key = particles_.order_key;
@@ -166,7 +165,7 @@ void DemSolver::set_list_frame(const double* velocity) {
 // arrays the sort may leave as they are at this point of the step.
 void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
-  if (allow_sort) exchange_->redistribute(particles_, bins_, skip);
+  if (allow_sort) exchange_->redistribute(particles_, skip);
   ParticleView p = particles_.view();
   bins_.assign(p.position, p.stride, p.count);
   if (allow_sort && schedule_.steps_since_sort >= settings_.sort_interval) {
@@ -244,7 +243,7 @@ double DemSolver::kinetic_energy() const {
   const double* inv_m = particles_.inverse_mass.data();
   const std::uint8_t* ghost = particles_.ghost.empty() ? nullptr : particles_.ghost.data();
   double energy = reduce_sum(s, [=](index_t i) {
-    if (ghost != nullptr && ghost[i]) return 0.0;
+    if (ghost != nullptr && ghost[i]) return 0.0;  // a ghost: its owner counts it
     const double v2 = v[i] * v[i] + v[s + i] * v[s + i] + v[2 * s + i] * v[2 * s + i];
     return 0.5 * v2 / inv_m[i];
   });

@@ -58,7 +58,7 @@ class ParticleExchange {
   // At a scheduled list build: centres folded into the box, particles handed to the blocks
   // holding them, ghosts gathered. The store may be reallocated; arrays that `dead` names are
   // then left zero (as the sort leaves them unmoved).
-  virtual void redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead = {}) = 0;
+  virtual void redistribute(ParticleStore& store, const PermuteSkip& dead = {}) = 0;
   // The store's rows were permuted: new row r is old row order[r].
   virtual void permuted(const std::vector<std::int32_t>& order) { (void)order; }
   // Copy the owners' values of these three-component arrays into the ghost rows.
@@ -77,7 +77,7 @@ class LocalExchange : public ParticleExchange {
  public:
   explicit LocalExchange(const Box& box) : block_(box) {}
   std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>&, double, double, double, double) override { return {}; }
-  void redistribute(ParticleStore& store, const CellBins&, const PermuteSkip&) override { block_.migrate(store.view()); }
+  void redistribute(ParticleStore& store, const PermuteSkip&) override { block_.migrate(store.view()); }
 
  private:
   ParticleBlock block_;

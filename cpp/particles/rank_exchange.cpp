@@ -216,7 +216,7 @@ void RankExchange::migrate(const ParticleStore& store, const ExchangeFields& fie
   for (const auto& r : recv) arrived.insert(arrived.end(), r.begin(), r.end());
 }
 
-void RankExchange::redistribute(ParticleStore& store, const CellBins&, const PermuteSkip& dead) {
+void RankExchange::redistribute(ParticleStore& store, const PermuteSkip& dead) {
   const double start = omp_get_wtime();
   const ExchangeFields fields = fields_of(store);
   const int width = fields.width();

@@ -30,7 +30,7 @@ class RankExchange : public ParticleExchange {
   RankExchange(const Decomposition& decomposition, const Box& box, int rank, MPI_Comm comm);
   std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
                                    double bin_size_y, double bin_size_z, double reach) override;
-  void redistribute(ParticleStore& store, const CellBins& bins, const PermuteSkip& dead) override;
+  void redistribute(ParticleStore& store, const PermuteSkip& dead) override;
   void permuted(const std::vector<std::int32_t>& order) override;
   void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
   void max_all(double* values, int n) const override;

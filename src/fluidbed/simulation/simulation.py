@@ -79,10 +79,6 @@ def _owned_by(case: Case, decomposition, rank: int):
     return keep
 
 
-def _keep(init: dict, mask: np.ndarray) -> dict:
-    return {k: np.asarray(v)[mask] for k, v in init.items()}
-
-
 def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:
     """Duration of a linear spring-dashpot contact: pi / sqrt(k/m - (eta / 2m)^2)."""
     log_e = math.log(restitution)
@@ -109,7 +105,7 @@ class Simulation:
         init = initial_particles(case, particles, keep)
         preflight(case, ranks.total(len(init["position"])), ranks.size)  # memory, before anything is allocated
         old_files = ranks.on_root(lambda: check_run_directory(run_dir, overwrite)) if run_dir is not None else []
-        self._build(case, run_dir, init, ranks)
+        self._build(case, run_dir, init, ranks, decomposition)
         if run_dir is not None and ranks.root:  # only now, when everything was accepted, is anything written
             start_run_directory(run_dir, old_files, case.name)
             write_text_atomic(run_dir / "case.toml", case.to_toml())
@@ -117,23 +113,18 @@ class Simulation:
         self._open_outputs()
         self._log_parameters()
 
-    def _build(self, case: Case, run_dir: Path | None, init: dict, ranks: Ranks = Ranks()) -> None:
+    def _build(self, case: Case, run_dir: Path | None, init: dict, ranks: Ranks = Ranks(),
+               decomposition=None) -> None:
         """The state both a new run and a restart start from (before their own outputs). On
-        several ranks each keeps the particles its block holds, with their global ids."""
+        several ranks, init holds the particles of this rank's block with their global ids."""
         self.case = case
         self.ranks = ranks
         if case.numerics.threads > 0:
             _core.set_threads(case.numerics.threads)
         self.run_dir = run_dir
-        self.decomposition = decomposition_for(case, ranks) if ranks.several else None
+        self.decomposition = decomposition
         try:
-            if ranks.several:
-                if "id" not in init:  # a restart's particles: all of them on every rank
-                    init = {**init, "id": np.arange(len(init["position"]), dtype=np.int64)}
-                init = _keep(init, _owned_by(case, self.decomposition, ranks.rank)(init["position"]))
-                self._core = _make_core(case, init, self.decomposition, ranks.fortran_comm)
-            else:
-                self._core = _make_core(case, init)
+            self._core = _make_core(case, init, decomposition, ranks.fortran_comm)
             self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
         except ValueError as err:  # a setting the core refuses (std::invalid_argument)
             raise CaseError(case.source, case.name, f"refused by the solver: {err}") from None
@@ -318,12 +309,12 @@ class Simulation:
         log.info("checkpoint %s at t = %.6g s", path.name, self.time)
         return path
 
-    def _load_state(self, state: dict) -> None:
+    def _load_state(self, state: dict, mine: np.ndarray | None = None) -> None:
+        """Overwrite the core's state; on several ranks, with the checkpoint's rows `mine`."""
         core = self._core
         names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
-        if self.ranks.several:
+        if mine is not None:
             # this rank's rows, keyed by their row in the file (the order of the last sort)
-            mine = _owned_by(self.case, self.decomposition, self.ranks.rank)(state["position"])
             core.load_particles(*(np.ascontiguousarray(state[name][mine]) for name in names),
                                 order_key=np.flatnonzero(mine).astype(np.int64))
             self.particles = ParticleArrays(core)
@@ -369,8 +360,13 @@ class Simulation:
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"],
                 "id": state["id"]}
         preflight(case, len(init["position"]), self.ranks.size)
-        self._build(case, run_dir, init, self.ranks)
-        self._load_state(state)
+        decomposition, mine = None, None
+        if self.ranks.several:
+            decomposition = decomposition_for(case, self.ranks)
+            mine = _owned_by(case, decomposition, self.ranks.rank)(init["position"])
+            init = {k: np.asarray(v)[mine] for k, v in init.items()}
+        self._build(case, run_dir, init, self.ranks, decomposition)
+        self._load_state(state, mine)
         self.hooks = list(hooks)
         if self.ranks.root and not is_run(run_dir):  # a run written before the marker existed
             start_run_directory(run_dir, [], case.name)
