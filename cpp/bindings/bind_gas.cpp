@@ -13,6 +13,7 @@
 #include <string>
 
 #include "bindings/register.hpp"
+#include "core/rank_block.hpp"
 #include "gas/gas_solver.hpp"
 #include "poisson/fft_poisson.hpp"
 #include "poisson/multigrid.hpp"
@@ -48,7 +49,8 @@ PressureMethod method_from(const std::string& s) {
   if (s == "auto") return PressureMethod::automatic;
   if (s == "multigrid") return PressureMethod::multigrid;
   if (s == "fft") return PressureMethod::fft;
-  throw std::invalid_argument("pressure_solver '" + s + "' is not one of auto, multigrid, fft");
+  if (s == "hypre") return PressureMethod::hypre;
+  throw std::invalid_argument("pressure_solver '" + s + "' is not one of auto, multigrid, fft, hypre");
 }
 
 Array3 field_view(nb::handle owner, Field& f, const std::array<index_t, 3>& shape) {
@@ -97,6 +99,20 @@ nb::ndarray<nb::numpy, double> copy_out(const Field& f) {
   return nb::ndarray<nb::numpy, double>(
       data, {static_cast<size_t>(L.n[0]), static_cast<size_t>(L.n[1]), static_cast<size_t>(L.n[2])},
       owner);
+}
+
+// The block of the grid this process holds: the whole grid without a decomposition.
+std::unique_ptr<GridBlock> grid_block_for(const Decomposition* decomposition, int fortran_comm) {
+  if (decomposition == nullptr) return nullptr;
+#ifdef FLUIDBED_WITH_MPI
+  MPI_Comm comm = MPI_Comm_f2c(fortran_comm);
+  int rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  return std::make_unique<RankBlock>(*decomposition, rank, comm);
+#else
+  (void)fortran_comm;
+  throw std::invalid_argument("this build has no MPI: a decomposition cannot be run");
+#endif
 }
 
 }  // namespace
@@ -167,7 +183,8 @@ void bind_gas(nb::module_& m) {
              std::array<std::string, 3> boundary_hi, double density, double viscosity,
              std::array<double, 3> gravity, double inflow_velocity, int sub_iterations,
              const std::string& pressure_solver, double pressure_tolerance,
-             int pressure_max_iterations, bool implicit_viscous) {
+             int pressure_max_iterations, bool implicit_viscous, const Decomposition* decomposition,
+             int fortran_comm) {
             GasSettings s;
             s.grid.cells = cells;
             s.grid.box.lo = lo;
@@ -186,13 +203,17 @@ void bind_gas(nb::module_& m) {
             s.pressure_tolerance = pressure_tolerance;
             s.pressure_max_iterations = pressure_max_iterations;
             s.implicit_viscous = implicit_viscous;
-            new (self) GasSolver(s);
+            std::unique_ptr<GridBlock> block = grid_block_for(decomposition, fortran_comm);
+            nb::gil_scoped_release release;  // collective: other ranks' threads must not wait on the GIL
+            new (self) GasSolver(s, std::move(block));
           },
           nb::arg("cells"), nb::arg("lo"), nb::arg("length"), nb::arg("boundary_lo"),
           nb::arg("boundary_hi"), nb::arg("density"), nb::arg("viscosity"), nb::arg("gravity"),
           nb::arg("inflow_velocity"), nb::arg("sub_iterations"), nb::arg("pressure_solver"),
           nb::arg("pressure_tolerance"), nb::arg("pressure_max_iterations"),
-          nb::arg("implicit_viscous") = true)
+          nb::arg("implicit_viscous") = true, nb::arg("decomposition") = nb::none(), nb::arg("comm") = 0,
+          "With a decomposition (and comm, an mpi4py communicator's py2f()), this rank's block of "
+          "the grid: fields have the block's shape (cells, block_first_cell).")
       .def("step", &GasSolver::step, nb::arg("dt"), nb::call_guard<nb::gil_scoped_release>(),
            "Advance one step of size dt from volume_fraction to volume_fraction_next.")
       .def(
@@ -221,7 +242,10 @@ void bind_gas(nb::module_& m) {
           "Interstitial gas velocity at cell centres, (n0, n1, n2, 3) (a copy).")
       .def_rw("time", &GasSolver::time)
       .def_rw("step_count", &GasSolver::step_count)
-      .def_prop_ro("cells", [](GasSolver& s) { return s.layout().n; })
+      .def_prop_ro("cells", [](GasSolver& s) { return s.layout().n; }, "This block's cells (the grid's on one rank).")
+      .def_prop_ro("block_first_cell", [](GasSolver& s) { return s.block().first_cell(); },
+                   "Global index of the block's first cell.")
+      .def_prop_ro("global_cells", [](GasSolver& s) { return s.block().global_cells(); })
       .def_prop_ro("pressure_solver", [](GasSolver& s) { return s.pressure_solver().name(); })
       .def_prop_ro("inflow_rate", [](GasSolver& s) { return s.inflow_rate; })
       .def_prop_ro("outflow_rate", [](GasSolver& s) { return s.outflow_rate; })

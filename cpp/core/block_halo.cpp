@@ -46,33 +46,37 @@ void BlockHalo::exchange(int d, int to, int from, std::vector<double>& send, std
   if (from == MPI_PROC_NULL) receive.clear();
 }
 
+void BlockHalo::fill_direction(double* field, int d) const {
+  if (!layout_.active(d)) return;
+  const index_t n = layout_.n[d];
+  pack(field, d, n - 1, send_);  // my top layer becomes the upper neighbour's low ghost
+  exchange(d, high_[d], low_[d], send_, receive_);
+  if (!receive_.empty()) unpack(field, d, -1, receive_, false);
+  pack(field, d, 0, send_);  // my bottom layer becomes the lower neighbour's high ghost
+  exchange(d, low_[d], high_[d], send_, receive_);
+  if (!receive_.empty()) unpack(field, d, n, receive_, false);
+}
+
 void BlockHalo::fill(double* field) const {
-  for (int d = 0; d < 3; ++d) {
-    if (!layout_.active(d)) continue;
-    const index_t n = layout_.n[d];
-    pack(field, d, n - 1, send_);  // my top layer becomes the upper neighbour's low ghost
-    exchange(d, high_[d], low_[d], send_, receive_);
-    if (!receive_.empty()) unpack(field, d, -1, receive_, false);
-    pack(field, d, 0, send_);  // my bottom layer becomes the lower neighbour's high ghost
-    exchange(d, low_[d], high_[d], send_, receive_);
-    if (!receive_.empty()) unpack(field, d, n, receive_, false);
-  }
+  for (int d = 0; d < 3; ++d) fill_direction(field, d);
+}
+
+void BlockHalo::fold_direction(double* field, int d) const {
+  if (!layout_.active(d)) return;
+  const index_t n = layout_.n[d];
+  const std::vector<double> zero(static_cast<std::size_t>(layout_.e[(d + 1) % 3] * layout_.e[(d + 2) % 3]), 0.0);
+  pack(field, d, -1, send_);  // my low ghost belongs to the lower neighbour's top layer
+  if (low_[d] != MPI_PROC_NULL) unpack(field, d, -1, zero, false);
+  exchange(d, low_[d], high_[d], send_, receive_);
+  if (!receive_.empty()) unpack(field, d, n - 1, receive_, true);
+  pack(field, d, n, send_);  // my high ghost belongs to the upper neighbour's bottom layer
+  if (high_[d] != MPI_PROC_NULL) unpack(field, d, n, zero, false);
+  exchange(d, high_[d], low_[d], send_, receive_);
+  if (!receive_.empty()) unpack(field, d, 0, receive_, true);
 }
 
 void BlockHalo::fold(double* field) const {
-  for (int d = 2; d >= 0; --d) {
-    if (!layout_.active(d)) continue;
-    const index_t n = layout_.n[d];
-    const std::vector<double> zero(static_cast<std::size_t>(layout_.e[(d + 1) % 3] * layout_.e[(d + 2) % 3]), 0.0);
-    pack(field, d, -1, send_);  // my low ghost belongs to the lower neighbour's top layer
-    if (low_[d] != MPI_PROC_NULL) unpack(field, d, -1, zero, false);
-    exchange(d, low_[d], high_[d], send_, receive_);
-    if (!receive_.empty()) unpack(field, d, n - 1, receive_, true);
-    pack(field, d, n, send_);  // my high ghost belongs to the upper neighbour's bottom layer
-    if (high_[d] != MPI_PROC_NULL) unpack(field, d, n, zero, false);
-    exchange(d, high_[d], low_[d], send_, receive_);
-    if (!receive_.empty()) unpack(field, d, 0, receive_, true);
-  }
+  for (int d = 2; d >= 0; --d) fold_direction(field, d);
 }
 
 }  // namespace fluidbed

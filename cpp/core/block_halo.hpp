@@ -25,6 +25,9 @@ class BlockHalo {
   const Layout& layout() const { return layout_; }
   void fill(double* field) const;
   void fold(double* field) const;
+  // One direction of fill and fold: the sides along d that face a rank (walls untouched).
+  void fill_direction(double* field, int d) const;
+  void fold_direction(double* field, int d) const;
 
  private:
   // Copy (pack) or write (unpack, optionally adding) the slab of storage at index `at` along d,

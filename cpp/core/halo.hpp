@@ -19,37 +19,72 @@ struct HaloRules {
   std::array<Halo, 3> hi{Halo::periodic, Halo::periodic, Halo::periodic};
 };
 
+// One direction d of fill_halo: the ghosts of both sides of d over the full extent of the
+// other two directions. A decomposed block (core/grid_block.hpp) calls it per direction, with
+// `keep` on the sides a neighbour rank fills.
+inline void fill_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo hi, bool parallel = true) {
+  if (L.g[d] == 0 || (lo == Halo::keep && hi == Halo::keep)) return;
+  const int a = (d + 1) % 3, b = (d + 2) % 3;
+  const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
+  const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
+  const index_t origin = L.offset;
+  auto column = [=](index_t q) {
+    double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+    switch (lo) {
+      case Halo::periodic: col[-sd] = col[(n - 1) * sd]; break;
+      case Halo::even: col[-sd] = col[0]; break;
+      case Halo::odd: col[-sd] = -col[0]; break;
+      case Halo::keep: break;
+    }
+    switch (hi) {
+      case Halo::periodic: col[n * sd] = col[0]; break;
+      case Halo::even: col[n * sd] = col[(n - 1) * sd]; break;
+      case Halo::odd: col[n * sd] = -col[(n - 1) * sd]; break;
+      case Halo::keep: break;
+    }
+  };
+  if (parallel)
+    for_each(ea * eb, column);
+  else
+    for (index_t q = 0; q < ea * eb; ++q) column(q);
+}
+
 // parallel = false runs the loops on the calling thread (small coarse grids, where a parallel
 // region costs more than the work).
 inline void fill_halo(double* p, const Layout& L, const HaloRules& rules, bool parallel = true) {
-  for (int d = 0; d < 3; ++d) {
-    if (L.g[d] == 0) continue;
-    const Halo lo = rules.lo[d], hi = rules.hi[d];
-    if (lo == Halo::keep && hi == Halo::keep) continue;
-    const int a = (d + 1) % 3, b = (d + 2) % 3;
-    const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
-    const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
-    const index_t origin = L.offset;
-    auto column = [=](index_t q) {
-      double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
-      switch (lo) {
-        case Halo::periodic: col[-sd] = col[(n - 1) * sd]; break;
-        case Halo::even: col[-sd] = col[0]; break;
-        case Halo::odd: col[-sd] = -col[0]; break;
-        case Halo::keep: break;
-      }
-      switch (hi) {
-        case Halo::periodic: col[n * sd] = col[0]; break;
-        case Halo::even: col[n * sd] = col[(n - 1) * sd]; break;
-        case Halo::odd: col[n * sd] = -col[(n - 1) * sd]; break;
-        case Halo::keep: break;
-      }
-    };
-    if (parallel)
-      for_each(ea * eb, column);
-    else
-      for (index_t q = 0; q < ea * eb; ++q) column(q);
-  }
+  for (int d = 0; d < 3; ++d) fill_halo_direction(p, L, d, rules.lo[d], rules.hi[d], parallel);
+}
+
+// One direction d of fold_halo: each ghost value of the sides whose rule is not `keep` is added
+// back (with the rule's sign) to the cell it was copied from and zeroed; `keep` sides are left.
+inline void fold_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo hi, bool parallel = true) {
+  if (L.g[d] == 0 || (lo == Halo::keep && hi == Halo::keep)) return;
+  const int a = (d + 1) % 3, b = (d + 2) % 3;
+  const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
+  const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
+  const index_t origin = L.offset;
+  auto column = [=](index_t q) {
+    double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+    const double glo = col[-sd], ghi = col[n * sd];
+    switch (lo) {
+      case Halo::periodic: col[(n - 1) * sd] += glo; break;
+      case Halo::even: col[0] += glo; break;
+      case Halo::odd: col[0] -= glo; break;
+      case Halo::keep: break;
+    }
+    switch (hi) {
+      case Halo::periodic: col[0] += ghi; break;
+      case Halo::even: col[(n - 1) * sd] += ghi; break;
+      case Halo::odd: col[(n - 1) * sd] -= ghi; break;
+      case Halo::keep: break;
+    }
+    if (lo != Halo::keep) col[-sd] = 0.0;
+    if (hi != Halo::keep) col[n * sd] = 0.0;
+  };
+  if (parallel)
+    for_each(ea * eb, column);
+  else
+    for (index_t q = 0; q < ea * eb; ++q) column(q);
 }
 
 // Adjoint of fill_halo (same rules): each ghost value is added back (with the rule's sign) to
@@ -57,36 +92,7 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules, bool p
 // Restriction in the multigrid is the adjoint of an interpolation that reads ghosts, so it needs
 // this to stay the exact transpose.
 inline void fold_halo(double* p, const Layout& L, const HaloRules& rules, bool parallel = true) {
-  for (int d = 2; d >= 0; --d) {
-    if (L.g[d] == 0) continue;
-    const Halo lo = rules.lo[d], hi = rules.hi[d];
-    const int a = (d + 1) % 3, b = (d + 2) % 3;
-    const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
-    const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
-    const index_t origin = L.offset;
-    auto column = [=](index_t q) {
-      double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
-      const double glo = col[-sd], ghi = col[n * sd];
-      switch (lo) {
-        case Halo::periodic: col[(n - 1) * sd] += glo; break;
-        case Halo::even: col[0] += glo; break;
-        case Halo::odd: col[0] -= glo; break;
-        case Halo::keep: break;
-      }
-      switch (hi) {
-        case Halo::periodic: col[0] += ghi; break;
-        case Halo::even: col[(n - 1) * sd] += ghi; break;
-        case Halo::odd: col[(n - 1) * sd] -= ghi; break;
-        case Halo::keep: break;
-      }
-      col[-sd] = 0.0;
-      col[n * sd] = 0.0;
-    };
-    if (parallel)
-      for_each(ea * eb, column);
-    else
-      for (index_t q = 0; q < ea * eb; ++q) column(q);
-  }
+  for (int d = 2; d >= 0; --d) fold_halo_direction(p, L, d, rules.lo[d], rules.hi[d], parallel);
 }
 
 }  // namespace fluidbed

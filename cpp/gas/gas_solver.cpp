@@ -5,7 +5,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "core/rank_block.hpp"
 #include "poisson/fft_poisson.hpp"
+#include "poisson/hypre_poisson.hpp"
 #include "poisson/multigrid.hpp"
 
 namespace fluidbed {
@@ -132,9 +134,14 @@ void GasSettings::validate() const {
     throw std::invalid_argument("gas: pressure_max_iterations must be >= 1");
 }
 
-GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
+GasSolver::GasSolver(const GasSettings& settings, std::unique_ptr<GridBlock> block)
+    : settings_(settings), block_(std::move(block)) {
   settings_.validate();
-  layout_ = Layout::of(settings_.grid.cells);
+  if (!block_) block_ = std::make_unique<GridBlock>(settings_.grid.cells, settings_.grid.box.periodic);
+  if (block_->global_cells() != settings_.grid.cells ||
+      block_->decomposition().periodic != settings_.grid.box.periodic)
+    throw std::invalid_argument("gas: the decomposition's cells or periodic flags differ from the grid's");
+  layout_ = block_->layout();
   for (int d = 0; d < 3; ++d) h_[d] = settings_.grid.spacing(d);
 
   pressure_spec_.cells = settings_.grid.cells;
@@ -158,9 +165,15 @@ GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
       }
     }
   PressureMethod method = settings_.pressure_method;
+  if (block_->several() && method != PressureMethod::automatic && method != PressureMethod::hypre)
+    throw std::invalid_argument(
+        "gas: pressure_solver 'fft' and 'multigrid' run on one rank; several ranks take 'hypre' (or 'auto')");
+  if (method == PressureMethod::automatic && block_->several()) method = PressureMethod::hypre;
   if (method == PressureMethod::automatic)
     method = FftPoisson::supports(pressure_spec_) ? PressureMethod::fft : PressureMethod::multigrid;
-  if (method == PressureMethod::fft) {
+  if (method == PressureMethod::hypre) {
+    poisson_ = make_hypre();
+  } else if (method == PressureMethod::fft) {
     if (!FftPoisson::supports(pressure_spec_))
       throw std::invalid_argument(
           "gas: pressure_solver 'fft' needs periodic y and z and a bounded x; use 'multigrid'");
@@ -198,9 +211,20 @@ GasSolver::GasSolver(const GasSettings& settings) : settings_(settings) {
 
 GasSolver::~GasSolver() = default;
 
+std::unique_ptr<PoissonSolver> GasSolver::make_hypre() const {
+#if defined(FLUIDBED_WITH_MPI) && defined(FLUIDBED_WITH_HYPRE)
+  const auto* ranks = dynamic_cast<const RankBlock*>(block_.get());
+  if (ranks == nullptr)
+    throw std::invalid_argument("gas: pressure_solver 'hypre' needs the grid's block over MPI (a decomposition and a communicator)");
+  return std::make_unique<HyprePoisson>(pressure_spec_, ranks->decomposition(), ranks->rank(), ranks->comm());
+#else
+  throw std::invalid_argument("gas: pressure_solver 'hypre' needs a build with MPI and hypre (libhypre-dev)");
+#endif
+}
+
 std::array<index_t, 3> GasSolver::face_shape(int c) const {
   std::array<index_t, 3> s = layout_.n;
-  if (layout_.active(c) && bounded(settings_, c)) s[c] += 1;
+  if (layout_.active(c) && block_->wall(c, true)) s[c] += 1;
   return s;
 }
 
@@ -226,13 +250,13 @@ void GasSolver::interstitial(const std::array<Field, 3>& eps_face) {
   const Layout L = layout_;
   for (int c = 0; c < 3; ++c) {
     double* U = superficial_velocity[c].data();
-    fill_halo(U, L, velocity_rules_[c]);
+    fill(U, velocity_rules_[c]);
     double* u = velocity[c].data();
     const double* f = eps_face[c].data();
     std::array<index_t, 3> ext = L.n;
     if (L.active(c)) ext[c] += 1;
     for_each_range(L, {0, 0, 0}, ext, [=](index_t q) { u[q] = U[q] / f[q]; });
-    fill_halo(u, L, velocity_rules_[c]);
+    fill(u, velocity_rules_[c]);
   }
 }
 
@@ -251,7 +275,7 @@ void GasSolver::explicit_terms(std::array<Field, 3>& out) {
   const bool three_d = L.active(2);
   for (int c = 0; c < (three_d ? 3 : 2); ++c) {
     std::array<index_t, 3> begin{0, 0, 0};
-    begin[c] = bounded(settings_, c) ? 1 : 0;
+    begin[c] = first_solved(c);
     double* E = out[c].data();
     if (three_d) {
       if (c == 0) explicit_kernel<0, 3>(L, U, u, ih, nu, E, begin, L.n);
@@ -268,7 +292,7 @@ void GasSolver::explicit_terms(std::array<Field, 3>& out) {
 // t^{n+1/2}: what a particle of volume V_p feels as V_p div(tau) (Eq. 10).
 void GasSolver::compute_stress_divergence() {
   const Layout L = layout_;
-  fill_halo(pressure.data(), L, scalar_rules_);
+  fill(pressure.data(), scalar_rules_);
   const std::array<const double*, 3> U = {superficial_velocity[0].data(),
                                            superficial_velocity[1].data(),
                                            superficial_velocity[2].data()};
@@ -280,7 +304,7 @@ void GasSolver::compute_stress_divergence() {
   const double* p = pressure.data();
   for (int c = 0; c < (three_d ? 3 : 2); ++c) {
     std::array<index_t, 3> begin{0, 0, 0};
-    begin[c] = bounded(settings_, c) ? 1 : 0;
+    begin[c] = first_solved(c);
     double* E = stress_divergence[c].data();
     if (three_d) {
       if (c == 0) explicit_kernel<0, 3, false>(L, U, u, ih, mu, E, begin, L.n);
@@ -308,10 +332,11 @@ void GasSolver::set_boundary_faces() {
     const index_t shift = L.n[c] * L.s[c];
     const double lo_value =
         settings_.lo[c] == GasBoundary::inflow ? settings_.inflow_velocity : 0.0;
-    const bool hi_wall = settings_.hi[c] != GasBoundary::outflow;
+    const bool lo_side = block_->wall(c, false);
+    const bool hi_wall = settings_.hi[c] != GasBoundary::outflow && block_->wall(c, true);
     for_each_cell(ext[0], ext[1], ext[2], [=](index_t i, index_t j, index_t k) {
       const index_t q = L.at(i, j, k);
-      U[q] = lo_value;
+      if (lo_side) U[q] = lo_value;
       if (hi_wall) U[q + shift] = 0.0;
     });
   }
@@ -323,7 +348,7 @@ double GasSolver::velocity_scale() const {
     const double* U = superficial_velocity[c].data();
     m = std::max(m, reduce_max(layout_.size, [=](index_t q) { return std::abs(U[q]); }));
   }
-  return m;
+  return block_->max_all(m);
 }
 
 // Factors of the tridiagonal systems (1 - r d^2) x = y, r = dt nu / (2 h_d^2), along direction
@@ -341,7 +366,7 @@ void GasSolver::build_implicit(double dt) {
       LineFactors& f = implicit_[c][d];
       f = LineFactors{};
       if (!layout_.active(c) || !layout_.active(d) || nu == 0.0) continue;
-      const index_t n = layout_.n[d];
+      const index_t n = block_->global_cells()[d];  // whole lines, also on a cut direction
       const double r = dt * nu / (2.0 * h_[d] * h_[d]);
       const double a = -r, b = 1.0 + 2.0 * r;
       std::vector<double> diag;
@@ -393,14 +418,46 @@ void GasSolver::build_implicit(double dt) {
     }
 }
 
+// The lines of a cut direction d, solved whole: the rank's share is gathered from the blocks
+// along d, swept with the same operations as implicit_solve's one-rank loop, and scattered back.
+void GasSolver::whole_line_solve(const LineFactors& f, int d, double* x, const std::array<index_t, 3>& begin,
+                                 const std::array<index_t, 3>& count) {
+  block_->gather_lines(x, d, begin, count, lines_);
+  if (lines_.length != f.n)
+    throw std::logic_error("gas: the joined lines along " + std::string(axis_name(d)) + " have " +
+                           std::to_string(lines_.length) + " unknowns, the factors " + std::to_string(f.n));
+  const index_t n = f.n;
+  const double off = f.a, ratio = f.ratio, correction = f.correction;
+  const bool cyclic = f.cyclic;
+  const double* cp = f.cprime.data();
+  const double* inv = f.inv_denominator.data();
+  const double* z = f.z.data();
+  double* values = lines_.values.data();
+  for_each(lines_.lines, [=](index_t line) {
+    double* v = values + line * n;
+    v[0] *= inv[0];
+    for (index_t i = 1; i < n; ++i) v[i] = (v[i] - off * v[i - 1]) * inv[i];
+    for (index_t i = n - 2; i >= 0; --i) v[i] -= cp[i] * v[i + 1];
+    if (cyclic) {
+      const double s = (v[0] + ratio * v[n - 1]) * correction;
+      for (index_t i = 0; i < n; ++i) v[i] -= s * z[i];
+    }
+  });
+  block_->scatter_lines(x, d, begin, count, lines_);
+}
+
 // In place x <- A_d^{-1} x along every line of direction d through the solved faces of c.
 void GasSolver::implicit_solve(int c, int d, double* x) {
   const LineFactors& f = implicit_[c][d];
   if (!f.active) return;
   const Layout L = layout_;
   std::array<index_t, 3> begin{0, 0, 0}, count = L.n;
-  begin[c] = bounded(settings_, c) ? 1 : 0;
+  begin[c] = first_solved(c);
   count[c] = L.n[c] - begin[c];
+  if (block_->cut(d)) {
+    whole_line_solve(f, d, x, begin, count);
+    return;
+  }
   const int a = (d + 1) % 3, b = (d + 2) % 3;
   const index_t na = count[a], nb = count[b], sd = L.s[d], n = f.n, first = f.first;
   const index_t ba = begin[a], bb = begin[b], sa = L.s[a], sb = L.s[b];
@@ -449,9 +506,9 @@ void GasSolver::implicit_solve(int c, int d, double* x) {
 }
 
 void GasSolver::refresh() {
-  fill_halo(volume_fraction.data(), layout_, scalar_rules_);
-  fill_halo(volume_fraction_next.data(), layout_, scalar_rules_);
-  fill_halo(pressure.data(), layout_, scalar_rules_);
+  fill(volume_fraction.data(), scalar_rules_);
+  fill(volume_fraction_next.data(), scalar_rules_);
+  fill(pressure.data(), scalar_rules_);
   face_fractions(volume_fraction, eps_face_new_);
   interstitial(eps_face_new_);
 }
@@ -463,11 +520,13 @@ void GasSolver::step(double dt) {
   const std::array<bool, 3> act = {L.active(0), L.active(1), L.active(2)};
   const double cell_volume = h_[0] * h_[1] * h_[2];
   const double face_area = h_[1] * h_[2];
-  const double column_area = face_area * static_cast<double>(L.n[1] * L.n[2]);
+  const auto& cells = block_->global_cells();
+  const double column_cells = static_cast<double>(cells[1] * cells[2]);
+  const double column_area = face_area * column_cells;
 
-  fill_halo(volume_fraction.data(), L, scalar_rules_);
-  fill_halo(volume_fraction_next.data(), L, scalar_rules_);
-  fill_halo(pressure.data(), L, scalar_rules_);
+  fill(volume_fraction.data(), scalar_rules_);
+  fill(volume_fraction_next.data(), scalar_rules_);
+  fill(pressure.data(), scalar_rules_);
   face_fractions(volume_fraction, eps_face_old_);
   face_fractions(volume_fraction_next, eps_face_new_);
   set_boundary_faces();
@@ -485,8 +544,9 @@ void GasSolver::step(double dt) {
   const double* eps1 = volume_fraction_next.data();
   // Eq. 1 integrated over the box: what the outflow must carry.
   storage_rate =
-      interior_sum_q(L, [=](index_t q) { return (eps1[q] - eps0[q]) / dt; }) * cell_volume;
+      block_->sum_all(interior_sum_q(L, [=](index_t q) { return (eps1[q] - eps0[q]) / dt; })) * cell_volume;
   const bool has_outflow = settings_.hi[0] == GasBoundary::outflow;
+  const bool holds_outflow = has_outflow && block_->wall(0, true);  // the block under the top face
   const bool has_inflow = settings_.lo[0] == GasBoundary::inflow;
   inflow_rate = has_inflow ? settings_.inflow_velocity * column_area : 0.0;
 
@@ -496,10 +556,12 @@ void GasSolver::step(double dt) {
   if (has_outflow) {
     const double* u0 = velocity[0].data();
     const index_t top = L.n[0];
-    u_convect = interior_sum(Layout::of({1, L.n[1], L.n[2]}), [=](index_t, index_t j, index_t k) {
-                  return u0[L.at(top, j, k)];
-                }) / static_cast<double>(L.n[1] * L.n[2]);
-    u_convect = std::max(u_convect, 0.0);
+    const double local = holds_outflow ? interior_sum(Layout::of({1, L.n[1], L.n[2]}),
+                                                      [=](index_t, index_t j, index_t k) {
+                                                        return u0[L.at(top, j, k)];
+                                                      })
+                                       : 0.0;
+    u_convect = std::max(block_->sum_all(local) / column_cells, 0.0);
   }
 
   last_reports.clear();
@@ -515,17 +577,21 @@ void GasSolver::step(double dt) {
       const double* U0 = U_old_[0].data();
       const index_t top = L.n[0], sx = L.s[0];
       const double cfl = dt * u_convect / h_[0];
-      for_each_cell(1, L.n[1], L.n[2], [=](index_t, index_t j, index_t k) {
-        const index_t q = L.at(top, j, k);
-        U[q] = U0[q] - cfl * 0.5 * ((U0[q] - U0[q - sx]) + (U[q] - U[q - sx]));
-      });
-      const double carried = interior_sum(Layout::of({1, L.n[1], L.n[2]}),
-                                          [=](index_t, index_t j, index_t k) {
-                                            return U[L.at(top, j, k)];
-                                          }) * face_area;
+      double carried = 0.0;
+      if (holds_outflow) {
+        for_each_cell(1, L.n[1], L.n[2], [=](index_t, index_t j, index_t k) {
+          const index_t q = L.at(top, j, k);
+          U[q] = U0[q] - cfl * 0.5 * ((U0[q] - U0[q - sx]) + (U[q] - U[q - sx]));
+        });
+        carried = interior_sum(Layout::of({1, L.n[1], L.n[2]}), [=](index_t, index_t j, index_t k) {
+                    return U[L.at(top, j, k)];
+                  });
+      }
+      carried = block_->sum_all(carried) * face_area;
       const double shift = (inflow_rate - storage_rate - carried) / column_area;
-      for_each_cell(1, L.n[1], L.n[2],
-                    [=](index_t, index_t j, index_t k) { U[L.at(top, j, k)] += shift; });
+      if (holds_outflow)
+        for_each_cell(1, L.n[1], L.n[2],
+                      [=](index_t, index_t j, index_t k) { U[L.at(top, j, k)] += shift; });
     }
 
     // Predictor. Residual of the Crank-Nicolson equation at the iterate U^k:
@@ -548,7 +614,7 @@ void GasSolver::step(double dt) {
       const index_t sc = L.s[c];
       const double ihc = 1.0 / h_[c];
       std::array<index_t, 3> lo{0, 0, 0};
-      lo[c] = bounded(settings_, c) ? 1 : 0;
+      lo[c] = first_solved(c);
       for_each_range(L, lo, L.n, [=](index_t q) {
         const double eps_mid = 0.5 * (f0[q] + f1[q]);
         E1[q] = U0[q] - U[q] +
@@ -562,7 +628,7 @@ void GasSolver::step(double dt) {
     }
 
     // Pressure increment: lap(phi) = rho/dt (div U* + (eps^{n+1} - eps^n)/dt)   (Eq. 1).
-    for (int c = 0; c < 3; ++c) fill_halo(superficial_velocity[c].data(), L, velocity_rules_[c]);
+    for (int c = 0; c < 3; ++c) fill(superficial_velocity[c].data(), velocity_rules_[c]);
     {
       const std::array<const double*, 3> U = {superficial_velocity[0].data(),
                                                superficial_velocity[1].data(),
@@ -587,11 +653,11 @@ void GasSolver::step(double dt) {
       if (act[d]) hmin = std::min(hmin, h_[d]);
     poisson_->absolute_tolerance = 1e-4 * settings_.pressure_tolerance * rho / dt *
                                    (velocity_scale() / hmin) *
-                                   std::sqrt(static_cast<double>(L.interior_count()));
+                                   std::sqrt(static_cast<double>(block_->global_interior_count()));
     phi_.fill(0.0);
     last_reports.push_back(poisson_->solve(rhs_.data(), phi_.data()));
     double* phi = phi_.data();
-    fill_halo(phi, L, scalar_rules_);
+    fill(phi, scalar_rules_);
 
     // Correction U = U* - dt/rho grad(phi), and p^{k+1} = p^k + phi.
     for (int c = 0; c < 3; ++c) {
@@ -600,19 +666,19 @@ void GasSolver::step(double dt) {
       const index_t sc = L.s[c];
       const double factor = dt / (rho * h_[c]);
       std::array<index_t, 3> lo{0, 0, 0};
-      lo[c] = bounded(settings_, c) ? 1 : 0;
+      lo[c] = first_solved(c);
       for_each_range(L, lo, L.n, [=](index_t q) {
         U[q] -= factor * (phi[q] - phi[q - sc]);
       });
     }
     double* pw = pressure.data();
     for_each_range(L, {0, 0, 0}, L.n, [=](index_t q) { pw[q] += phi[q]; });
-    fill_halo(pw, L, scalar_rules_);
+    fill(pw, scalar_rules_);
   }
 
   // Discrete Eq. 1 as it now holds, and the fluxes through the ends of the column.
   {
-    for (int c = 0; c < 3; ++c) fill_halo(superficial_velocity[c].data(), L, velocity_rules_[c]);
+    for (int c = 0; c < 3; ++c) fill(superficial_velocity[c].data(), velocity_rules_[c]);
     const std::array<const double*, 3> U = {superficial_velocity[0].data(),
                                              superficial_velocity[1].data(),
                                              superficial_velocity[2].data()};
@@ -628,17 +694,19 @@ void GasSolver::step(double dt) {
     if (has_outflow) {
       const double* Ux = U[0];
       const index_t top = L.n[0];
-      outflow_rate = interior_sum(Layout::of({1, L.n[1], L.n[2]}),
-                                  [=](index_t, index_t j, index_t k) {
-                                    return Ux[L.at(top, j, k)];
-                                  }) * face_area;
+      const double local = holds_outflow ? interior_sum(Layout::of({1, L.n[1], L.n[2]}),
+                                                        [=](index_t, index_t j, index_t k) {
+                                                          return Ux[L.at(top, j, k)];
+                                                        })
+                                         : 0.0;
+      outflow_rate = block_->sum_all(local) * face_area;
     } else {
       outflow_rate = 0.0;
     }
   }
 
   interior_copy(L, volume_fraction_next.data(), volume_fraction.data());
-  fill_halo(volume_fraction.data(), L, scalar_rules_);
+  fill(volume_fraction.data(), scalar_rules_);
   interstitial(eps_face_new_);
   time += dt;
   ++step_count;

@@ -24,13 +24,16 @@
 
 #include "core/field.hpp"
 #include "core/grid.hpp"
+#include "core/grid_block.hpp"
 #include "core/halo.hpp"
 #include "poisson/poisson.hpp"
 
 namespace fluidbed {
 
 enum class GasBoundary : std::uint8_t { periodic, inflow, outflow, slip_wall, noslip_wall };
-enum class PressureMethod : std::uint8_t { automatic, multigrid, fft };
+// automatic: fft where it applies, else multigrid, on one rank; hypre on several (the only
+// method that runs across ranks, poisson/hypre_poisson.hpp).
+enum class PressureMethod : std::uint8_t { automatic, multigrid, fft, hypre };
 
 struct GasSettings {
   Grid grid;                       // box.periodic must agree with the boundary kinds below
@@ -53,7 +56,9 @@ struct GasSettings {
 
 class GasSolver {
  public:
-  explicit GasSolver(const GasSettings& settings);
+  // block: this rank's block of the grid (core/grid_block.hpp; a RankBlock on several ranks,
+  // collective then); none: the whole grid on this process. Fields live on the block's layout.
+  explicit GasSolver(const GasSettings& settings, std::unique_ptr<GridBlock> block = nullptr);
   ~GasSolver();
 
   // One time step of size dt from eps^n = volume_fraction to eps^{n+1} = volume_fraction_next
@@ -69,8 +74,10 @@ class GasSolver {
 
   const GasSettings& settings() const { return settings_; }
   const Layout& layout() const { return layout_; }
+  const GridBlock& block() const { return *block_; }
   const PoissonSolver& pressure_solver() const { return *poisson_; }
-  // Number of faces of component c along each direction (n_c + 1 along c when c is bounded).
+  // Number of faces of component c along each direction that this block holds (n_c + 1 along c
+  // when the block's high side along c is a wall: the boundary face).
   std::array<index_t, 3> face_shape(int c) const;
 
   Field volume_fraction, volume_fraction_next, pressure;
@@ -91,6 +98,7 @@ class GasSolver {
 
  private:
   GasSettings settings_;
+  std::unique_ptr<GridBlock> block_;
   Layout layout_;
   PoissonSpec pressure_spec_;
   std::unique_ptr<PoissonSolver> poisson_;
@@ -108,12 +116,20 @@ class GasSolver {
   };
   std::array<std::array<LineFactors, 3>, 3> implicit_;  // [component][direction]
   double implicit_dt_ = -1.0;
+  LineShare lines_;  // whole lines along a cut direction, for implicit_solve
   void build_implicit(double dt);
   void implicit_solve(int c, int d, double* x);
+  void whole_line_solve(const LineFactors& f, int d, double* x, const std::array<index_t, 3>& begin,
+                        const std::array<index_t, 3>& count);
+  std::unique_ptr<PoissonSolver> make_hypre() const;
   void face_fractions(const Field& eps, std::array<Field, 3>& out);
   void interstitial(const std::array<Field, 3>& eps_face);
   void explicit_terms(std::array<Field, 3>& out);
   void set_boundary_faces();
+  void fill(double* field, const HaloRules& rules) const { block_->fill(field, rules); }
+  // First solved face of component c along c on this block: 1 after a wall (the boundary face
+  // is prescribed), 0 after a seam or a periodic side.
+  index_t first_solved(int c) const { return block_->wall(c, false) ? 1 : 0; }
   double velocity_scale() const;
 };
 

@@ -123,11 +123,11 @@ struct HyprePoisson::Handles {
 
 HyprePoisson::HyprePoisson(const PoissonSpec& global_spec, const Decomposition& decomposition, int rank,
                            MPI_Comm comm, HyprePreconditioner preconditioner)
-    : spec_(global_spec),
-      preconditioner_(preconditioner),
+    : preconditioner_(preconditioner),
       comm_(comm),
       halo_((validate(global_spec, decomposition, rank, comm), decomposition), rank, comm),
       h_(std::make_unique<Handles>()) {
+  spec_ = global_spec;
   if (preconditioner_ == HyprePreconditioner::smg)
     for (int d = 0; d < 3; ++d)
       if (spec_.cells[d] > 1 && spec_.lo[d] == PoissonBC::periodic && !smg_takes_period(spec_.cells[d]))

@@ -56,7 +56,7 @@ enum class HyprePreconditioner : std::uint8_t {
 // "pfmg" / "smg"; throws std::invalid_argument naming the value otherwise.
 HyprePreconditioner hypre_preconditioner_from(const std::string& name);
 
-class HyprePoisson {
+class HyprePoisson : public PoissonSolver {
  public:
   // global_spec: the whole grid and its conditions; decomposition: how it is cut (its cells and
   // periodic flags must agree with global_spec); rank: this process's rank in comm, whose size
@@ -65,19 +65,17 @@ class HyprePoisson {
   // finer than that throws std::invalid_argument. Collective over comm.
   HyprePoisson(const PoissonSpec& global_spec, const Decomposition& decomposition, int rank, MPI_Comm comm,
                HyprePreconditioner preconditioner = HyprePreconditioner::pfmg);
-  ~HyprePoisson();
+  ~HyprePoisson() override;
   HyprePoisson(const HyprePoisson&) = delete;
   HyprePoisson& operator=(const HyprePoisson&) = delete;
 
   // Collective. rhs and x on layout(); see the header comment.
-  SolveReport solve(const double* rhs, double* x);
+  SolveReport solve(const double* rhs, double* x) override;
 
   const Layout& layout() const { return halo_.layout(); }
-  const PoissonSpec& spec() const { return spec_; }
-  std::string name() const;
-  double tolerance = 1e-10;  // relative residual (global 2-norms)
-  double absolute_tolerance = 0.0;
-  int max_iterations = 200;
+  // spec() is the whole grid's; tolerance (relative, global 2-norms), absolute_tolerance and
+  // max_iterations are PoissonSolver's.
+  std::string name() const override;
 
  private:
   struct Handles;  // hypre's objects, kept out of this header
@@ -87,7 +85,6 @@ class HyprePoisson {
   void from_hypre(void* vector, double* block) const;        // vector -> interior of block
   double global_sum(double local) const;
 
-  PoissonSpec spec_;
   HyprePreconditioner preconditioner_;
   MPI_Comm comm_;
   BlockHalo halo_;

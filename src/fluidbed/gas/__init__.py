@@ -29,7 +29,7 @@ __all__ = ["GasSolver", "PoissonSolver", "BOUNDARY_KINDS", "PRESSURE_SOLVERS"]
 log = logging.getLogger(__name__)
 
 BOUNDARY_KINDS = ("periodic", "inflow", "outflow", "slip_wall", "noslip_wall")
-PRESSURE_SOLVERS = ("auto", "multigrid", "fft")
+PRESSURE_SOLVERS = ("auto", "multigrid", "fft", "hypre")
 PoissonSolver = _core.PoissonSolver
 
 
@@ -55,8 +55,13 @@ class GasSolver:
     sub_iterations: Crank-Nicolson sub-iterations per step (>= 2 for second order in time).
     implicit_viscous: approximate Jacobian of the sub-iterations: the factorised viscous operator
         (semi-implicit, no viscous time-step limit) if True, the identity (explicit) if False.
-    pressure_solver: ``auto`` (FFT when y and z are periodic and x bounded, else multigrid),
-        ``multigrid`` or ``fft``. pressure_tolerance: relative residual of each pressure solve.
+    pressure_solver: ``auto`` (on one rank FFT when y and z are periodic and x bounded, else
+        multigrid; hypre on several), ``multigrid``, ``fft`` or ``hypre`` (needs a decomposition).
+        pressure_tolerance: relative residual of each pressure solve.
+    decomposition, comm: this rank's block of a decomposed grid (a ``_core.Decomposition`` of
+        ``cells`` and an mpi4py communicator; docs/parallel.md). Every field then has the block's
+        shape ``block_cells`` and starts at global cell ``block_first_cell``; ``step`` and the
+        constructor are collective. Without them the solver holds the whole grid.
     """
 
     def __init__(
@@ -75,6 +80,8 @@ class GasSolver:
         pressure_tolerance: float = 1e-10,
         pressure_max_iterations: int = 200,
         implicit_viscous: bool = True,
+        decomposition=None,
+        comm=None,
     ):
         cells = _three("cells", cells, int)
         for key, kinds in (("boundary_lo", boundary_lo), ("boundary_hi", boundary_hi)):
@@ -88,8 +95,12 @@ class GasSolver:
             list(boundary_hi), float(density), float(viscosity), _three("gravity", gravity),
             float(inflow_velocity), int(sub_iterations), pressure_solver,
             float(pressure_tolerance), int(pressure_max_iterations), bool(implicit_viscous),
+            decomposition, comm.py2f() if comm is not None else 0,
         )
         self.cells = tuple(cells)
+        self.decomposition = decomposition
+        self.block_cells = tuple(self._core.cells)
+        self.block_first_cell = tuple(self._core.block_first_cell)
         self.lo = np.array(_three("lo", lo))
         self.length = np.array(_three("length", length))
         self.spacing = self.length / np.array(cells)
@@ -108,7 +119,9 @@ class GasSolver:
         # implicit part of the exchange: the gas feels interphase_force + K u (K: drag coefficients)
         self.interphase_coefficient = tuple(self._core.interphase_coefficient(c) for c in range(3))
         self._stress_divergence = tuple(self._core.stress_divergence(c) for c in range(3))
-        log.info("gas solver: %s cells, pressure solver %s", self.cells, self.pressure_solver)
+        log.info("gas solver: %s cells%s, pressure solver %s", self.cells,
+                 f" (this block {self.block_cells} from {self.block_first_cell})" if decomposition else "",
+                 self.pressure_solver)
 
     # --- time advancement -------------------------------------------------------------------
     def step(self, dt: float) -> None:
@@ -176,12 +189,13 @@ class GasSolver:
         return self._core.cell_velocity()
 
     def cell_centres(self, direction: int) -> np.ndarray:
-        """Coordinates of the cell centres along a direction [m]."""
+        """Coordinates of the (block's) cell centres along a direction [m]."""
         d = int(direction)
-        return self.lo[d] + (np.arange(self.cells[d]) + 0.5) * self.spacing[d]
+        first = self.block_first_cell[d]
+        return self.lo[d] + (first + np.arange(self.block_cells[d]) + 0.5) * self.spacing[d]
 
     def face_positions(self, component: int) -> np.ndarray:
-        """Coordinates along ``component`` of the faces normal to it (as stored) [m]."""
+        """Coordinates along ``component`` of the (block's) faces normal to it, as stored [m]."""
         c = int(component)
         n = self.superficial_velocity[c].shape[c]
-        return self.lo[c] + np.arange(n) * self.spacing[c]
+        return self.lo[c] + (self.block_first_cell[c] + np.arange(n)) * self.spacing[c]

@@ -1,0 +1,140 @@
+#include "core/rank_block.hpp"
+
+#ifdef FLUIDBED_WITH_MPI
+#include <stdexcept>
+#include <string>
+
+namespace fluidbed {
+
+RankBlock::RankBlock(const Decomposition& decomposition, int rank, MPI_Comm comm)
+    : GridBlock(decomposition, rank), comm_(comm), halo_(decomposition, rank, comm) {
+  int size = 0;
+  MPI_Comm_size(comm, &size);
+  if (size != decomposition.rank_count())
+    throw std::invalid_argument("RankBlock: the communicator has " + std::to_string(size) +
+                                " ranks, the decomposition " + std::to_string(decomposition.rank_count()));
+  const auto c = decomposition.coordinates(rank);
+  for (int d = 0; d < 3; ++d) {
+    if (!cut(d)) continue;
+    auto row = c;
+    row[d] = 0;  // members of a row share every other coordinate
+    MPI_Comm_split(comm, decomposition.rank_at(row), c[d], &row_[d]);
+  }
+}
+
+RankBlock::~RankBlock() {
+  for (auto& row : row_)
+    if (row != MPI_COMM_NULL) MPI_Comm_free(&row);
+}
+
+double RankBlock::sum_all(double local) const {
+  double total = 0.0;
+  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  return total;
+}
+
+double RankBlock::max_all(double local) const {
+  double total = 0.0;
+  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  return total;
+}
+
+RankBlock::LinePlan RankBlock::plan(int d, const std::array<index_t, 3>& count) const {
+  if (!cut(d))
+    throw std::logic_error("RankBlock: lines along direction " + std::to_string(d) + " are not cut");
+  LinePlan p;
+  MPI_Comm_size(row_[d], &p.members);
+  MPI_Comm_rank(row_[d], &p.me);
+  const int a = (d + 1) % 3, b = (d + 2) % 3;
+  p.lines = count[a] * count[b];
+  // Segment lengths differ where a block's first face is a boundary face (not solved).
+  long long mine = static_cast<long long>(count[d]);
+  std::vector<long long> all(static_cast<std::size_t>(p.members));
+  MPI_Allgather(&mine, 1, MPI_LONG_LONG, all.data(), 1, MPI_LONG_LONG, row_[d]);
+  p.segment.assign(all.begin(), all.end());
+  const index_t my_lines = p.first_line(p.me + 1) - p.first_line(p.me);
+  p.send_counts.resize(p.members);
+  p.send_offsets.resize(p.members);
+  p.receive_counts.resize(p.members);
+  p.receive_offsets.resize(p.members);
+  int sent = 0, received = 0;
+  for (int m = 0; m < p.members; ++m) {
+    p.send_counts[m] = static_cast<int>((p.first_line(m + 1) - p.first_line(m)) * count[d]);
+    p.receive_counts[m] = static_cast<int>(my_lines * p.segment[m]);
+    p.send_offsets[m] = sent;
+    p.receive_offsets[m] = received;
+    sent += p.send_counts[m];
+    received += p.receive_counts[m];
+  }
+  return p;
+}
+
+namespace {
+
+// Storage index of point i along d of line l through the box.
+struct LineIndex {
+  Layout L;
+  int d, a, b;
+  std::array<index_t, 3> begin, count;
+  index_t at(index_t l, index_t i) const {
+    std::array<index_t, 3> x{};
+    x[a] = begin[a] + l / count[b];
+    x[b] = begin[b] + l % count[b];
+    x[d] = begin[d] + i;
+    return L.at(x[0], x[1], x[2]);
+  }
+};
+
+}  // namespace
+
+void RankBlock::gather_lines(const double* field, int d, const std::array<index_t, 3>& begin,
+                             const std::array<index_t, 3>& count, LineShare& share) const {
+  const LinePlan p = plan(d, count);
+  const LineIndex at{layout(), d, (d + 1) % 3, (d + 2) % 3, begin, count};
+  const index_t n = count[d];
+  std::vector<double>& send = share.scratch;
+  send.resize(static_cast<std::size_t>(p.lines * n));
+  for (index_t l = 0; l < p.lines; ++l)  // line-major: member m's lines are contiguous
+    for (index_t i = 0; i < n; ++i) send[static_cast<std::size_t>(l * n + i)] = field[at.at(l, i)];
+  share.lines = p.first_line(p.me + 1) - p.first_line(p.me);
+  share.length = 0;
+  for (index_t s : p.segment) share.length += s;
+  std::vector<double> received(static_cast<std::size_t>(share.lines * share.length));
+  MPI_Alltoallv(send.data(), p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, received.data(),
+                p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, row_[d]);
+  // From [member][line][segment] to [line][member's segment]
+  share.values.resize(received.size());
+  index_t along = 0;
+  for (int m = 0; m < p.members; ++m) {
+    const double* from = received.data() + p.receive_offsets[m];
+    for (index_t l = 0; l < share.lines; ++l)
+      for (index_t i = 0; i < p.segment[m]; ++i)
+        share.values[static_cast<std::size_t>(l * share.length + along + i)] = from[l * p.segment[m] + i];
+    along += p.segment[m];
+  }
+}
+
+void RankBlock::scatter_lines(double* field, int d, const std::array<index_t, 3>& begin,
+                              const std::array<index_t, 3>& count, LineShare& share) const {
+  const LinePlan p = plan(d, count);
+  std::vector<double> back(share.values.size());
+  index_t along = 0;
+  for (int m = 0; m < p.members; ++m) {
+    double* to = back.data() + p.receive_offsets[m];
+    for (index_t l = 0; l < share.lines; ++l)
+      for (index_t i = 0; i < p.segment[m]; ++i)
+        to[l * p.segment[m] + i] = share.values[static_cast<std::size_t>(l * share.length + along + i)];
+    along += p.segment[m];
+  }
+  const index_t n = count[d];
+  std::vector<double>& mine = share.scratch;
+  mine.resize(static_cast<std::size_t>(p.lines * n));
+  MPI_Alltoallv(back.data(), p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, mine.data(),
+                p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, row_[d]);
+  const LineIndex at{layout(), d, (d + 1) % 3, (d + 2) % 3, begin, count};
+  for (index_t l = 0; l < p.lines; ++l)
+    for (index_t i = 0; i < n; ++i) field[at.at(l, i)] = mine[static_cast<std::size_t>(l * n + i)];
+}
+
+}  // namespace fluidbed
+#endif
