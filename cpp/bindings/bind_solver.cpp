@@ -1,5 +1,6 @@
 // Python access to the coupled time step (cpp/solver): one call per gas step.
 #include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/string.h>
 
@@ -27,6 +28,7 @@ void bind_solver(nb::module_& m) {
             s.frozen_drag = frozen_drag;
             s.two_way = two_way;
             s.volume_fraction_floor = volume_fraction_floor;
+            nb::gil_scoped_release release;  // collective on several ranks
             new (self) CoupledStep(gas, particles, mollifier, s);
           },
           nb::arg("gas"), nb::arg("particles"), nb::arg("mollifier"), nb::arg("substeps"), nb::arg("drag_law"),
@@ -34,6 +36,23 @@ void bind_solver(nb::module_& m) {
           nb::arg("two_way"), nb::arg("volume_fraction_floor"), nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
           nb::keep_alive<1, 4>())
       .def("step", &CoupledStep::step, nb::call_guard<nb::gil_scoped_release>(), "One gas step.")
+      .def(
+          "gas_fraction",
+          [](CoupledStep& s, nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu> volume,
+             std::array<index_t, 3> cells) {
+            std::vector<double> eps;
+            {
+              nb::gil_scoped_release release;
+              eps = s.gas_fraction(volume.data());
+            }
+            auto* data = new std::vector<double>(std::move(eps));
+            nb::capsule owner(data, [](void* p) noexcept { delete static_cast<std::vector<double>*>(p); });
+            return nb::ndarray<nb::numpy, double>(
+                data->data(), {std::size_t(cells[0]), std::size_t(cells[1]), std::size_t(cells[2])}, owner);
+          },
+          nb::arg("volume"), nb::arg("cells"),
+          "eps_f = 1 - the mollified solid volume (volume per storage row) on this block's cells, "
+          "bounded by the floor (counted in floor_hits). Collective on several ranks.")
       .def_ro("exchange_total", &CoupledStep::exchange_total,
               "Sum over particles of the substep-averaged f_inter of the last step [N].")
       .def_ro("explicit_total", &CoupledStep::explicit_total, "Its explicit part S_p, summed [N].")

@@ -50,6 +50,17 @@ class GridBlock {
   // cell they were copied from, on this block or the neighbour's, and are cleared.
   void fold(double* field, const HaloRules& rules, bool parallel = true) const;
 
+  // The adjoint of filling margin-wide ghost layers, for deposits that reach past a seam: field
+  // is a cell field over the block widened by margin_lo / margin_hi cells on the sides facing a
+  // rank (extent cells in all, k fastest); the margins' values are added into the neighbours'
+  // edge cells, directions in reverse order over the widened extent of the others (so edges and
+  // corners arrive in two or three hops), and cleared. Collective when several(); nothing to do
+  // on one block, which has no such side.
+  virtual void fold_margins(double* field, const std::array<index_t, 3>& extent,
+                            const std::array<index_t, 3>& margin_lo, const std::array<index_t, 3>& margin_hi) const {
+    (void)field, (void)extent, (void)margin_lo, (void)margin_hi;
+  }
+
   // Reductions over all blocks (collective when several()).
   virtual double sum_all(double local) const { return local; }
   virtual double max_all(double local) const { return local; }

@@ -1,8 +1,10 @@
 #include "core/rank_block.hpp"
 
 #ifdef FLUIDBED_WITH_MPI
+#include <algorithm>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace fluidbed {
 
@@ -37,6 +39,62 @@ double RankBlock::max_all(double local) const {
   double total = 0.0;
   MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_MAX, comm_);
   return total;
+}
+
+namespace {
+
+// Layers [first, first + layers) along d of a cell field of extent cells (k fastest), over the
+// whole extent of the other two directions: copied out (and cleared) or added in.
+struct Slab {
+  std::array<index_t, 3> extent;
+  int d;
+  template <class Visit>
+  void visit(index_t first, index_t layers, Visit&& visit) const {
+    std::array<index_t, 3> from{0, 0, 0}, to = extent;
+    from[d] = first;
+    to[d] = first + layers;
+    std::size_t m = 0;
+    for (index_t i = from[0]; i < to[0]; ++i)
+      for (index_t j = from[1]; j < to[1]; ++j)
+        for (index_t k = from[2]; k < to[2]; ++k) visit((i * extent[1] + j) * extent[2] + k, m++);
+  }
+};
+
+}  // namespace
+
+void RankBlock::fold_margins(double* field, const std::array<index_t, 3>& extent,
+                             const std::array<index_t, 3>& margin_lo, const std::array<index_t, 3>& margin_hi) const {
+  std::vector<double> send, receive;
+  for (int d = 2; d >= 0; --d) {
+    if (!cut(d)) continue;
+    const index_t width = std::max(margin_lo[d], margin_hi[d]);  // alike on every side facing a rank
+    const index_t inner = extent[d] - margin_lo[d] - margin_hi[d];
+    const Slab slab{extent, d};
+    const std::size_t size = static_cast<std::size_t>(width * extent[0] * extent[1] * extent[2] / extent[d]);
+    auto pass = [&](bool high) {
+      // my margin on one side goes to the rank across it; the rank across the other side sends
+      // me its margin facing me, which lands on my edge layers next to that side
+      const index_t out_width = high ? margin_hi[d] : margin_lo[d];
+      const index_t in_width = high ? margin_lo[d] : margin_hi[d];
+      const int to = out_width > 0 ? decomposition().neighbor(rank(), d, high) : MPI_PROC_NULL;
+      const int from = in_width > 0 ? decomposition().neighbor(rank(), d, !high) : MPI_PROC_NULL;
+      send.assign(out_width > 0 ? size : 0, 0.0);
+      if (out_width > 0)
+        slab.visit(high ? margin_lo[d] + inner : 0, width, [&](index_t q, std::size_t m) {
+          send[m] = field[q];
+          field[q] = 0.0;
+        });
+      receive.assign(in_width > 0 ? size : 0, 0.0);
+      MPI_Status status;
+      MPI_Sendrecv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, to, 100 + 2 * d + high, receive.data(),
+                   static_cast<int>(receive.size()), MPI_DOUBLE, from, 100 + 2 * d + high, comm_, &status);
+      if (in_width > 0)
+        slab.visit(high ? margin_lo[d] : margin_lo[d] + inner - width, width,
+                   [&](index_t q, std::size_t m) { field[q] += receive[m]; });
+    };
+    pass(false);
+    pass(true);
+  }
 }
 
 RankBlock::LinePlan RankBlock::plan(int d, const std::array<index_t, 3>& count) const {

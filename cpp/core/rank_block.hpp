@@ -25,6 +25,8 @@ class RankBlock : public GridBlock {
   MPI_Comm comm() const { return comm_; }
   double sum_all(double local) const override;
   double max_all(double local) const override;
+  void fold_margins(double* field, const std::array<index_t, 3>& extent, const std::array<index_t, 3>& margin_lo,
+                    const std::array<index_t, 3>& margin_hi) const override;
   void gather_lines(const double* field, int d, const std::array<index_t, 3>& begin,
                     const std::array<index_t, 3>& count, LineShare& share) const override;
   void scatter_lines(double* field, int d, const std::array<index_t, 3>& begin,

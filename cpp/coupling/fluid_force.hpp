@@ -32,6 +32,9 @@ struct FluidForce {
             p.fluid.drag_coefficient_now.data()};
   }
 
+  // The same law over the store's current arrays (after a migration replaced them).
+  FluidForce rebound(ParticleStore& p) const { return of(p, drag, frozen_coefficient); }
+
   FLUIDBED_INLINE void force(index_t i, const double* u, double* f) const {
     const index_t s = stride;
     const double w[3] = {fluid_velocity[i] - u[0], fluid_velocity[s + i] - u[1], fluid_velocity[2 * s + i] - u[2]};

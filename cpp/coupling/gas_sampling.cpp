@@ -7,50 +7,71 @@ namespace fluidbed {
 namespace {
 
 // The two grid nodes bracketing coordinate x along one direction and the weight of the upper.
-// Nodes sit at lo + (i + offset) h, i in [0, n) (n + 1 nodes for faces along a bounded
-// direction: `nodes`). Periodic directions wrap; bounded ones clamp (constant extrapolation in
-// the half cell next to a wall).
+// Node m sits at origin + (m + offset) h; the nodes [first, last] are stored (in the block's
+// ghosted layout at index m + shift). Periodic directions held whole wrap (period n);
+// otherwise the nodes clamp at the ends (constant extrapolation in the half cell next to a
+// wall; on a block the ends include the ghost layer facing a neighbour, filled by the gas).
 struct Bracket {
   index_t lo, hi;
   double upper;
 };
 
-FLUIDBED_INLINE Bracket bracket(double x, double origin, double h, double offset, index_t nodes,
-                                bool periodic) {
-  if (nodes == 1) return {0, 0, 0.0};
-  const double s = (x - origin) / h - offset;
+struct Axis {
+  double origin, h, offset;
+  index_t first, last, shift;
+  bool wrap;
+  index_t period;
+};
+
+FLUIDBED_INLINE Bracket bracket(double x, const Axis& a) {
+  if (a.first == a.last && !a.wrap) return {a.first + a.shift, a.first + a.shift, 0.0};
+  const double s = (x - a.origin) / a.h - a.offset;
   index_t i = static_cast<index_t>(std::floor(s));
   double t = s - static_cast<double>(i);
-  if (periodic) {
-    i = ((i % nodes) + nodes) % nodes;
-    return {i, (i + 1) % nodes, t};
+  if (a.wrap) {
+    i = ((i % a.period) + a.period) % a.period;
+    return {i, (i + 1) % a.period, t};
   }
-  if (i < 0) return {0, 0, 0.0};
-  if (i >= nodes - 1) return {nodes - 1, nodes - 1, 0.0};
-  return {i, i + 1, t};
+  if (i < a.first) return {a.first + a.shift, a.first + a.shift, 0.0};
+  if (i >= a.last) return {a.last + a.shift, a.last + a.shift, 0.0};
+  return {i + a.shift, i + 1 + a.shift, t};
 }
 
-// Trilinear interpolation of a field stored with Layout L (interior index (i, j, k) at
-// L.at(i, j, k)); `face` is the direction of the face component, or -1 for cell centres. With
+// The axis of direction d for a field on the faces normal to `face` (-1: cell centres). With
 // interior_only, the boundary faces of a bounded direction are skipped (their values are set by
 // boundary conditions, e.g. div(tau) is zero there) and the nearest interior face is used.
-FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Grid& g, int face,
-                                   double x, double y, double z, bool interior_only = false) {
+Axis axis_of(const Grid& g, const GridBlock& block, int d, int face, bool interior_only) {
+  const double h = g.spacing(d);
+  const index_t n = block.layout().n[d];
+  const bool whole_periodic = g.box.periodic[d] && !block.cut(d);
+  const bool wall_lo = block.wall(d, false), wall_hi = block.wall(d, true);
+  const double origin = block.cut(d) ? g.box.lo[d] + static_cast<double>(block.first_cell()[d]) * h : g.box.lo[d];
+  if (g.cells[d] == 1) return {origin, h, 0.0, 0, 0, 0, false, 1};
+  if (d != face) {  // cell centres: the ghost cell facing a rank is a node
+    if (whole_periodic) return {origin, h, 0.5, 0, n - 1, 0, true, n};
+    return {origin, h, 0.5, wall_lo ? 0 : -1, wall_hi ? n - 1 : n, 0, false, n};
+  }
+  if (whole_periodic) return {origin, h, 0.0, 0, n - 1, 0, true, n};
+  if (interior_only) {
+    if (wall_lo)  // nodes from face 1, counted from it as on one process
+      return {g.box.lo[d] + h + (block.cut(d) ? static_cast<double>(block.first_cell()[d]) * h : 0.0), h, 0.0, 0,
+              (wall_hi ? n - 1 : n) - 1, 1, false, n};
+    return {origin, h, 0.0, -1, wall_hi ? n - 1 : n, 0, false, n};
+  }
+  return {origin, h, 0.0, wall_lo ? 0 : -1, n, 0, false, n};
+}
+
+struct Axes {
+  Axis axis[3];
+};
+
+// Trilinear interpolation of a field stored with Layout L (interior index (i, j, k) at
+// L.at(i, j, k)).
+FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Axes& axes, double x, double y,
+                                   double z) {
   const double coord[3] = {x, y, z};
   Bracket b[3];
-  for (int d = 0; d < 3; ++d) {
-    const bool on_face = d == face;
-    const bool periodic = g.box.periodic[d];
-    const double h = g.spacing(d);
-    if (on_face && !periodic && interior_only) {
-      b[d] = bracket(coord[d], g.box.lo[d] + h, h, 0.0, g.cells[d] - 1, false);
-      b[d].lo += 1;
-      b[d].hi += 1;
-      continue;
-    }
-    const index_t nodes = g.cells[d] + (on_face && !periodic ? 1 : 0);
-    b[d] = bracket(coord[d], g.box.lo[d], h, on_face ? 0.0 : 0.5, nodes, periodic);
-  }
+  for (int d = 0; d < 3; ++d) b[d] = bracket(coord[d], axes.axis[d]);
   double value = 0.0;
   for (int a = 0; a < 2; ++a)
     for (int c = 0; c < 2; ++c)
@@ -68,10 +89,20 @@ FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const G
 void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   if (!particles.has_fluid()) particles.enable_fluid();
   const Grid g = gas.settings().grid;
+  const GridBlock& block = gas.block();
   const Layout L = gas.layout();
+  Axes velocity_axes[3], stress_axes[3], cell_axes;
+  for (int d = 0; d < 3; ++d) {
+    cell_axes.axis[d] = axis_of(g, block, d, -1, false);
+    for (int c = 0; c < 3; ++c) {
+      velocity_axes[c].axis[d] = axis_of(g, block, d, c, false);
+      stress_axes[c].axis[d] = axis_of(g, block, d, c, true);
+    }
+  }
   const index_t s = particles.count;
   const double* pos = particles.position.data();
   const double* radius = particles.radius.data();
+  const std::uint8_t* ghost = particles.ghost.empty() ? nullptr : particles.ghost.data();
   const double* u[3] = {gas.velocity[0].data(), gas.velocity[1].data(), gas.velocity[2].data()};
   const double* divtau[3] = {gas.stress_divergence[0].data(), gas.stress_divergence[1].data(),
                              gas.stress_divergence[2].data()};
@@ -79,14 +110,23 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   double* out_u = particles.fluid.velocity.data();
   double* out_eps = particles.fluid.volume_fraction.data();
   double* out_stress = particles.fluid.stress_force.data();
+  const Axes va0 = velocity_axes[0], va1 = velocity_axes[1], va2 = velocity_axes[2];
+  const Axes sa0 = stress_axes[0], sa1 = stress_axes[1], sa2 = stress_axes[2], ca = cell_axes;
   for_each(s, [=](index_t i) {
+    if (ghost != nullptr && ghost[i]) {  // a ghost row: its owner samples it; a quiet gas here
+      for (int c = 0; c < 3; ++c) out_u[c * s + i] = out_stress[c * s + i] = 0.0;
+      out_eps[i] = 1.0;
+      return;
+    }
     const double x = pos[i], y = pos[s + i], z = pos[2 * s + i];
     const double volume = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
+    const Axes* va[3] = {&va0, &va1, &va2};
+    const Axes* sa[3] = {&sa0, &sa1, &sa2};
     for (int c = 0; c < 3; ++c) {
-      out_u[c * s + i] = interpolate(u[c], L, g, c, x, y, z);
-      out_stress[c * s + i] = volume * interpolate(divtau[c], L, g, c, x, y, z, true);
+      out_u[c * s + i] = interpolate(u[c], L, *va[c], x, y, z);
+      out_stress[c * s + i] = volume * interpolate(divtau[c], L, *sa[c], x, y, z);
     }
-    out_eps[i] = interpolate(eps, L, g, -1, x, y, z);
+    out_eps[i] = interpolate(eps, L, ca, x, y, z);
   });
 }
 

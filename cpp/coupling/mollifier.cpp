@@ -137,6 +137,12 @@ std::int32_t fold_into_box(std::int64_t m, std::int64_t n, bool periodic) {
 Mollifier::Mollifier(const Grid& grid, double kernel_width)
     : Mollifier(grid, kernel_width, MollifierSettings{}) {}
 
+// reach(d) is ceil(r) for a support of r cells (whole-cell table; the mirrored one reaches no
+// further), and ceil(r + e) <= ceil(r) + 1 for the rounding e of another grid's spacing.
+int Mollifier::reach_bound(double kernel_width, double spacing) {
+  return static_cast<int>(std::ceil(kernel_support * kernel_width / spacing)) + 1;
+}
+
 Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSettings& settings)
     : grid_(grid), kernel_width_(kernel_width), settings_(settings) {
   // delta = dx, the paper's choice (§3.2), when no width is given.

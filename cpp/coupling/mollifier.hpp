@@ -78,6 +78,11 @@ class Mollifier {
 
   const Grid& grid() const { return grid_; }
   double kernel_width() const { return kernel_width_; }
+  const MollifierSettings& settings() const { return settings_; }
+  // Cells beyond its own that a particle's weights reach along d (0 where a single cell folds).
+  int reach(int d) const { return reach_[d]; }
+  // An upper bound of reach(d) for a grid of this spacing, robust to its last bits.
+  static int reach_bound(double kernel_width, double spacing);
   int table_intervals() const { return intervals_; }
   bool table_mirrored() const { return mirrored_; }
   std::size_t table_bytes() const { return table_.size() * sizeof(float); }

@@ -318,6 +318,12 @@ void GasSolver::compute_stress_divergence() {
     const double ihc = ih[c];
     for_each_range(L, begin, L.n, [=](index_t q) { E[q] -= (p[q] - p[q - sc]) * ihc; });
   }
+  // The faces across a rank seam, which the interpolation to particles near it reads.
+  if (block_->several()) {
+    HaloRules neighbours_only;
+    for (int d = 0; d < 3; ++d) neighbours_only.lo[d] = neighbours_only.hi[d] = Halo::keep;
+    for (int c = 0; c < 3; ++c) fill(stress_divergence[c].data(), neighbours_only);
+  }
 }
 
 // Normal superficial velocity on the boundary faces: U_in at the inflow, zero on walls; the

@@ -104,14 +104,25 @@ FLUIDBED_INLINE void add_external_force(const External& external, index_t i, con
 // stage is one sweep: it reads one pair of arrays and writes the other. The sweeps leave their
 // accumulator (force) zeroed, so only the first step of an advance() clears it, and only the
 // last one stores the force there.
+// The external force law over the store as it now is: a list build on several ranks replaces
+// the store (migration), so a law holding its arrays must be rebound after it.
 template <class External>
-void DemSolver::step_rk2(const External& external, bool first_of_advance, bool last_of_advance) {
+External rebound(const External& external, ParticleStore& particles) {
+  if constexpr (External::active)
+    return external.rebound(particles);
+  else
+    return external;
+}
+
+template <class External>
+void DemSolver::step_rk2(const External& given, bool first_of_advance, bool last_of_advance) {
   const double dt = settings_.time_step;
   // At the start of a step the stages are dead, and force is zero or about to be cleared.
   PermuteSkip dead;
   dead.stages_dead = dead.force_dead_or_zero = true;
   ensure_lists(0.5 * dt * lookahead_speed_, &particles_.velocity, dead);
   exchange_->refresh(particles_, {&particles_.position, &particles_.velocity});
+  const External external = rebound(given, particles_);
   ParticleView p = particles_.view();
   const auto frame = schedule_.frame_velocity;
   const index_t s = p.stride;
@@ -174,7 +185,7 @@ void DemSolver::step_rk2(const External& external, bool first_of_advance, bool l
 // Between the first and last steps of an advance() nothing reads `velocity` (the dashpot and
 // the drag see u_{n+1/2}), so only the last step stores u_{n+1}: one array less per step.
 template <class External>
-void DemSolver::step_verlet(const External& external, bool drifted, bool drift_next) {
+void DemSolver::step_verlet(const External& given, bool drifted, bool drift_next) {
   const double dt = settings_.time_step;
   ParticleView p = particles_.view();
   index_t s = p.stride;
@@ -204,6 +215,7 @@ void DemSolver::step_verlet(const External& external, bool drifted, bool drift_n
   exchange_->refresh(particles_, {&particles_.position, &particles_.velocity_stage});
   p = particles_.view();  // a redistribution may have resized the store
   s = p.stride;
+  const External external = rebound(given, particles_);
   frame = schedule_.frame_velocity;
   const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
   constexpr bool simd = !External::active;

@@ -13,8 +13,9 @@ namespace fluidbed {
 
 CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier,
                          const CoupledSettings& settings)
-    : gas_(gas), particles_(particles), mollifier_(mollifier), settings_(settings) {
+    : gas_(gas), particles_(particles), mollifier_(mollifier, gas.block()), settings_(settings) {
   if (settings_.substeps < 1) throw std::invalid_argument("substeps must be at least 1");
+  ghosted_ = Field(gas.layout(), 0.0);
   if (!particles_.particles().has_fluid()) particles_.particles().enable_fluid();
 }
 
@@ -82,8 +83,13 @@ void CoupledStep::exchange_to_gas() {
   const double* u_f = p.fluid.velocity.data();
   const double* radius = p.radius.data();
   const CoupledSettings settings = settings_;
+  const std::uint8_t* ghost = p.ghost.empty() ? nullptr : p.ghost.data();
   const auto sums = for_each_reduce<ExchangeSums>(n, [=](index_t i, ExchangeSums& acc) {
     const double beta = beta_sum[i] / settings.substeps;
+    if (ghost != nullptr && ghost[i]) {  // its owner counts and deposits it
+      for (int k = 0; k < 5; ++k) q[k * n + i] = 0.0;
+      return;
+    }
     q[i] = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];  // solid volume
     q[n + i] = beta;
     acc.coefficient += beta;
@@ -95,25 +101,26 @@ void CoupledStep::exchange_to_gas() {
       acc.explicit_part[d] += s;
     }
   });
+  const GridBlock& block = gas_.block();
   for (int d = 0; d < 3; ++d) {
-    exchange_total[static_cast<std::size_t>(d)] = sums.exchange[d];
-    explicit_total[static_cast<std::size_t>(d)] = sums.explicit_part[d];
+    exchange_total[static_cast<std::size_t>(d)] = block.sum_all(sums.exchange[d]);
+    explicit_total[static_cast<std::size_t>(d)] = block.sum_all(sums.explicit_part[d]);
   }
-  coefficient_total = sums.coefficient;
+  coefficient_total = block.sum_all(sums.coefficient);
   if (!settings_.two_way) return;
 
-  const Grid& grid = mollifier_.grid();
-  const index_t cells = grid.cell_count();
+  const Layout& L = gas_.volume_fraction_next.layout;
+  const index_t cells = L.interior_count();
   fields_.resize(static_cast<std::size_t>(5 * cells));
-  mollifier_.scatter5(n, p.position.data(), n, q, fields_.data());
+  mollifier_.scatter(5, n, p.position.data(), n, q, nullptr, fields_.data());
   eps_.resize(static_cast<std::size_t>(cells));
   for (index_t c = 0; c < cells; ++c) eps_[static_cast<std::size_t>(c)] = 1.0 - fields_[static_cast<std::size_t>(c)];
   bound_volume_fraction(eps_);
-  const Layout& L = gas_.volume_fraction_next.layout;
   double* eps_next = gas_.volume_fraction_next.data();
   const double* eps = eps_.data();
-  for_each_cell(grid.cells[0], grid.cells[1], grid.cells[2], [=](index_t i, index_t j, index_t k) {
-    eps_next[L.at(i, j, k)] = eps[grid.linear(i, j, k)];
+  const index_t n1 = L.n[1], n2 = L.n[2];
+  for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
+    eps_next[L.at(i, j, k)] = eps[(i * n1 + j) * n2 + k];
   });
   for (int c = 0; c < 3; ++c) {
     cells_to_faces(fields_.data() + (2 + c) * cells, gas_.interphase_force[static_cast<std::size_t>(c)], c);
@@ -131,35 +138,51 @@ void CoupledStep::bound_volume_fraction(std::vector<double>& eps) {
 }
 
 // Face values of a cell-centred force density along `component`, conserving the total.
-// Periodic: face i (low side of cell i) gets the mean of cells i-1 and i. Bounded: the boundary
-// faces carry nothing (their velocity is set by the boundary condition) and the outer halves of
-// the first and last cells go to the nearest interior face.
-void CoupledStep::cells_to_faces(const double* cells, Field& faces, int component) const {
-  const Grid& grid = mollifier_.grid();
-  const bool periodic = grid.box.periodic[static_cast<std::size_t>(component)];
-  const auto shape = gas_.face_shape(component);
-  const index_t n = grid.cells[static_cast<std::size_t>(component)];
+// Periodic: face i (low side of cell i) gets the mean of cells i-1 and i (across a rank seam,
+// cell i-1 is the neighbour's, in the ghost layer). Bounded: the boundary faces carry nothing
+// (their velocity is set by the boundary condition) and the outer halves of the first and last
+// cells go to the nearest interior face.
+void CoupledStep::cells_to_faces(const double* cells, Field& faces, int component) {
+  const GridBlock& block = gas_.block();
   const Layout L = faces.layout;
-  double* out = faces.data();
-  const Grid g = grid;
   const int c = component;
+  double* ghosted = ghosted_.data();
+  const index_t n1 = L.n[1], n2 = L.n[2];
+  for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
+    ghosted[L.at(i, j, k)] = cells[(i * n1 + j) * n2 + k];
+  });
+  HaloRules periodic;  // the wall sides' ghosts are never read
+  for (int d = 0; d < 3; ++d)
+    if (!gas_.settings().grid.box.periodic[d]) periodic.lo[d] = periodic.hi[d] = Halo::keep;
+  block.fill(ghosted, periodic);
+  const auto shape = gas_.face_shape(c);
+  const bool wall_lo = block.wall(c, false), wall_hi = block.wall(c, true);
+  const index_t n = L.n[c], sc = L.s[c];
+  double* out = faces.data();
   for_each_cell(shape[0], shape[1], shape[2], [=](index_t i, index_t j, index_t k) {
     const index_t face = c == 0 ? i : (c == 1 ? j : k);
-    auto cell = [&](index_t m) {
-      index_t at[3] = {i, j, k};
-      at[c] = m;
-      return cells[g.linear(at[0], at[1], at[2])];
-    };
+    const index_t q = L.at(i, j, k);
     double value = 0.0;
-    if (periodic) {
-      value = 0.5 * (cell(face) + cell((face + n - 1) % n));
-    } else if (face > 0 && face < n) {
-      value = 0.5 * (cell(face - 1) + cell(face));
-      if (face == 1) value += 0.5 * cell(0);
-      if (face == n - 1) value += 0.5 * cell(n - 1);
+    if ((face > 0 || !wall_lo) && (face < n || !wall_hi)) {
+      value = 0.5 * (ghosted[q] + ghosted[q - sc]);
+      if (wall_lo && face == 1) value += 0.5 * ghosted[q - sc];
+      if (wall_hi && face == n - 1) value += 0.5 * ghosted[q];
     }
-    out[L.at(i, j, k)] = value;
+    out[q] = value;
   });
+}
+
+std::vector<double> CoupledStep::gas_fraction(const double* volume) {
+  const ParticleStore& p = particles_.particles();
+  const index_t n = p.count;
+  const index_t cells = gas_.layout().interior_count();
+  std::vector<double> eps(static_cast<std::size_t>(cells), 1.0);
+  if (!settings_.two_way) return eps;
+  mollifier_.scatter(1, n, p.position.data(), n, volume, p.ghost.empty() ? nullptr : p.ghost.data(),
+                     eps.data());
+  for (double& e : eps) e = 1.0 - e;
+  bound_volume_fraction(eps);
+  return eps;
 }
 
 }  // namespace fluidbed

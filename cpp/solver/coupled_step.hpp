@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "coupling/block_mollifier.hpp"
 #include "coupling/drag.hpp"
 #include "coupling/mollifier.hpp"
 #include "gas/gas_solver.hpp"
@@ -29,12 +30,21 @@ struct CoupledSettings {
 
 class CoupledStep {
  public:
+  // mollifier: over the gas's whole grid; on a block of several (the gas's block(), the
+  // particles decomposed alike) the step mollifies over the block and folds across its seams
+  // (coupling/block_mollifier.hpp). Collective then.
   CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, const CoupledSettings& settings);
 
   void step();
+  // eps_f = 1 - mollified solid volume (volume[i] of storage row i; ghost rows ignored) on the
+  // block's cells (k fastest),
+  // bounded below by the floor (cells raised are counted in floor_hits): the gas fraction a
+  // run starts from. Collective on several blocks.
+  std::vector<double> gas_fraction(const double* volume);
 
-  // Diagnostics of the last step: sums over the particles of the substep-averaged interphase
-  // force f_inter [N], of its explicit part S_p [N] and of the drag coefficients beta [kg/s].
+  // Diagnostics of the last step: sums over all ranks' particles of the substep-averaged
+  // interphase force f_inter [N], of its explicit part S_p [N] and of the drag coefficients beta
+  // [kg/s]; floor_hits counts this rank's cells.
   std::array<double, 3> exchange_total{}, explicit_total{};
   double coefficient_total = 0.0;
   std::int64_t floor_hits = 0;              // cells raised to the floor, all steps so far
@@ -47,14 +57,15 @@ class CoupledStep {
   void exchange_to_gas();
   // Bound eps_f below by the floor, counting the cells that needed it.
   void bound_volume_fraction(std::vector<double>& eps);
-  void cells_to_faces(const double* cells, Field& faces, int component) const;
+  void cells_to_faces(const double* cells, Field& faces, int component);
   void check_gas();
 
   GasSolver& gas_;
   DemSolver& particles_;
-  const Mollifier& mollifier_;
+  BlockMollifier mollifier_;
   CoupledSettings settings_;
   std::vector<double> quantity_, fields_, eps_;  // scratch: 5 x particles, 5 x cells, cells
+  Field ghosted_;                                // a cell field with the block's ghost layer
   Health gas_health_;
 };
 

@@ -33,3 +33,22 @@ def gather_field(ranks: Ranks, decomposition, block: np.ndarray) -> np.ndarray |
         (x0, x1), (y0, y1), (z0, z1) = decomposition.cell_range(rank)
         whole[x0:x1, y0:y1, z0:z1] = part
     return whole
+
+
+def gather_block(ranks: Ranks, first_cell, block: np.ndarray, whole_shape) -> np.ndarray | None:
+    """The whole array on rank 0 from every rank's block starting at index first_cell (cell or
+    face fields alike: each rank hands the entries it holds; None on the others)."""
+    if not ranks.several:
+        return np.array(block)
+    parts = ranks.comm.gather((tuple(first_cell), np.ascontiguousarray(block)), root=0)
+    if not ranks.root:
+        return None
+    whole = np.empty(tuple(whole_shape), dtype=block.dtype)
+    for first, part in parts:
+        whole[tuple(slice(f, f + n) for f, n in zip(first, part.shape))] = part
+    return whole
+
+
+def block_from(whole: np.ndarray, first_cell, shape) -> np.ndarray:
+    """The block of a whole-grid array (cell or face field) that starts at first_cell."""
+    return np.ascontiguousarray(whole[tuple(slice(f, f + n) for f, n in zip(first_cell, shape))])

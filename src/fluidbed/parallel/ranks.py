@@ -111,9 +111,10 @@ def check_supported(case, ranks: Ranks) -> None:
     """What several ranks cannot run yet, refused with the key to change."""
     if not ranks.several:
         return
-    if case.gas.enabled:
-        raise CaseError("gas.enabled", True, f"must be false on {ranks.size} ranks in this version: the particles "
-                        "are decomposed across ranks, the gas phase not yet (run a coupled case on one process)")
+    if case.gas.enabled and case.gas.pressure_solver != "auto":
+        raise CaseError("gas.pressure_solver", case.gas.pressure_solver,
+                        f"must be 'auto' on {ranks.size} ranks: 'fft' and 'multigrid' solve on one process, "
+                        "several ranks solve with hypre's multigrid-preconditioned CG")
     if case.numerics.sort_interval != 1:
         raise CaseError("numerics.sort_interval", case.numerics.sort_interval,
                         "must be 1 on several ranks (each rank restores the common particle order at every list build)")

@@ -21,12 +21,15 @@ import numpy as np
 
 from .. import _core
 from ..gas import GasSolver
+from ..parallel.fields import block_from, gather_block
+from ..parallel.ranks import Ranks
 
 
 class TwoWayCoupling:
-    def __init__(self, case, dem):
+    def __init__(self, case, dem, decomposition=None, ranks: Ranks | None = None):
         g, t = case.gas, case.time
         self.case, self.dem = case, dem
+        self.ranks = ranks if ranks is not None else Ranks()
         self.cells = tuple(case.cells)
         self.length = tuple(case.box_length)
         self.periodic = tuple(case.periodic)
@@ -37,22 +40,22 @@ class TwoWayCoupling:
         self.gas = GasSolver(cells=self.cells, length=self.length, boundary_lo=lo, boundary_hi=hi,
                              density=g.density, viscosity=g.viscosity, gravity=(-case.physics.gravity, 0.0, 0.0),
                              inflow_velocity=g.inlet_velocity, sub_iterations=g.sub_iterations,
-                             pressure_solver=g.pressure_solver)
+                             pressure_solver=g.pressure_solver, decomposition=decomposition,
+                             comm=self.ranks.comm if decomposition is not None else None)
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
         self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
                                          self.length[0] / self.cells[0])
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
-        self._start_floor_hits = 0
         dem.enable_fluid()
-        eps = self.gas_fraction()
-        self.gas.volume_fraction[...] = eps
-        self.gas.volume_fraction_next[...] = eps
-        self.gas.refresh()
         # the step itself runs in C++ (cpp/solver/coupled_step.hpp)
         self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, self.substeps, g.drag_law,
                                        g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
                                        self.two_way, self.floor)
+        eps = self.gas_fraction()
+        self.gas.volume_fraction[...] = eps
+        self.gas.volume_fraction_next[...] = eps
+        self.gas.refresh()
 
     def particle_volumes(self) -> np.ndarray:
         return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
@@ -60,17 +63,7 @@ class TwoWayCoupling:
     def gas_fraction(self) -> np.ndarray:
         """eps_f = 1 - mollified solid volume per cell volume, bounded below by the floor
         (1 everywhere with one-way coupling)."""
-        if not self.two_way:
-            return np.ones(self.cells)
-        solid = self.mollifier.scatter(np.asarray(self.dem.position), self.particle_volumes())
-        return self._bounded(1.0 - solid)
-
-    def _bounded(self, eps: np.ndarray) -> np.ndarray:
-        below = eps < self.floor
-        if below.any():
-            self._start_floor_hits += int(below.sum())
-            eps = np.maximum(eps, self.floor)
-        return eps
+        return self._step.gas_fraction(np.ascontiguousarray(self.particle_volumes()), list(self.gas.block_cells))
 
     def step(self) -> None:
         """One gas step: sample the gas at the particles, take the particle substeps, mollify
@@ -80,7 +73,7 @@ class TwoWayCoupling:
     @property
     def floor_hits(self) -> int:
         """Cells whose eps_f was raised to the volume-fraction floor, over the whole run."""
-        return self._start_floor_hits + self._step.floor_hits
+        return self._step.floor_hits
 
     @property
     def health(self) -> tuple:
@@ -115,30 +108,73 @@ class TwoWayCoupling:
         p = self.gas.pressure
         dx = self.length[0] / self.cells[0]
         head = self.case.gas.density * self.case.physics.gravity * (self.length[0] - dx)
-        return float(p[0].mean() - p[-1].mean() - head)
+        if not self.ranks.several:
+            return float(p[0].mean() - p[-1].mean() - head)
+        first, n = self.gas.block_first_cell[0], self.gas.block_cells[0]
+        row = self.cells[1] * self.cells[2]
+        bottom = float(p[0].sum()) if first == 0 else 0.0
+        top = float(p[-1].sum()) if first + n == self.cells[0] else 0.0
+        bottom, top = self.ranks.total(np.array([bottom, top]))
+        return float(bottom / row - top / row - head)
 
     def gas_kinetic_energy(self) -> float:
         u = self.gas.cell_velocity()
         eps = self.gas.volume_fraction
-        return float(0.5 * self.case.gas.density * np.sum(eps[..., None] * u**2) * self.cell_volume)
+        return self.ranks.total(float(0.5 * self.case.gas.density * np.sum(eps[..., None] * u**2) * self.cell_volume))
+
+    def bed_volume_fraction(self, height: float) -> float:
+        """Mean eps_f of the cells whose centres lie below the bed height (all ranks)."""
+        eps = self.gas.volume_fraction
+        first, n = self.gas.block_first_cell[0], self.gas.block_cells[0]
+        below = (first + np.arange(n) + 0.5) * self.length[0] / self.cells[0] < height
+        if not self.ranks.several:
+            return float(eps[below].mean()) if below.any() else float("nan")
+        total, count = self.ranks.total(np.array([float(eps[below].sum()), float(eps[below].size)]))
+        return float(total / count) if count else float("nan")
 
     def fields(self) -> dict:
+        """This rank's block of the cell-centred fields (the whole grid on one process)."""
         return {"volume_fraction": np.array(self.gas.volume_fraction), "velocity": self.gas.cell_velocity(),
                 "pressure": np.array(self.gas.pressure)}
 
-    def state(self) -> dict:
+    def gathered_fields(self) -> dict | None:
+        """The whole grid's cell-centred fields on rank 0 (None elsewhere; collective)."""
+        first, cells = self.gas.block_first_cell, self.cells
+        out = {}
+        for name, block in self.fields().items():
+            whole = gather_block(self.ranks, (*first, 0)[:block.ndim], block, (*cells, 3)[:block.ndim])
+            out[name] = whole
+        return out if self.ranks.root else None
+
+    def state(self) -> dict | None:
+        """The gas's restart state, the whole grid on rank 0 (None elsewhere; collective)."""
         gas = self.gas
-        out = {"gas_volume_fraction": np.array(gas.volume_fraction), "gas_pressure": np.array(gas.pressure),
+        first = gas.block_first_cell
+        out = {"gas_volume_fraction": gather_block(self.ranks, first, gas.volume_fraction, self.cells),
+               "gas_pressure": gather_block(self.ranks, first, gas.pressure, self.cells),
                "gas_time": gas.time, "gas_step_count": gas.step_count}
         for c in range(3):
-            out[f"gas_superficial_velocity_{c}"] = np.array(gas.superficial_velocity[c])
-        return out
+            out[f"gas_superficial_velocity_{c}"] = gather_block(self.ranks, first, gas.superficial_velocity[c],
+                                                                self._face_shape(c))
+        return out if self.ranks.root else None
+
+    def _face_shape(self, c: int) -> tuple:
+        shape = list(self.cells)
+        if not self.periodic[c] and self.cells[c] > 1:
+            shape[c] += 1
+        return tuple(shape)
 
     def load_state(self, state: dict) -> None:
+        """The gas's state from a checkpoint's whole-grid arrays (each rank takes its block)."""
         gas = self.gas
-        gas.volume_fraction[...] = state["gas_volume_fraction"]
-        gas.volume_fraction_next[...] = state["gas_volume_fraction"]
-        gas.pressure[...] = state["gas_pressure"]
+        first = gas.block_first_cell
+
+        def mine(key, like):
+            return block_from(state[key], first, like.shape)
+
+        gas.volume_fraction[...] = mine("gas_volume_fraction", gas.volume_fraction)
+        gas.volume_fraction_next[...] = gas.volume_fraction
+        gas.pressure[...] = mine("gas_pressure", gas.pressure)
         for c in range(3):
-            gas.superficial_velocity[c][...] = state[f"gas_superficial_velocity_{c}"]
+            gas.superficial_velocity[c][...] = mine(f"gas_superficial_velocity_{c}", gas.superficial_velocity[c])
         gas.refresh()

@@ -16,7 +16,6 @@ from .. import _core
 from ..case import Case, CaseError
 from ..case.run_target import check_run_target
 from ..errors import RunFailure
-from ..analysis.bed_height import bed_height
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..io.atomic import write_text_atomic
 from ..io.checkpoints import checkpoint_name
@@ -24,6 +23,7 @@ from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
 from ..parallel import Ranks, check_supported, decomposition_for, world
+from ..parallel.reductions import ranks_bed_height
 from .coupling import TwoWayCoupling
 from .health import failure_message
 from .initial import initial_particles
@@ -125,7 +125,7 @@ class Simulation:
         self.decomposition = decomposition
         try:
             self._core = _make_core(case, init, decomposition, ranks.fortran_comm)
-            self.coupling = TwoWayCoupling(case, self._core) if case.gas.enabled else None
+            self.coupling = TwoWayCoupling(case, self._core, decomposition, ranks) if case.gas.enabled else None
         except ValueError as err:  # a setting the core refuses (std::invalid_argument)
             raise CaseError(case.source, case.name, f"refused by the solver: {err}") from None
         self.particles = ParticleArrays(self._core)
@@ -164,6 +164,12 @@ class Simulation:
         if cached is None or cached[0] != self.step:
             self._fields_cache = (self.step, self.coupling.fields())
         return self._fields_cache[1]
+
+    def _gathered_fields(self) -> dict | None:
+        """The whole grid's fields on rank 0 (collective; this process's on one)."""
+        if self.coupling is None or not self.ranks.several:
+            return self.fields
+        return self.coupling.gathered_fields()
 
     @property
     def time(self) -> float:
@@ -265,7 +271,7 @@ class Simulation:
         if self.run_dir is None:
             return None
         name = snapshot_name(self.step)
-        fields = self.fields
+        fields = self._gathered_fields()
         record = self.ranks.gather_rows(self._particle_record())
         if not self.ranks.root:
             return None
@@ -282,6 +288,7 @@ class Simulation:
         every rank must call it)."""
         core = self._core
         names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
+        gas = self.coupling.state() if self.coupling is not None else None  # collective
         if self.ranks.several:  # rows in the common storage order, as one process stores them
             own = core.ghost == 0
             rows = {name: np.array(getattr(core, name))[own] for name in (*names, "order_key")}
@@ -294,8 +301,8 @@ class Simulation:
         state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
                      steps_since_sort=core.steps_since_sort,
                      list_frame_velocity=np.array(core.list_frame_velocity))
-        if self.coupling is not None:
-            state.update(self.coupling.state())
+        if gas is not None:
+            state.update(gas)
         return state
 
     def write_checkpoint(self) -> Path | None:
@@ -493,14 +500,12 @@ class Simulation:
 
     def _coupling_row(self) -> dict:
         c, case = self.coupling, self.case
-        height = bed_height(self.particles.position)
-        eps = c.gas.volume_fraction
-        below = (np.arange(case.cells[0]) + 0.5) * case.box_length[0] / case.cells[0] < height
-        volume = float(np.sum(c.particle_volumes()))
+        height = ranks_bed_height(self.ranks, np.asarray(self.particles.position)[:, 0])
+        volume = self.ranks.total(float(np.sum(4.0 / 3.0 * np.pi * np.asarray(self.particles.radius) ** 3)))
         area = case.box_length[1] * case.box_length[2]
         return {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
                "bed_weight": (case.particles.density - case.gas.density) * case.physics.gravity * volume / area,
-               "bed_height": height, "bed_volume_fraction": float(eps[below].mean()) if below.any() else float("nan"),
+               "bed_height": height, "bed_volume_fraction": c.bed_volume_fraction(height),
                "gas_kinetic_energy": c.gas_kinetic_energy(), "particle_kinetic_energy": self.kinetic_energy(),
                "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
                "floor_hits": c.floor_hits}

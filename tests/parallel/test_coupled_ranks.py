@@ -1,0 +1,57 @@
+"""A coupled bed (particles, gas and the exchange between them) on 2 and 3 ranks against one
+process: after 20 gas steps of demo-2d (the lateral direction cut into 12 + 12 and 8 + 8 + 8
+cells) and 10 of demo-3d, every particle (matched by id) and every gas field agrees to 1e-10
+relative (measured 1e-12: the pressure solve, FFT on one process and hypre across ranks, and
+the reductions' order differ in the last bits). On the ranks, the momentum the gas receives
+equals the particles' explicit exchange force and the mollified solid volume the particles'
+volume, to round-off, with particles depositing across rank seams (coupled_ranks.py)."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fluidbed import _core
+
+MPIRUN = shutil.which("mpirun")
+pytestmark = pytest.mark.skipif(
+    MPIRUN is None or not getattr(_core, "with_hypre", False),
+    reason="no hypre: the core was built without MPI or hypre, or mpirun is missing")
+SCRIPT = Path(__file__).with_name("coupled_ranks.py")
+STEPS = {"demo-2d": 20, "demo-3d": 10}
+
+
+def run(ranks, case, out):
+    pytest.importorskip("mpi4py")
+    command = [sys.executable, str(SCRIPT), case, str(STEPS[case]), str(out)]
+    if ranks > 1:
+        command = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), "-x", "OMP_NUM_THREADS=1",
+                   *command]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300, cwd=out.parent)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert sorted(int(r) for r in re.findall(r"ok (\d+)", done.stdout)) == list(range(ranks))
+    return done.stdout, np.load(out)
+
+
+@pytest.fixture(scope="module")
+def one_process(tmp_path_factory):
+    where = tmp_path_factory.mktemp("one")
+    return {case: run(1, case, where / f"{case}.npz")[1] for case in STEPS}
+
+
+@pytest.mark.parametrize("case, ranks", [("demo-2d", 2), ("demo-2d", 3), ("demo-3d", 2)])
+def test_the_same_bed_as_one_process(tmp_path, one_process, case, ranks):
+    out, got = run(ranks, case, tmp_path / "ranks.npz")
+    want = one_process[case]
+    np.testing.assert_array_equal(got["id"], want["id"])
+    for key in ("position", "velocity", "gas_volume_fraction", "gas_pressure",
+                *(f"gas_superficial_velocity_{c}" for c in range(3))):
+        scale = max(np.abs(want[key]).max(), 1e-300)
+        assert np.abs(got[key] - want[key]).max() <= 1e-10 * scale, key
+    received = float(re.search(r"momentum received / given - 1: ([0-9.e+-]+)", out).group(1))
+    solid = float(re.search(r"solid volume mollified / particles' - 1: ([0-9.e+-]+)", out).group(1))
+    assert received < 1e-12 and solid < 1e-12, out
