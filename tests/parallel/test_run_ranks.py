@@ -1,7 +1,9 @@
 """`mpirun -np N fluidbed run` of a particle bed (no gas): the same run directory as on one
 process (one snapshot series, one checkpoint, particles bit for bit), what several ranks cannot
-run yet refused with one line, and restarts on another rank count (2 -> 1, 1 -> 2, 2 -> 3)
-that continue bit for bit."""
+run refused with one line, and restarts on another rank count (2 -> 1, 1 -> 2, 2 -> 3) that
+continue bit for bit. A coupled bed (gas and particles) on 2 ranks: the whole gas grid in its
+snapshots and checkpoints, a restart on 2 ranks bit for bit, and restarts 2 -> 1 and 1 -> 2
+that continue as the uninterrupted run within the round-off its pressure solves leave."""
 
 import shutil
 import subprocess
@@ -92,3 +94,74 @@ def test_a_restart_on_another_rank_count_continues_bit_for_bit(tmp_path, one_pro
     got, want = final_particles(out), final_particles(one_process)
     for name in ("id", "position", "velocity"):
         np.testing.assert_array_equal(got[name], want[name])
+
+
+COUPLED = ["--set", "numerics.sort_interval=1", "--set", "numerics.threads=1"]
+
+
+def final_state(run_dir):
+    path = sorted((run_dir / "checkpoints").glob("checkpoint_*.h5"))[-1]
+    with h5py.File(path, "r") as f:
+        order = np.argsort(f["id"][...])
+        out = {k: f[k][...][order] for k in ("id", "position", "velocity")}
+        out.update({k: f[k][...] for k in f if k.startswith("gas_") and f[k].ndim == 3})
+        return out
+
+
+@pytest.fixture(scope="module")
+def coupled_runs(tmp_path_factory):
+    """200 + 200 steps of demo-2d (80 gas steps) on 2 ranks, stopped at 200, and the same 400
+    steps uninterrupted on 1 and on 2 ranks."""
+    where = tmp_path_factory.mktemp("coupled")
+    runs = {}
+    for name, ranks, steps in (("half", 2, 200), ("two", 2, 400), ("one", 1, 400)):
+        done = fluidbed(ranks, "run", "demo-2d", *COUPLED, "--steps", str(steps), "--out", str(where / name))
+        assert done.returncode == 0, done.stderr
+        runs[name] = where / name
+    return runs
+
+
+def test_a_coupled_run_on_two_ranks_writes_the_whole_grid(coupled_runs):
+    snapshot = sorted((coupled_runs["two"] / "snapshots").glob("*.h5"))[-1]
+    with h5py.File(snapshot, "r") as f:
+        assert f["fields/volume_fraction"].shape == (76, 24, 1)
+        assert f["fields/velocity"].shape == (76, 24, 1, 3)
+        assert np.isfinite(f["fields/pressure"][...]).all()
+    state = final_state(coupled_runs["two"])
+    assert state["gas_superficial_velocity_0"].shape == (77, 24, 1)  # the walled direction's n + 1 faces
+    assert 0.3 < state["gas_volume_fraction"].min() < 1.0  # the bed's particles are in it
+
+
+def restarted(coupled_runs, tmp_path, ranks):
+    out = tmp_path / "run"
+    shutil.copytree(coupled_runs["half"], out)
+    done = fluidbed(ranks, "run", "--restart", str(out), "--steps", "200")
+    assert done.returncode == 0, done.stderr
+    return final_state(out)
+
+
+def test_a_coupled_restart_on_two_ranks_is_bit_for_bit(coupled_runs, tmp_path):
+    got, want = restarted(coupled_runs, tmp_path, 2), final_state(coupled_runs["two"])
+    for key in want:
+        np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+
+
+@pytest.mark.parametrize("ranks", [1, 3])
+def test_a_coupled_restart_on_another_rank_count_continues(coupled_runs, tmp_path, ranks):
+    """The uninterrupted runs on 1 and 2 ranks differ by round-off grown over 80 gas steps
+    (measured 8e-9 in the particle velocities, 2e-10 in the gas); a restart adds nothing of
+    its own to that: it stays as close to both as they are to each other."""
+    got = restarted(coupled_runs, tmp_path, ranks)
+    one, two = final_state(coupled_runs["one"]), final_state(coupled_runs["two"])
+    np.testing.assert_array_equal(got["id"], one["id"])
+    for key in one:
+        if key == "id":
+            continue
+        scale = np.abs(one[key]).max()
+        if scale == 0.0:  # the velocity across a 2-D layer
+            assert not got[key].any(), key
+            continue
+        spread = np.abs(one[key] - two[key]).max() / scale
+        assert spread < 1e-6, (key, spread)
+        reference = one if ranks == 1 else two
+        assert np.abs(got[key] - reference[key]).max() <= max(2 * spread, 1e-12) * scale, key

@@ -461,7 +461,9 @@ class Simulation:
             self._check_health(self._core.health)
             return
         for _ in range(steps // self.coupling.substeps):
+            t0 = wallclock.perf_counter()
             self.coupling.step()
+            self._advance_seconds = getattr(self, "_advance_seconds", 0.0) + wallclock.perf_counter() - t0
             self._collect(self._core.step_diagnostics())
             self._check_health(self.coupling.health)
             self._collect_coupling()
@@ -571,8 +573,9 @@ class Simulation:
             return
         slowest = max(range(len(rows)), key=lambda r: rows[r][2])
         for r, (own, ghosts, busy, exchange, waiting) in enumerate(rows):
-            log.info("rank %d: %d particles + %d ghosts, computing %.3g s, exchanging %.3g s, waiting %.3g s%s",
-                     r, own, ghosts, busy, exchange, waiting, "  (slowest)" if r == slowest else "")
+            log.info("rank %d: %d particles + %d ghosts, computing %.3g s%s, exchanging particles %.3g s, "
+                     "waiting %.3g s%s", r, own, ghosts, busy, " (gas included)" if self.coupling else "",
+                     exchange, waiting, "  (slowest)" if r == slowest else "")
 
     def _finish(self) -> None:
         for hook in self.hooks:
