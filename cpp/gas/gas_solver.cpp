@@ -9,6 +9,7 @@
 #include "poisson/fft_poisson.hpp"
 #include "poisson/hypre_poisson.hpp"
 #include "poisson/multigrid.hpp"
+#include "poisson/rank_fft_poisson.hpp"
 
 namespace fluidbed {
 
@@ -165,14 +166,18 @@ GasSolver::GasSolver(const GasSettings& settings, std::unique_ptr<GridBlock> blo
       }
     }
   PressureMethod method = settings_.pressure_method;
-  if (block_->several() && method != PressureMethod::automatic && method != PressureMethod::hypre)
+  if (block_->several() && method == PressureMethod::multigrid)
     throw std::invalid_argument(
-        "gas: pressure_solver 'fft' and 'multigrid' run on one rank; several ranks take 'hypre' (or 'auto')");
-  if (method == PressureMethod::automatic && block_->several()) method = PressureMethod::hypre;
+        "gas: pressure_solver 'multigrid' runs on one rank; several ranks take 'fft' (lateral cuts of a "
+        "lateral-periodic box), 'hypre' or 'auto' (the first that applies)");
+  if (method == PressureMethod::automatic && block_->several())
+    method = rank_fft_applies() ? PressureMethod::fft : PressureMethod::hypre;
   if (method == PressureMethod::automatic)
     method = FftPoisson::supports(pressure_spec_) ? PressureMethod::fft : PressureMethod::multigrid;
   if (method == PressureMethod::hypre) {
     poisson_ = make_hypre();
+  } else if (method == PressureMethod::fft && block_->several()) {
+    poisson_ = make_rank_fft();
   } else if (method == PressureMethod::fft) {
     if (!FftPoisson::supports(pressure_spec_))
       throw std::invalid_argument(
@@ -210,6 +215,27 @@ GasSolver::GasSolver(const GasSettings& settings, std::unique_ptr<GridBlock> blo
 }
 
 GasSolver::~GasSolver() = default;
+
+bool GasSolver::rank_fft_applies() const {
+#ifdef FLUIDBED_WITH_MPI
+  return RankFftPoisson::supports(pressure_spec_, block_->decomposition());
+#else
+  return false;
+#endif
+}
+
+std::unique_ptr<PoissonSolver> GasSolver::make_rank_fft() const {
+#ifdef FLUIDBED_WITH_MPI
+  const auto* ranks = dynamic_cast<const RankBlock*>(block_.get());
+  if (ranks == nullptr || !rank_fft_applies())
+    throw std::invalid_argument(
+        "gas: pressure_solver 'fft' on several ranks needs periodic lateral directions cut only laterally "
+        "(numerics.decomposition = [1, py, pz]) and at least as many x cells and lateral modes as ranks");
+  return std::make_unique<RankFftPoisson>(pressure_spec_, ranks->decomposition(), ranks->rank(), ranks->comm());
+#else
+  throw std::invalid_argument("gas: a decomposition needs a build with MPI");
+#endif
+}
 
 std::unique_ptr<PoissonSolver> GasSolver::make_hypre() const {
 #if defined(FLUIDBED_WITH_MPI) && defined(FLUIDBED_WITH_HYPRE)

@@ -31,8 +31,9 @@
 namespace fluidbed {
 
 enum class GasBoundary : std::uint8_t { periodic, inflow, outflow, slip_wall, noslip_wall };
-// automatic: fft where it applies, else multigrid, on one rank; hypre on several (the only
-// method that runs across ranks, poisson/hypre_poisson.hpp).
+// automatic: fft where it applies, else multigrid, on one rank; on several, fft across ranks
+// (poisson/rank_fft_poisson.hpp) where the box is lateral-periodic and cut laterally only,
+// else hypre (poisson/hypre_poisson.hpp).
 enum class PressureMethod : std::uint8_t { automatic, multigrid, fft, hypre };
 
 struct GasSettings {
@@ -122,6 +123,8 @@ class GasSolver {
   void whole_line_solve(const LineFactors& f, int d, double* x, const std::array<index_t, 3>& begin,
                         const std::array<index_t, 3>& count);
   std::unique_ptr<PoissonSolver> make_hypre() const;
+  std::unique_ptr<PoissonSolver> make_rank_fft() const;
+  bool rank_fft_applies() const;
   void face_fractions(const Field& eps, std::array<Field, 3>& out);
   void interstitial(const std::array<Field, 3>& eps_face);
   void explicit_terms(std::array<Field, 3>& out);

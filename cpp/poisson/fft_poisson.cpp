@@ -10,12 +10,82 @@
 
 namespace fluidbed {
 
-namespace {
-std::mutex& planner_mutex() {  // FFTW planning is not thread safe
+std::mutex& fftw_planner_mutex() {
   static std::mutex m;
   return m;
 }
-}  // namespace
+
+// Lateral eigenvalues of -lap per mode, then the Thomas factors of the x systems of modes
+// [first, first + count), stored [i * count + (m - first)].
+void fft_x_factors(const PoissonSpec& spec, index_t modes, index_t first, index_t count, std::vector<double>& c_prime,
+                   std::vector<double>& inv_denominator, std::vector<unsigned char>& pinned) {
+  const index_t nx = spec.cells[0], ny = spec.cells[1], nz = spec.cells[2];
+  std::vector<double> mu(static_cast<std::size_t>(modes), 0.0);
+  const index_t nzc = nz > 1 ? nz / 2 + 1 : 1;
+  const index_t nyc = (ny > 1 && nz == 1) ? ny / 2 + 1 : ny;
+  const double two_pi = 2.0 * std::numbers::pi;
+  for (index_t a = 0; a < nyc; ++a)
+    for (index_t b = 0; b < nzc; ++b) {
+      double m = 0.0;
+      if (ny > 1) m += (2.0 - 2.0 * std::cos(two_pi * a / ny)) / (spec.spacing[1] * spec.spacing[1]);
+      if (nz > 1) m += (2.0 - 2.0 * std::cos(two_pi * b / nz)) / (spec.spacing[2] * spec.spacing[2]);
+      mu[a * nzc + b] = m;
+    }
+  const double ih2 = nx > 1 ? 1.0 / (spec.spacing[0] * spec.spacing[0]) : 0.0;
+  const double end_lo = spec.lo[0] == PoissonBC::dirichlet ? 3.0 : 1.0;
+  const double end_hi = spec.hi[0] == PoissonBC::dirichlet ? 3.0 : 1.0;
+  const bool singular = spec.singular();
+  c_prime.assign(static_cast<std::size_t>(nx * count), 0.0);
+  inv_denominator.assign(static_cast<std::size_t>(nx * count), 0.0);
+  pinned.assign(static_cast<std::size_t>(count), 0);
+  for (index_t m = first; m < first + count; ++m) {
+    const index_t column = m - first;
+    const bool pin = singular && m == 0;
+    pinned[column] = pin ? 1 : 0;
+    double c_prev = 0.0;
+    for (index_t i = 0; i < nx; ++i) {
+      double diag = mu[m] + 2.0 * ih2;
+      if (i == 0) diag -= (2.0 - end_lo) * ih2;
+      if (i == nx - 1) diag -= (2.0 - end_hi) * ih2;
+      if (nx == 1) diag = mu[m] + (spec.lo[0] == PoissonBC::dirichlet ? 2.0 * ih2 : 0.0) +
+                          (spec.hi[0] == PoissonBC::dirichlet ? 2.0 * ih2 : 0.0);
+      double sub = i > 0 ? -ih2 : 0.0;
+      double sup = i < nx - 1 ? -ih2 : 0.0;
+      if (pin && i == 0) {
+        diag = 1.0;
+        sup = 0.0;
+      }
+      const double denom = diag - sub * c_prev;
+      inv_denominator[i * count + column] = 1.0 / denom;
+      c_prime[i * count + column] = sup / denom;
+      c_prev = sup / denom;
+    }
+  }
+}
+
+// The Thomas sweeps along x of `count` modes stored [i * count + m], in blocks of modes so that
+// the x walk touches contiguous memory.
+void fft_x_sweep(std::complex<double>* spectral, index_t nx, index_t count, const double* cp, const double* inv,
+                 const unsigned char* pinned, double sub) {
+  constexpr index_t block = 16;
+  for_each((count + block - 1) / block, [=](index_t blk) {
+    const index_t m0 = blk * block, m1 = m0 + block < count ? m0 + block : count;
+    for (index_t m = m0; m < m1; ++m) {
+      if (pinned[m]) spectral[m] = 0.0;
+      spectral[m] *= inv[m];
+    }
+    for (index_t i = 1; i < nx; ++i)
+      for (index_t m = m0; m < m1; ++m) {
+        const index_t q = i * count + m;
+        spectral[q] = (spectral[q] - sub * spectral[q - count]) * inv[q];
+      }
+    for (index_t i = nx - 2; i >= 0; --i)
+      for (index_t m = m0; m < m1; ++m) {
+        const index_t q = i * count + m;
+        spectral[q] -= cp[q] * spectral[q + count];
+      }
+  });
+}
 
 bool FftPoisson::supports(const PoissonSpec& s) {
   for (int d = 1; d < 3; ++d)
@@ -41,7 +111,7 @@ FftPoisson::FftPoisson(const PoissonSpec& spec, bool measure_plans) {
   real_ = fftw_alloc_real(static_cast<std::size_t>(nx_ * plane_));
   spectral_ = fftw_alloc_complex(static_cast<std::size_t>(nx_ * modes_));
   if (rank > 0) {
-    std::lock_guard<std::mutex> lock(planner_mutex());
+    std::lock_guard<std::mutex> lock(fftw_planner_mutex());
     const unsigned flags = (measure_plans ? FFTW_MEASURE : FFTW_ESTIMATE) | FFTW_UNALIGNED;
     auto* c = static_cast<fftw_complex*>(spectral_);
     forward_ = fftw_plan_dft_r2c(rank, dims, real_, c, flags);
@@ -49,53 +119,13 @@ FftPoisson::FftPoisson(const PoissonSpec& spec, bool measure_plans) {
     if (!forward_ || !backward_) throw std::runtime_error("FFTW planning failed");
   }
 
-  // Lateral eigenvalues of -lap per mode, then the Thomas factors of each x system.
-  std::vector<double> mu(static_cast<std::size_t>(modes_), 0.0);
-  const index_t nzc = nz > 1 ? nz / 2 + 1 : 1;
-  const index_t nyc = (ny > 1 && nz == 1) ? ny / 2 + 1 : ny;
-  const double two_pi = 2.0 * std::numbers::pi;
-  for (index_t a = 0; a < nyc; ++a)
-    for (index_t b = 0; b < nzc; ++b) {
-      double m = 0.0;
-      if (ny > 1) m += (2.0 - 2.0 * std::cos(two_pi * a / ny)) / (spec.spacing[1] * spec.spacing[1]);
-      if (nz > 1) m += (2.0 - 2.0 * std::cos(two_pi * b / nz)) / (spec.spacing[2] * spec.spacing[2]);
-      mu[a * nzc + b] = m;
-    }
-  const double ih2 = nx_ > 1 ? 1.0 / (spec.spacing[0] * spec.spacing[0]) : 0.0;
-  const double end_lo = spec.lo[0] == PoissonBC::dirichlet ? 3.0 : 1.0;
-  const double end_hi = spec.hi[0] == PoissonBC::dirichlet ? 3.0 : 1.0;
-  const bool singular = spec.singular();
-  c_prime_.assign(static_cast<std::size_t>(nx_ * modes_), 0.0);
-  inv_denominator_.assign(static_cast<std::size_t>(nx_ * modes_), 0.0);
-  pinned_.assign(static_cast<std::size_t>(modes_), 0);
-  for (index_t m = 0; m < modes_; ++m) {
-    const bool pin = singular && m == 0;
-    pinned_[m] = pin ? 1 : 0;
-    double c_prev = 0.0;
-    for (index_t i = 0; i < nx_; ++i) {
-      double diag = mu[m] + 2.0 * ih2;
-      if (i == 0) diag -= (2.0 - end_lo) * ih2;
-      if (i == nx_ - 1) diag -= (2.0 - end_hi) * ih2;
-      if (nx_ == 1) diag = mu[m] + (spec.lo[0] == PoissonBC::dirichlet ? 2.0 * ih2 : 0.0) +
-                           (spec.hi[0] == PoissonBC::dirichlet ? 2.0 * ih2 : 0.0);
-      double sub = i > 0 ? -ih2 : 0.0;
-      double sup = i < nx_ - 1 ? -ih2 : 0.0;
-      if (pin && i == 0) {
-        diag = 1.0;
-        sup = 0.0;
-      }
-      const double denom = diag - sub * c_prev;
-      inv_denominator_[i * modes_ + m] = 1.0 / denom;
-      c_prime_[i * modes_ + m] = sup / denom;
-      c_prev = sup / denom;
-    }
-  }
+  fft_x_factors(spec, modes_, 0, modes_, c_prime_, inv_denominator_, pinned_);
   line_diag_ = build_line_diagonal(spec, end_lo_, end_hi_);
   ghosted_.assign(static_cast<std::size_t>(spec.layout().size), 0.0);
 }
 
 FftPoisson::~FftPoisson() {
-  std::lock_guard<std::mutex> lock(planner_mutex());
+  std::lock_guard<std::mutex> lock(fftw_planner_mutex());
   if (forward_) fftw_destroy_plan(static_cast<fftw_plan>(forward_));
   if (backward_) fftw_destroy_plan(static_cast<fftw_plan>(backward_));
   fftw_free(real_);
@@ -129,29 +159,8 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
   } else {
     for_each(nx, [=](index_t i) { spec_data[i] = real[i]; });
   }
-  // Thomas sweeps, blocks of lateral modes so that the x walk touches contiguous memory.
-  constexpr index_t block = 16;
-  const double* cp = c_prime_.data();
-  const double* inv = inv_denominator_.data();
-  const unsigned char* pinned = pinned_.data();
   const double sub = nx > 1 ? -1.0 / (spec_.spacing[0] * spec_.spacing[0]) : 0.0;
-  for_each((modes + block - 1) / block, [=](index_t blk) {
-    const index_t m0 = blk * block, m1 = m0 + block < modes ? m0 + block : modes;
-    for (index_t m = m0; m < m1; ++m) {
-      if (pinned[m]) spec_data[m] = 0.0;
-      spec_data[m] *= inv[m];
-    }
-    for (index_t i = 1; i < nx; ++i)
-      for (index_t m = m0; m < m1; ++m) {
-        const index_t q = i * modes + m;
-        spec_data[q] = (spec_data[q] - sub * spec_data[q - modes]) * inv[q];
-      }
-    for (index_t i = nx - 2; i >= 0; --i)
-      for (index_t m = m0; m < m1; ++m) {
-        const index_t q = i * modes + m;
-        spec_data[q] -= cp[q] * spec_data[q + modes];
-      }
-  });
+  fft_x_sweep(spec_data, nx, modes, c_prime_.data(), inv_denominator_.data(), pinned_.data(), sub);
   if (bwd) {
     for_each(nx, [=](index_t i) {
       fftw_execute_dft_c2r(bwd, reinterpret_cast<fftw_complex*>(spec_data + i * modes),

@@ -6,11 +6,25 @@
 // Along x each end is Neumann or Dirichlet. FFTW3 does the transforms; the planes are transformed
 // in parallel through the same dispatcher as every kernel (new-array execute is thread safe).
 #pragma once
+#include <complex>
+#include <mutex>
 #include <vector>
 
 #include "poisson/poisson.hpp"
 
 namespace fluidbed {
+
+// FFTW's planner is not thread safe: every plan is made and destroyed under this lock.
+std::mutex& fftw_planner_mutex();
+
+// The Thomas factors of the x systems of the lateral modes [first, first + count) of an r2c
+// transform with `modes` modes per x-plane, stored [i * count + (m - first)]; the singular
+// problem's mode 0 is pinned (x_0 = 0).
+void fft_x_factors(const PoissonSpec& spec, index_t modes, index_t first, index_t count, std::vector<double>& c_prime,
+                   std::vector<double>& inv_denominator, std::vector<unsigned char>& pinned);
+// The sweeps of those systems over `count` modes stored [i * count + m]; sub = -1 / h_x^2.
+void fft_x_sweep(std::complex<double>* spectral, index_t nx, index_t count, const double* cp, const double* inv,
+                 const unsigned char* pinned, double sub);
 
 class FftPoisson : public PoissonSolver {
  public:

@@ -3,7 +3,9 @@ a decomposed grid, each rank holding its block (core/rank_block.hpp). Rank 0 gat
 and checks them against the same flow solved by one process on the whole grid, and the flows
 against their exact properties. Each rank prints 'ok <rank>' (an AssertionError otherwise).
 
-    gas_ranks.py CASE BLOCKS [N]     BLOCKS like 1x2x1, or 'auto'; N: Taylor-Green's cells along x
+    gas_ranks.py CASE BLOCKS [SOLVER [N]]   BLOCKS like 1x2x1, or 'auto'; SOLVER: the pressure
+                                          solver on the ranks (hypre, fft or auto; default hypre);
+                                          N: Taylor-Green's cells along x
 """
 
 import sys
@@ -14,7 +16,8 @@ from mpi4py import MPI
 from fluidbed import _core
 from fluidbed.gas import GasSolver
 
-TAYLOR_GREEN_CELLS = int(sys.argv[3]) if len(sys.argv) > 3 else 32
+SOLVER = sys.argv[3] if len(sys.argv) > 3 else "hypre"
+TAYLOR_GREEN_CELLS = int(sys.argv[4]) if len(sys.argv) > 4 else 32
 comm = MPI.COMM_WORLD
 rank, size = comm.Get_rank(), comm.Get_size()
 
@@ -55,7 +58,7 @@ def build(case, decomposition=None, comm_=None):
     cells, length, lo, hi, nu, U_in, g = CASES[case]
     return GasSolver(cells, length, boundary_lo=lo, boundary_hi=hi, density=1.2, viscosity=nu,
                      gravity=g, inflow_velocity=U_in, pressure_tolerance=1e-12,
-                     pressure_solver="hypre" if decomposition is not None else "auto",
+                     pressure_solver=SOLVER if decomposition is not None else "auto",
                      pressure_max_iterations=400, decomposition=decomposition, comm=comm_)
 
 
@@ -110,7 +113,7 @@ case, blocks = sys.argv[1], sys.argv[2]
 if case == "errors":  # the refusals, alike on every rank
     cells, length, lo, hi = CASES["column"][:4]
     decomposition = blocks_of(blocks, cells, [b == "periodic" for b in lo])
-    for solver in ("fft", "multigrid"):
+    for solver in ("multigrid",):
         try:
             GasSolver(cells, length, pressure_solver=solver, decomposition=decomposition, comm=comm)
         except ValueError as error:
@@ -123,7 +126,8 @@ cells, length, lo, hi = CASES[case][:4]
 periodic = [b == "periodic" for b in lo]
 decomposition = blocks_of(blocks, cells, periodic)
 gas = build(case, decomposition, comm)
-assert gas.pressure_solver.startswith("hypre"), gas.pressure_solver
+expected = {"hypre": "hypre", "fft": "fft across ranks"}.get(SOLVER)
+assert expected is None or gas.pressure_solver.startswith(expected), gas.pressure_solver
 initial_state(gas, case)
 dt, steps = (0.005, 40) if case == "taylor-green" else (2e-3, 10)
 column_area = length[1] * length[2]

@@ -45,7 +45,21 @@ def run_ranks(ranks, *args):
     (1, "column-3d", "1x1x1"),   # one block through MPI: hypre on one rank
 ])
 def test_matches_one_process(ranks, case, blocks):
-    out = run_ranks(ranks, case, blocks)
+    out = run_ranks(ranks, case, blocks, "hypre")
+    differences = [float(v) for v in re.findall(r": ([0-9.e+-]+) relative", out)]
+    assert len(differences) == 4 and max(differences) < 1e-10, out
+
+
+@pytest.mark.parametrize("ranks, case, blocks", [
+    (2, "column", "1x2x1"),
+    (3, "column", "1x3x1"),      # uneven lateral blocks 4, 4, 4 and x-slabs 10, 11, 11
+    (3, "column-3d", "1x1x3"),
+    (2, "column-3d", "1x2x1"),
+])
+def test_fft_across_ranks_matches_one_process(ranks, case, blocks):
+    """The direct solve across ranks (poisson/rank_fft_poisson.hpp), which the lateral cuts of a
+    lateral-periodic box take by default."""
+    out = run_ranks(ranks, case, blocks, "fft")
     differences = [float(v) for v in re.findall(r": ([0-9.e+-]+) relative", out)]
     assert len(differences) == 4 and max(differences) < 1e-10, out
 
@@ -53,7 +67,7 @@ def test_matches_one_process(ranks, case, blocks):
 def test_taylor_green_second_order_across_ranks():
     errors = []
     for n in (16, 32):
-        out = run_ranks(2, "taylor-green", "2x1x1", n)
+        out = run_ranks(2, "taylor-green", "2x1x1", "hypre", n)
         errors.append(float(re.search(r"taylor-green error ([0-9.e+-]+)", out).group(1)))
     order = np.log2(errors[0] / errors[1])
     assert order > 1.9, (errors, order)
@@ -61,5 +75,5 @@ def test_taylor_green_second_order_across_ranks():
 
 def test_one_rank_solvers_refused_on_several():
     refused = set(re.findall(r"refused: (.*)", run_ranks(2, "errors", "1x2x1")))
-    assert refused == {"gas: pressure_solver 'fft' and 'multigrid' run on one rank; several ranks take 'hypre' "
-                       "(or 'auto')"}, refused
+    assert refused == {"gas: pressure_solver 'multigrid' runs on one rank; several ranks take 'fft' (lateral cuts "
+                       "of a lateral-periodic box), 'hypre' or 'auto' (the first that applies)"}, refused

@@ -73,7 +73,7 @@ NARROW = BED + ["--set", "domain.length=[0.009, 0.0018]", "--set", "domain.cells
 
 
 @pytest.mark.parametrize("ranks, setting, message", [
-    (2, ["--set", "gas.pressure_solver='fft'"], "gas.pressure_solver"),  # a one-process solver
+    (2, ["--set", "gas.pressure_solver='multigrid'"], "gas.pressure_solver"),  # a one-process solver
     (2, BED + ["--set", "numerics.decomposition=[1, 3]"], "numerics.decomposition"),  # 3 blocks, 2 ranks
     (3, NARROW, "built-in demo-2d = 'demo-2d': refused by the solver: a block along y is"),
 ])

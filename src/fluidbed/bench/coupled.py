@@ -7,7 +7,9 @@ Workloads:
             up to 0.0512 m, one particle thick (2.19e-4 m), e = 0.8, collision time 1.5e-4 s,
             dt = 1e-5 s, gas 1.2 kg/m^3 and 1.8e-5 Pa s entering at 0.1 m/s
 The time in each part of the coupled step (interpolation, particles, mollification, gas) is
-reported as a share.
+reported as a share. Under `mpirun -np N fluidbed bench coupled` the bed and the gas grid are
+decomposed (lateral cuts); the time is the slowest rank's, the shares rank 0's (the parts then
+include the waits for the other ranks), and the numbers count all ranks' particles.
 """
 
 from __future__ import annotations
@@ -22,10 +24,10 @@ from ..case import Case
 from .machine import machine_record
 
 
-def workload_case(name: str, substeps: int, integrator: str = "rk2") -> Case:
+def workload_case(name: str, substeps: int, integrator: str = "rk2", overrides=()) -> Case:
     if name == "R3":
         return Case.load("R3", [f"time.particle_substeps={substeps}", "analysis.enabled=false",
-                                f"time.integrator='{integrator}'"])
+                                f"time.integrator='{integrator}'", *overrides])
     d, dt = 2e-4, 1e-5
     # stiffness from the contact duration t_c = 1.5e-4 s (e = 0.8 shortens it slightly: ignored)
     return Case.from_dict({
@@ -35,30 +37,40 @@ def workload_case(name: str, substeps: int, integrator: str = "rk2") -> Case:
         "particles": {"diameter": d, "density": 2600.0, "restitution": 0.8,
                       "initial": {"solid_fraction": 0.5, "height": 0.0512}},
         "time": {"time_step": dt, "collision_time_ratio": 1.5e-4 / dt * 2 / 3.141592653589793,
-                 "particle_substeps": substeps, "integrator": integrator}})
+                 "particle_substeps": substeps, "integrator": integrator}}).with_overrides(overrides)
 
 
-def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int, integrator: str = "rk2") -> dict:
+def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int, integrator: str = "rk2",
+            overrides=()) -> dict:
     from ..simulation import Simulation
 
     _core.set_threads(threads)
-    sim = Simulation(workload_case(name, substeps, integrator))
+    sim = Simulation(workload_case(name, substeps, integrator, overrides))
     sim.run(steps=warmup * substeps, progress=False)
     sim.coupling.reset_seconds()
+    ranks = sim.ranks
+    if ranks.several:
+        ranks.comm.Barrier()
     t0 = time.perf_counter()
     sim.run(steps=gas_steps * substeps, progress=False)
     seconds = time.perf_counter() - t0
-    n = sim.particles.count
+    if ranks.several:
+        from mpi4py import MPI
+
+        seconds = ranks.comm.allreduce(seconds, op=MPI.MAX)
+    n = sim.particle_count
     steps = gas_steps * substeps
     parts = dict(sim.coupling.seconds)
     parts["other (diagnostics, Python)"] = seconds - sum(parts.values())
-    return {"workload": name, "integrator": integrator, "threads": threads, "particles": n, "cells": sim.case.cells,
+    return {"workload": name, "integrator": integrator, "threads": threads, "ranks": ranks.size,
+            "pressure_solver": sim.coupling.gas.pressure_solver, "overrides": list(overrides),
+            "particles": n, "cells": sim.case.cells,
             "particle_substeps": substeps, "particle_steps": steps, "seconds": seconds,
             "particle_steps_per_second": n * steps / seconds,
             "seconds_per_particle_step": seconds / steps,
             "seconds_per_simulated_second": seconds / (steps * sim.time_step),
             "share": {k: v / seconds for k, v in parts.items()},
-            "bytes_per_particle": sim.memory_bytes / n}
+            "bytes_per_particle": ranks.total(sim.memory_bytes) / n}
 
 
 def main(argv=None) -> int:
@@ -70,6 +82,8 @@ def main(argv=None) -> int:
     parser.add_argument("--integrators", nargs="+", default=["rk2"], choices=["rk2", "verlet"])
     parser.add_argument("--warmup", type=int, default=4, help="gas steps before timing")
     parser.add_argument("--gas-steps", type=int, default=20, help="timed gas steps")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="a case key of every workload, e.g. gas.pressure_solver='hypre'")
     parser.add_argument("--json", type=Path)
     args = parser.parse_args(argv)
     results = []
@@ -77,16 +91,24 @@ def main(argv=None) -> int:
         for substeps in args.substeps:
           for integrator in args.integrators:
             for threads in args.threads:
-                r = measure(name, threads, substeps, args.warmup, args.gas_steps, integrator)
+                r = measure(name, threads, substeps, args.warmup, args.gas_steps, integrator, args.overrides)
                 results.append(r)
+                if not _on_root():
+                    continue
                 share = ", ".join(f"{k} {100 * v:.0f} %" for k, v in r["share"].items())
-                print(f"{name:8s} {integrator:6s} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
+                print(f"{name:8s} {integrator:6s} ranks {r['ranks']} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
                       f"{r['seconds_per_particle_step']:.4f} s per particle step, "
                       f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
-    if args.json:
+    if args.json and _on_root():
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"meta": machine_record(), "results": results}, indent=1))
     return 0
+
+
+def _on_root() -> bool:
+    from ..parallel import world
+
+    return world().root
 
 
 if __name__ == "__main__":

@@ -191,8 +191,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
              "must be 'gas_step' or 'particle_step'")
     _require(gas["coupling"] in ("two_way", "one_way"), "gas.coupling", gas["coupling"], "must be 'two_way' or 'one_way'")
     _require(gas["sub_iterations"] >= 1, "gas.sub_iterations", gas["sub_iterations"], "must be >= 1")
-    _require(gas["pressure_solver"] in ("auto", "fft", "multigrid"), "gas.pressure_solver", gas["pressure_solver"],
-             "must be 'auto', 'fft' or 'multigrid'")
+    _require(gas["pressure_solver"] in ("auto", "fft", "multigrid", "hypre"), "gas.pressure_solver",
+             gas["pressure_solver"], "must be 'auto', 'fft', 'multigrid' or 'hypre' (several ranks only)")
     _require(0.0 < gas["volume_fraction_floor"] < 1.0, "gas.volume_fraction_floor", gas["volume_fraction_floor"],
              "must lie in (0, 1)")
     _check_pressure_solver(sections)

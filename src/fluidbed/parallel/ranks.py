@@ -108,13 +108,16 @@ def decomposition_for(case, ranks: Ranks):
 
 
 def check_supported(case, ranks: Ranks) -> None:
-    """What several ranks cannot run yet, refused with the key to change."""
+    """What several ranks cannot run yet (and what needs several), refused with the key to change."""
     if not ranks.several:
+        if case.gas.enabled and case.gas.pressure_solver == "hypre":
+            raise CaseError("gas.pressure_solver", "hypre", "solves across ranks: run under mpirun, or use 'auto'")
         return
-    if case.gas.enabled and case.gas.pressure_solver != "auto":
+    if case.gas.enabled and case.gas.pressure_solver == "multigrid":
         raise CaseError("gas.pressure_solver", case.gas.pressure_solver,
-                        f"must be 'auto' on {ranks.size} ranks: 'fft' and 'multigrid' solve on one process, "
-                        "several ranks solve with hypre's multigrid-preconditioned CG")
+                        f"must be 'auto' or 'fft' on {ranks.size} ranks: 'multigrid' solves on one process; several "
+                        "ranks take the FFT across ranks (lateral cuts of a lateral-periodic box) or hypre's "
+                        "multigrid-preconditioned CG")
     if case.numerics.sort_interval != 1:
         raise CaseError("numerics.sort_interval", case.numerics.sort_interval,
                         "must be 1 on several ranks (each rank restores the common particle order at every list build)")
