@@ -1,10 +1,11 @@
 """A coupled bed (particles, gas and the exchange between them) on 2 and 3 ranks against one
 process: after 20 gas steps of demo-2d (the lateral direction cut into 12 + 12 and 8 + 8 + 8
 cells) and 10 of demo-3d, every particle (matched by id) and every gas field agrees to 1e-10
-relative (measured 1e-12: the pressure solve, FFT on one process and hypre across ranks, and
-the reductions' order differ in the last bits). On the ranks, the momentum the gas receives
+relative (measured 1e-13 to 1e-12: the FFT across ranks and the reductions add in another
+order than one process). On the ranks, the momentum the gas receives
 equals the particles' explicit exchange force and the mollified solid volume the particles'
-volume, to round-off, with particles depositing across rank seams (coupled_ranks.py)."""
+volume, to round-off, with particles depositing across rank seams (coupled_ranks.py). And the
+minimum-fluidization balance holds with the bed split across two ranks."""
 
 import re
 import shutil
@@ -25,9 +26,9 @@ SCRIPT = Path(__file__).with_name("coupled_ranks.py")
 STEPS = {"demo-2d": 20, "demo-3d": 10}
 
 
-def run(ranks, case, out):
+def run(ranks, case, out, *overrides):
     pytest.importorskip("mpi4py")
-    command = [sys.executable, str(SCRIPT), case, str(STEPS[case]), str(out)]
+    command = [sys.executable, str(SCRIPT), case, str(STEPS[case]), str(out), *overrides]
     if ranks > 1:
         command = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", str(ranks), "-x", "OMP_NUM_THREADS=1",
                    *command]
@@ -43,9 +44,12 @@ def one_process(tmp_path_factory):
     return {case: run(1, case, where / f"{case}.npz")[1] for case in STEPS}
 
 
-@pytest.mark.parametrize("case, ranks", [("demo-2d", 2), ("demo-2d", 3), ("demo-3d", 2)])
-def test_the_same_bed_as_one_process(tmp_path, one_process, case, ranks):
-    out, got = run(ranks, case, tmp_path / "ranks.npz")
+@pytest.mark.parametrize("case, ranks, overrides", [
+    ("demo-2d", 2, []), ("demo-2d", 3, []), ("demo-3d", 2, []),
+    ("demo-2d", 2, ["gas.pressure_solver='hypre'"]),  # the iterative solve across ranks
+])
+def test_the_same_bed_as_one_process(tmp_path, one_process, case, ranks, overrides):
+    out, got = run(ranks, case, tmp_path / "ranks.npz", *overrides)
     want = one_process[case]
     np.testing.assert_array_equal(got["id"], want["id"])
     for key in ("position", "velocity", "gas_volume_fraction", "gas_pressure",
@@ -55,3 +59,18 @@ def test_the_same_bed_as_one_process(tmp_path, one_process, case, ranks):
     received = float(re.search(r"momentum received / given - 1: ([0-9.e+-]+)", out).group(1))
     solid = float(re.search(r"solid volume mollified / particles' - 1: ([0-9.e+-]+)", out).group(1))
     assert received < 1e-12 and solid < 1e-12, out
+
+
+def test_minimum_fluidization_balance_on_two_ranks(tmp_path):
+    """The balance of tests/coupling/test_minimum_fluidization.py with the bed split across two
+    ranks: fixed at 0.6 U*, the pressure drop is the Beetstra drag at the settled packing within
+    3 %; floating at 1.5 U*, it is the bed's weight per area within 1 % (fluidization_ranks.py;
+    measured 1.008 and 1.003)."""
+    pytest.importorskip("mpi4py")
+    command = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-np", "2", "-x", "OMP_NUM_THREADS=1",
+               sys.executable, str(SCRIPT.with_name("fluidization_ranks.py"))]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    ratios = dict(re.findall(r"U = ([0-9.]+) U\*: pressure drop / expected = ([0-9.]+)", done.stdout))
+    assert float(ratios["0.6"]) == pytest.approx(1.0, abs=0.03), done.stdout
+    assert float(ratios["1.5"]) == pytest.approx(1.0, abs=0.01), done.stdout
