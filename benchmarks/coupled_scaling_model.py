@@ -1,0 +1,112 @@
+"""A weak-scaling model of the coupled Table 3 bed (34,645,976 particles, 384 x 192 x 192 cells,
+velocity Verlet, 5 particle steps per gas step, one thread per rank) for P = 64, 512 and 4,096
+ranks: the particle phase of particle_scaling_model.py plus, per gas step, the gas solver's
+work on a block, the coupling's work per particle, and their messages (ghost-layer fills, the
+line solves' redistributions along cut directions, the pressure solve's transposes or hypre's
+iterations, the mollifier's margin folds, the diagnostics' reductions).
+
+Measured inputs (one thread, 2-core AMD EPYC test machine, 2026-12-16; benchmarks/README.md):
+  GAS_CELL_SECONDS        the gas step per cell on one thread (3-D, FFT pressure): 2.30e-7 s
+  COUPLING_PARTICLE_SECONDS  interpolation + mollification per particle and gas step (3-D):
+                          1.70e-6 s (mollification 1.55e-6: the 3-D kernel reaches 125+ cells)
+Counted from the code (cpp/gas/gas_solver.cpp, coupling/block_mollifier.cpp, per gas step
+with 2 sub-iterations): FILLS one-layer ghost fills of a field, LINE_SWEEPS redistributions of a
+face field along each cut direction (the semi-implicit viscous lines, there and back), 2
+pressure solves, 5 mollified fields folded over MARGIN layers, REDUCTIONS allreduces.
+Assumed network (the issue's example): latency 2 us per message, 10 GB/s per rank; a reduction
+takes 2 log2(P) latencies; an all-to-all among m ranks m latencies plus its volume.
+
+    python benchmarks/coupled_scaling_model.py
+"""
+
+from __future__ import annotations
+
+import math
+
+from particle_scaling_model import LATENCY, BANDWIDTH, N, VARIANTS, lateral_blocks, step_seconds
+
+CELLS = (384, 192, 192)
+SUBSTEPS = 5
+GAS_CELL_SECONDS = 2.30e-7       # 96 x 48 x 48 cells, walled x, periodic y, z: 50.9 ms per step
+COUPLING_PARTICLE_SECONDS = 1.70e-6  # Table 3 at 16 x 16 lateral cells, 237,654 particles
+FILLS = 40
+LINE_SWEEPS = 2 * 3 * 2          # sub-iterations x components x (there and back)
+REDUCTIONS = 12
+MARGIN = 4
+HYPRE_ITERATIONS = 15            # PCG iterations per solve at 1e-10 (benchmarks/README.md)
+MIN_BLOCK_CELLS = 4              # the mollifier's reach at dx = dy (coupling/block_mollifier.cpp)
+BED_FRACTION = 0.5               # the packed bed's share of the box height (0.075 of 0.15 m)
+
+
+def valid(blocks) -> bool:
+    return all(CELLS[d] // blocks[d] >= MIN_BLOCK_CELLS for d in range(3) if blocks[d] > 1)
+
+
+def splits(ranks: int) -> list:
+    """The default lateral split, and where it is too fine for the mollifier, the 3-D split with
+    the fewest x cuts that fits (its upper x blocks hold freeboard only)."""
+    out = [lateral_blocks(ranks)]
+    if not valid(out[0]):
+        for bx in (2, 4, 8, 16):
+            lateral = lateral_blocks(ranks // bx)
+            if valid((bx, lateral[1], lateral[2])):
+                out.append((bx, lateral[1], lateral[2]))
+                break
+    return out
+
+
+def gas_step_seconds(ranks: int, blocks, pressure: str, busy_share: float = 1.0) -> dict:
+    """busy_share: the fraction of the ranks holding particles (x cuts leave the freeboard's
+    blocks without), whose coupling work grows as it shrinks."""
+    cells = [CELLS[d] / blocks[d] for d in range(3)]
+    volume = math.prod(cells)
+    faces = [volume / cells[d] for d in range(3)]  # cells on a face normal to d
+    cut = [d for d in range(3) if blocks[d] > 1]
+    compute = volume * GAS_CELL_SECONDS + (N / (ranks * busy_share)) * COUPLING_PARTICLE_SECONDS
+    halo = FILLS * sum(2 * LATENCY + 2 * 8 * faces[d] / BANDWIDTH for d in cut)
+    lines = LINE_SWEEPS * sum(blocks[d] * LATENCY + 8 * volume / BANDWIDTH for d in cut)
+    fold = 5 * sum(2 * LATENCY + 2 * 8 * MARGIN * faces[d] / BANDWIDTH for d in cut)
+    reduce = (REDUCTIONS + 2) * 2 * math.log2(ranks) * LATENCY  # + the bed height's histogram
+    if pressure == "fft":  # four all-to-alls of the block among all ranks per solve
+        solve = 4 * (ranks * LATENCY + 16 * volume / BANDWIDTH)
+    else:  # per PCG iteration: two reductions and a V-cycle of halo exchanges over its levels
+        levels = max(1, int(math.log2(min(cells[d] for d in range(3) if CELLS[d] > 1))))
+        solve = HYPRE_ITERATIONS * (2 * 2 * math.log2(ranks) * LATENCY
+                                    + 4 * levels * sum(2 * LATENCY + 16 * faces[d] / BANDWIDTH for d in cut))
+    communication = halo + lines + fold + reduce + 2 * solve
+    return {"compute": compute, "communication": communication, "pressure": 2 * solve}
+
+
+def coupled_efficiency(ranks: int, blocks, pressure: str, ghost_cost: float, depth: float) -> dict:
+    # x cuts: only the blocks below the bed's top hold particles, each a larger share
+    busy = max(1, math.ceil(blocks[0] * BED_FRACTION))
+    particles = step_seconds(ranks * busy // blocks[0], (1, blocks[1], blocks[2]), ghost_cost, depth)
+    gas = gas_step_seconds(ranks, blocks, pressure, busy / blocks[0])
+    gas_step = SUBSTEPS * particles["step"] + gas["compute"] + gas["communication"]
+    one = step_seconds(1, (1, 1, 1), ghost_cost, depth)
+    gas_one = gas_step_seconds(1, (1, 1, 1), pressure)
+    ideal = (SUBSTEPS * one["compute"] + gas_one["compute"]) / ranks
+    return {"blocks": blocks, "valid": valid(blocks), "gas_step": gas_step, "pressure": gas["pressure"],
+            "particle_communication": SUBSTEPS * particles["communication"],
+            "communication": SUBSTEPS * particles["communication"] + gas["communication"],
+            "efficiency": ideal / gas_step}
+
+
+def main() -> None:
+    print(f"{'ranks':>6s} {'blocks':10s} {'runs':5s} {'pressure':8s} {'ghosts':12s} {'gas step [ms]':>13s} "
+          f"{'comm [ms]':>9s} {'particles':>9s} {'pressure':>8s} {'efficiency':>10s}")
+    for ranks in (64, 512, 4096):
+        for blocks in splits(ranks):
+            # the FFT across ranks needs x uncut and an x-plane per rank (384): else hypre applies
+            fft = blocks[0] == 1 and ranks <= CELLS[0]
+            for pressure in (("fft", "hypre") if fft else ("hypre",)):
+                for variant, cost, depth in VARIANTS:
+                    r = coupled_efficiency(ranks, blocks, pressure, cost, depth)
+                    print(f"{ranks:6d} {'x'.join(map(str, r['blocks'])):10s} {'yes' if r['valid'] else 'no':5s} "
+                          f"{pressure:8s} {variant:12s} {1e3 * r['gas_step']:13.2f} {1e3 * r['communication']:9.2f} "
+                          f"{1e3 * r['particle_communication']:9.2f} {1e3 * r['pressure']:8.2f} "
+                          f"{r['efficiency']:10.2f}")
+
+
+if __name__ == "__main__":
+    main()
