@@ -16,10 +16,14 @@ BlockMollifier::BlockMollifier(const Mollifier& whole, const GridBlock& block) :
     widened_[d] = n;
     if (!block.cut(d)) continue;
     const index_t margin = Mollifier::reach_bound(whole.kernel_width(), grid.spacing(d));
-    if (n < margin)
+    // the narrowest block of the split, alike on every rank, so that all refuse together
+    const index_t narrowest = grid.cells[d] / block.decomposition().blocks[d];
+    if (narrowest < margin)
       throw std::invalid_argument("the mollifier's kernel reaches " + std::to_string(margin) + " cells along " +
-                                  std::string(1, "xyz"[d]) + ", more than this rank's block of " +
-                                  std::to_string(n) + " cells: use fewer ranks along it");
+                                  std::string(1, "xyz"[d]) + ", more than the narrowest block of " +
+                                  std::to_string(narrowest) + " cells (" + std::to_string(grid.cells[d]) +
+                                  " cells in " + std::to_string(block.decomposition().blocks[d]) +
+                                  " blocks): use fewer ranks along it");
     margin_lo_[d] = block.side(d, false) == SideKind::neighbor ? margin : 0;
     margin_hi_[d] = block.side(d, true) == SideKind::neighbor ? margin : 0;
     widened_[d] = n + margin_lo_[d] + margin_hi_[d];
