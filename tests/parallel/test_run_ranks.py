@@ -165,3 +165,14 @@ def test_a_coupled_restart_on_another_rank_count_continues(coupled_runs, tmp_pat
         assert spread < 1e-6, (key, spread)
         reference = one if ranks == 1 else two
         assert np.abs(got[key] - reference[key]).max() <= max(2 * spread, 1e-12) * scale, key
+
+
+def test_a_split_narrower_than_the_mollifier_is_refused_on_every_rank(tmp_path):
+    """demo-3d's 10 lateral cells in 3 blocks of 3, 3 and 4: narrower than the kernel's 4-cell
+    reach. Every rank refuses alike (the narrowest block decides), so none is left waiting."""
+    out = tmp_path / "run"
+    done = fluidbed(3, "run", "demo-3d", *COUPLED, "--steps", "5", "--out", str(out), timeout=120)
+    assert done.returncode == 2, done.stderr
+    assert done.stderr.count("the mollifier's kernel reaches 4 cells along y, more than the narrowest block of "
+                             "3 cells (10 cells in 3 blocks)") == 1, done.stderr
+    assert not out.exists()
