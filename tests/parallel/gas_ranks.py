@@ -117,7 +117,8 @@ if case == "errors":  # the refusals, alike on every rank
         try:
             GasSolver(cells, length, pressure_solver=solver, decomposition=decomposition, comm=comm)
         except ValueError as error:
-            print(f"refused: {error}")
+            if rank == 0:  # every rank refuses alike; one line, not lines interleaved
+                print(f"refused: {error}", flush=True)
         else:
             raise AssertionError(f"pressure_solver {solver} accepted on {size} ranks")
     print(f"ok {rank}")

@@ -68,7 +68,8 @@ if case == "errors":
         refusal([9, 15, 1], [3, 1, 1], *walls, "smg"),
         refusal([9, 8, 1], [3, 1, 1], *walls, "amg"),
     ):
-        print(f"refused: {message}", flush=True)
+        if rank == 0:  # every rank refuses alike; one line, not lines interleaved
+            print(f"refused: {message}", flush=True)
     print(f"ok {rank}", flush=True)
     sys.exit(0)
 blocks = sys.argv[2] if len(sys.argv) > 2 else "auto"
