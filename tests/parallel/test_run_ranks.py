@@ -6,6 +6,7 @@ snapshots and checkpoints, a restart on 2 ranks bit for bit, and restarts 2 -> 1
 that continue as the uninterrupted run within the round-off its pressure solves leave."""
 
 import shutil
+from pathlib import Path
 import subprocess
 import sys
 
@@ -176,3 +177,35 @@ def test_a_split_narrower_than_the_mollifier_is_refused_on_every_rank(tmp_path):
     assert done.stderr.count("the mollifier's kernel reaches 4 cells along y, more than the narrowest block of "
                              "3 cells (10 cells in 3 blocks)") == 1, done.stderr
     assert not out.exists()
+
+
+def test_the_on_the_fly_analyses_of_two_ranks_are_those_of_one(coupled_runs):
+    """Each analysis call gathers the particles and the gas grid onto rank 0 and runs there:
+    bed height, profiles, tracers and bubbles of the 2-rank run are those of one process, to
+    the round-off the two runs differ by."""
+    one, two = coupled_runs["one"] / "analysis", coupled_runs["two"] / "analysis"
+    assert sorted(p.name for p in two.iterdir()) == sorted(p.name for p in one.iterdir())
+    a = np.genfromtxt(one / "bed_height.csv", delimiter=",", names=True)
+    b = np.genfromtxt(two / "bed_height.csv", delimiter=",", names=True)
+    assert len(a) == len(b) > 0
+    np.testing.assert_allclose(b["bed_height"], a["bed_height"], rtol=1e-9)
+    for name in ("profiles.npz", "tracers.npz", "bubbles.npz"):
+        x, y = np.load(one / name), np.load(two / name)
+        assert sorted(x.files) == sorted(y.files), name
+        for key in x.files:
+            assert x[key].shape == y[key].shape, (name, key)
+            if x[key].dtype.kind == "f" and x[key].size:
+                scale = np.nanmax(np.abs(x[key])) if np.isfinite(x[key]).any() else 1.0
+                np.testing.assert_allclose(y[key], x[key], rtol=0, atol=1e-6 * max(scale, 1e-300),
+                                           err_msg=f"{name}:{key}")
+
+
+def test_ranks_agree_on_the_chunks_whatever_their_clocks(tmp_path):
+    """Every core call ends with a collective sum: ranks that chose their chunks of steps from
+    their own clocks would pair unlike collectives and hang (chunk_ranks.py)."""
+    pytest.importorskip("mpi4py")
+    command = [MPIRUN, "--allow-run-as-root", "--oversubscribe", "-x", "OMP_NUM_THREADS=1", "-np", "2",
+               sys.executable, str(Path(__file__).with_name("chunk_ranks.py"))]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert done.returncode == 0, done.stdout + done.stderr
+    assert sorted(done.stdout.split("\n")[:-1]) == ["ok 0 3000", "ok 1 3000"], done.stdout

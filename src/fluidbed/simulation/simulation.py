@@ -146,13 +146,14 @@ class Simulation:
         a = self.case.analysis
         if not a.enabled or self.run_dir is None:
             return []
-        if self.ranks.several:
-            log.info("on-the-fly analyses run on one process in this version: `fluidbed report` computes them "
-                     "from the snapshots")
-            return []
         from ..analysis.hooks import standard_hooks
 
-        return standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
+        hooks = standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
+        if self.ranks.several:  # each call gathers the particles and the grid onto rank 0
+            from ..parallel.root_view import OnRoot
+
+            return [OnRoot(hook) for hook in hooks]
+        return hooks
 
     # state ---------------------------------------------------------------------------------
     @property
@@ -525,7 +526,7 @@ class Simulation:
             if due(hook.every_steps):
                 t0 = wallclock.perf_counter()
                 hook(self)
-                key = type(hook).__name__
+                key = type(getattr(hook, "hook", hook)).__name__
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
 
     def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
@@ -556,10 +557,14 @@ class Simulation:
         self._finish()
 
     def _adapt_chunk(self, chunk: int, seconds: float) -> None:
-        """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress."""
+        """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress.
+        On several ranks rank 0's choice holds for all: a core call ends with a collective sum,
+        so ranks whose clocks chose different chunks would pair unlike collectives and hang."""
         if chunk >= self._chunk:
             rate = chunk / max(seconds, 1e-9)
             self._chunk = int(min(max(1, 0.2 * rate), 4 * self._chunk, 100_000))
+        if self.ranks.several:
+            self._chunk = self.ranks.comm.bcast(self._chunk, root=0)
 
     def _log_rank_balance(self) -> None:
         """Which rank is slow: each rank's time stepping, less its exchanges and its waits in the
