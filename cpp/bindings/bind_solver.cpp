@@ -40,6 +40,11 @@ void bind_solver(nb::module_& m) {
           "gas_fraction",
           [](CoupledStep& s, nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu> volume,
              std::array<index_t, 3> cells) {
+            if (static_cast<index_t>(volume.shape(0)) != s.particle_rows())
+              throw std::invalid_argument("volume has " + std::to_string(volume.shape(0)) + " entries, the store " +
+                                          std::to_string(s.particle_rows()) + " rows");
+            if (cells[0] * cells[1] * cells[2] != s.block_cells())
+              throw std::invalid_argument("cells do not match the gas block's");
             std::vector<double> eps;
             {
               nb::gil_scoped_release release;

@@ -41,6 +41,8 @@ class CoupledStep {
   // bounded below by the floor (cells raised are counted in floor_hits): the gas fraction a
   // run starts from. Collective on several blocks.
   std::vector<double> gas_fraction(const double* volume);
+  index_t particle_rows() const { return particles_.particles().count; }  // own and ghost rows
+  index_t block_cells() const { return gas_.layout().interior_count(); }
 
   // Diagnostics of the last step: sums over all ranks' particles of the substep-averaged
   // interphase force f_inter [N], of its explicit part S_p [N] and of the drag coefficients beta
