@@ -74,6 +74,7 @@ def test_taylor_green_second_order_across_ranks():
 
 
 def test_one_rank_solvers_refused_on_several():
-    refused = set(re.findall(r"refused: (.*)", run_ranks(2, "errors", "1x2x1")))
-    assert refused == {"gas: pressure_solver 'multigrid' runs on one rank; several ranks take 'fft' (lateral cuts "
-                       "of a lateral-periodic box), 'hypre' or 'auto' (the first that applies)"}, refused
+    out = run_ranks(2, "errors", "1x2x1")  # searched whole: mpirun may join the ranks' lines
+    assert out.count("refused: ") == 1, out
+    assert "refused: gas: pressure_solver 'multigrid' runs on one rank; several ranks take 'fft' (lateral cuts " \
+           "of a lateral-periodic box), 'hypre' or 'auto' (the first that applies)" in out, out

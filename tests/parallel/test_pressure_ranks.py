@@ -55,9 +55,10 @@ def test_smg_preconditioner(case, ranks):
 
 
 def test_refusals_name_the_value():
-    refused = set(re.findall(r"refused: (.*)", run_ranks(3, "errors")))
+    # searched in the whole output: mpirun may join the ranks' lines
+    refused = [run_ranks(3, "errors")]
     assert "HyprePoisson: 3 blocks along x is too fine a split for 5 cells: every block needs at least 2 cells " \
-           "(at most 2 blocks)" in refused
+           "(at most 2 blocks)" in refused[0]
     assert any("3 blocks along y is too fine a split for 5 cells" in m for m in refused)
     assert any("3 blocks along z, which holds a single cell" in m for m in refused)
     assert any("communicator has 3 ranks but the decomposition has 1 blocks" in m for m in refused)

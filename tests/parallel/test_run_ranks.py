@@ -5,6 +5,7 @@ continue bit for bit. A coupled bed (gas and particles) on 2 ranks: the whole ga
 snapshots and checkpoints, a restart on 2 ranks bit for bit, and restarts 2 -> 1 and 1 -> 2
 that continue as the uninterrupted run within the round-off its pressure solves leave."""
 
+import re
 import shutil
 from pathlib import Path
 import subprocess
@@ -208,4 +209,5 @@ def test_ranks_agree_on_the_chunks_whatever_their_clocks(tmp_path):
                sys.executable, str(Path(__file__).with_name("chunk_ranks.py"))]
     done = subprocess.run(command, capture_output=True, text=True, timeout=120, cwd=tmp_path)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert sorted(done.stdout.split("\n")[:-1]) == ["ok 0 3000", "ok 1 3000"], done.stdout
+    # found anywhere in the output: mpirun may join the ranks' lines
+    assert sorted(re.findall(r"ok (\d) (\d+)", done.stdout)) == [("0", "3000"), ("1", "3000")], done.stdout
