@@ -19,17 +19,30 @@ struct HaloRules {
   std::array<Halo, 3> hi{Halo::periodic, Halo::periodic, Halo::periodic};
 };
 
+// body(col) for every line along d over the full extent (ghosts included) of the other two
+// directions, col pointing at the line's interior cell 0 (stride L.s[d] along it). parallel =
+// false runs the loop on the calling thread (small coarse grids, where a parallel region costs
+// more than the work).
+template <class Body>
+inline void for_each_line_along(double* p, const Layout& L, int d, bool parallel, Body&& body) {
+  const int a = (d + 1) % 3, b = (d + 2) % 3;
+  const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
+  const index_t sa = L.s[a], sb = L.s[b];
+  double* origin = p + L.offset;
+  auto line = [=](index_t q) { body(origin + (q / eb - ga) * sa + (q % eb - gb) * sb); };
+  if (parallel)
+    for_each(ea * eb, line);
+  else
+    for (index_t q = 0; q < ea * eb; ++q) line(q);
+}
+
 // One direction d of fill_halo: the ghosts of both sides of d over the full extent of the
 // other two directions. A decomposed block (core/grid_block.hpp) calls it per direction, with
 // `keep` on the sides a neighbour rank fills.
 inline void fill_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo hi, bool parallel = true) {
   if (L.g[d] == 0 || (lo == Halo::keep && hi == Halo::keep)) return;
-  const int a = (d + 1) % 3, b = (d + 2) % 3;
-  const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
-  const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
-  const index_t origin = L.offset;
-  auto column = [=](index_t q) {
-    double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+  const index_t sd = L.s[d], n = L.n[d];
+  for_each_line_along(p, L, d, parallel, [=](double* col) {
     switch (lo) {
       case Halo::periodic: col[-sd] = col[(n - 1) * sd]; break;
       case Halo::even: col[-sd] = col[0]; break;
@@ -42,15 +55,9 @@ inline void fill_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo
       case Halo::odd: col[n * sd] = -col[(n - 1) * sd]; break;
       case Halo::keep: break;
     }
-  };
-  if (parallel)
-    for_each(ea * eb, column);
-  else
-    for (index_t q = 0; q < ea * eb; ++q) column(q);
+  });
 }
 
-// parallel = false runs the loops on the calling thread (small coarse grids, where a parallel
-// region costs more than the work).
 inline void fill_halo(double* p, const Layout& L, const HaloRules& rules, bool parallel = true) {
   for (int d = 0; d < 3; ++d) fill_halo_direction(p, L, d, rules.lo[d], rules.hi[d], parallel);
 }
@@ -59,12 +66,8 @@ inline void fill_halo(double* p, const Layout& L, const HaloRules& rules, bool p
 // back (with the rule's sign) to the cell it was copied from and zeroed; `keep` sides are left.
 inline void fold_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo hi, bool parallel = true) {
   if (L.g[d] == 0 || (lo == Halo::keep && hi == Halo::keep)) return;
-  const int a = (d + 1) % 3, b = (d + 2) % 3;
-  const index_t ea = L.e[a], eb = L.e[b], ga = L.g[a], gb = L.g[b];
-  const index_t sa = L.s[a], sb = L.s[b], sd = L.s[d], n = L.n[d];
-  const index_t origin = L.offset;
-  auto column = [=](index_t q) {
-    double* col = p + origin + (q / eb - ga) * sa + (q % eb - gb) * sb;
+  const index_t sd = L.s[d], n = L.n[d];
+  for_each_line_along(p, L, d, parallel, [=](double* col) {
     const double glo = col[-sd], ghi = col[n * sd];
     switch (lo) {
       case Halo::periodic: col[(n - 1) * sd] += glo; break;
@@ -80,11 +83,7 @@ inline void fold_halo_direction(double* p, const Layout& L, int d, Halo lo, Halo
     }
     if (lo != Halo::keep) col[-sd] = 0.0;
     if (hi != Halo::keep) col[n * sd] = 0.0;
-  };
-  if (parallel)
-    for_each(ea * eb, column);
-  else
-    for (index_t q = 0; q < ea * eb; ++q) column(q);
+  });
 }
 
 // Adjoint of fill_halo (same rules): each ghost value is added back (with the rule's sign) to

@@ -65,6 +65,11 @@ struct Axes {
   Axis axis[3];
 };
 
+// Every field's axes: the face velocity and the stress divergence of each component, the cells.
+struct SamplingAxes {
+  Axes velocity[3], stress[3], cells;
+};
+
 // Trilinear interpolation of a field stored with Layout L (interior index (i, j, k) at
 // L.at(i, j, k)).
 FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Axes& axes, double x, double y,
@@ -91,12 +96,12 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   const Grid g = gas.settings().grid;
   const GridBlock& block = gas.block();
   const Layout L = gas.layout();
-  Axes velocity_axes[3], stress_axes[3], cell_axes;
+  SamplingAxes axes;
   for (int d = 0; d < 3; ++d) {
-    cell_axes.axis[d] = axis_of(g, block, d, -1, false);
+    axes.cells.axis[d] = axis_of(g, block, d, -1, false);
     for (int c = 0; c < 3; ++c) {
-      velocity_axes[c].axis[d] = axis_of(g, block, d, c, false);
-      stress_axes[c].axis[d] = axis_of(g, block, d, c, true);
+      axes.velocity[c].axis[d] = axis_of(g, block, d, c, false);
+      axes.stress[c].axis[d] = axis_of(g, block, d, c, true);
     }
   }
   const index_t s = particles.count;
@@ -110,8 +115,6 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   double* out_u = particles.fluid.velocity.data();
   double* out_eps = particles.fluid.volume_fraction.data();
   double* out_stress = particles.fluid.stress_force.data();
-  const Axes va0 = velocity_axes[0], va1 = velocity_axes[1], va2 = velocity_axes[2];
-  const Axes sa0 = stress_axes[0], sa1 = stress_axes[1], sa2 = stress_axes[2], ca = cell_axes;
   for_each(s, [=](index_t i) {
     if (ghost != nullptr && ghost[i]) {  // a ghost row: its owner samples it; a quiet gas here
       for (int c = 0; c < 3; ++c) out_u[c * s + i] = out_stress[c * s + i] = 0.0;
@@ -120,13 +123,11 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
     }
     const double x = pos[i], y = pos[s + i], z = pos[2 * s + i];
     const double volume = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
-    const Axes* va[3] = {&va0, &va1, &va2};
-    const Axes* sa[3] = {&sa0, &sa1, &sa2};
     for (int c = 0; c < 3; ++c) {
-      out_u[c * s + i] = interpolate(u[c], L, *va[c], x, y, z);
-      out_stress[c * s + i] = volume * interpolate(divtau[c], L, *sa[c], x, y, z);
+      out_u[c * s + i] = interpolate(u[c], L, axes.velocity[c], x, y, z);
+      out_stress[c * s + i] = volume * interpolate(divtau[c], L, axes.stress[c], x, y, z);
     }
-    out_eps[i] = interpolate(eps, L, ca, x, y, z);
+    out_eps[i] = interpolate(eps, L, axes.cells, x, y, z);
   });
 }
 

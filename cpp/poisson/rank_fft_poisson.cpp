@@ -20,7 +20,8 @@ bool RankFftPoisson::supports(const PoissonSpec& spec, const Decomposition& deco
 }
 
 RankFftPoisson::RankFftPoisson(const PoissonSpec& spec, const Decomposition& decomposition, int rank, MPI_Comm comm)
-    : decomposition_(decomposition), rank_(rank), ranks_(decomposition.rank_count()), comm_(comm) {
+    : decomposition_(decomposition), rank_(rank), ranks_(decomposition.rank_count()), comm_(comm),
+      halo_(decomposition, rank, comm) {
   spec.validate();
   if (!supports(spec, decomposition))
     throw std::invalid_argument(
@@ -36,9 +37,7 @@ RankFftPoisson::RankFftPoisson(const PoissonSpec& spec, const Decomposition& dec
   if (ny_ > 1) dims[dimension++] = static_cast<int>(ny_);
   if (nz_ > 1) dims[dimension++] = static_cast<int>(nz_);
   modes_ = dimension == 0 ? 1 : plane_ / dims[dimension - 1] * (dims[dimension - 1] / 2 + 1);
-  std::array<index_t, 3> mine{};
-  for (int d = 0; d < 3; ++d) mine[d] = cells(rank_, d)[1] - cells(rank_, d)[0];
-  layout_ = Layout::of(mine);
+  layout_ = halo_.layout();
   const Range xs = x_slab(rank_), ms = mode_slab(rank_);
   slab_real_.assign(static_cast<std::size_t>((xs[1] - xs[0]) * plane_), 0.0);
   slab_spectral_.assign(static_cast<std::size_t>((xs[1] - xs[0]) * modes_), 0.0);
@@ -134,67 +133,67 @@ void RankFftPoisson::slabs_to_blocks(double* x) {
   }
 }
 
-// My planes' spectra, mode slab by mode slab, to the ranks solving those modes along x.
-void RankFftPoisson::planes_to_modes() {
-  const Range mine = x_slab(rank_), my_modes = mode_slab(rank_);
-  std::vector<int> sc(ranks_), so(ranks_), rc(ranks_), ro(ranks_);
-  send_.clear();
-  for (int t = 0; t < ranks_; ++t) {
-    const Range ms = mode_slab(t);
-    sc[t] = static_cast<int>(2 * (mine[1] - mine[0]) * (ms[1] - ms[0]));
-    for (index_t i = mine[0]; i < mine[1]; ++i)
+namespace {
+
+// One all-to-all of complex entries (i, m): to each rank r the entries of its box sent(r),
+// read through out(i, m); from each rank r the entries of its box received(r), written through
+// in(i, m). A box is {x range, mode range}, walked x-major on both sides.
+template <class Sent, class Out, class Received, class In>
+void transpose_spectra(int ranks, MPI_Comm comm, std::vector<double>& send, std::vector<double>& receive,
+                       Sent sent, Out out, Received received, In in) {
+  std::vector<int> sc(ranks), so(ranks), rc(ranks), ro(ranks);
+  send.clear();
+  for (int r = 0; r < ranks; ++r) {
+    const auto [xs, ms] = sent(r);
+    sc[r] = static_cast<int>(2 * (xs[1] - xs[0]) * (ms[1] - ms[0]));
+    for (index_t i = xs[0]; i < xs[1]; ++i)
       for (index_t m = ms[0]; m < ms[1]; ++m) {
-        const std::complex<double> v = slab_spectral_[static_cast<std::size_t>((i - mine[0]) * modes_ + m)];
-        send_.push_back(v.real());
-        send_.push_back(v.imag());
+        const std::complex<double> v = out(i, m);
+        send.push_back(v.real());
+        send.push_back(v.imag());
       }
-    const Range xs = x_slab(t);
-    rc[t] = static_cast<int>(2 * (xs[1] - xs[0]) * (my_modes[1] - my_modes[0]));
+    const auto [xr, mr] = received(r);
+    rc[r] = static_cast<int>(2 * (xr[1] - xr[0]) * (mr[1] - mr[0]));
   }
   offsets(sc, so);
   offsets(rc, ro);
-  receive_.resize(static_cast<std::size_t>(ro[ranks_ - 1] + rc[ranks_ - 1]));
-  MPI_Alltoallv(send_.data(), sc.data(), so.data(), MPI_DOUBLE, receive_.data(), rc.data(), ro.data(), MPI_DOUBLE,
-                comm_);
-  const index_t count = my_modes[1] - my_modes[0];
-  const double* from = receive_.data();
-  for (int r = 0; r < ranks_; ++r) {
-    const Range xs = x_slab(r);
-    for (index_t i = xs[0]; i < xs[1]; ++i)
-      for (index_t m = 0; m < count; ++m, from += 2)
-        mode_columns_[static_cast<std::size_t>(i * count + m)] = {from[0], from[1]};
+  receive.resize(static_cast<std::size_t>(ro[ranks - 1] + rc[ranks - 1]));
+  MPI_Alltoallv(send.data(), sc.data(), so.data(), MPI_DOUBLE, receive.data(), rc.data(), ro.data(), MPI_DOUBLE,
+                comm);
+  const double* from = receive.data();
+  for (int r = 0; r < ranks; ++r) {
+    const auto [xr, mr] = received(r);
+    for (index_t i = xr[0]; i < xr[1]; ++i)
+      for (index_t m = mr[0]; m < mr[1]; ++m, from += 2) in(i, m) = {from[0], from[1]};
   }
 }
 
+}  // namespace
+
+// My planes' spectra, mode slab by mode slab, to the ranks solving those modes along x.
+void RankFftPoisson::planes_to_modes() {
+  const Range mine = x_slab(rank_), my_modes = mode_slab(rank_);
+  const index_t count = my_modes[1] - my_modes[0];
+  transpose_spectra(
+      ranks_, comm_, send_, receive_, [&](int r) { return std::array<Range, 2>{mine, mode_slab(r)}; },
+      [&](index_t i, index_t m) { return slab_spectral_[static_cast<std::size_t>((i - mine[0]) * modes_ + m)]; },
+      [&](int r) { return std::array<Range, 2>{x_slab(r), my_modes}; },
+      [&](index_t i, index_t m) -> std::complex<double>& {
+        return mode_columns_[static_cast<std::size_t>(i * count + m - my_modes[0])];
+      });
+}
+
+// The inverse: my modes' columns back to the ranks holding their x-planes.
 void RankFftPoisson::modes_to_planes() {
   const Range mine = x_slab(rank_), my_modes = mode_slab(rank_);
   const index_t count = my_modes[1] - my_modes[0];
-  std::vector<int> sc(ranks_), so(ranks_), rc(ranks_), ro(ranks_);
-  send_.clear();
-  for (int r = 0; r < ranks_; ++r) {
-    const Range xs = x_slab(r);
-    sc[r] = static_cast<int>(2 * (xs[1] - xs[0]) * count);
-    for (index_t i = xs[0]; i < xs[1]; ++i)
-      for (index_t m = 0; m < count; ++m) {
-        const std::complex<double> v = mode_columns_[static_cast<std::size_t>(i * count + m)];
-        send_.push_back(v.real());
-        send_.push_back(v.imag());
-      }
-    const Range ms = mode_slab(r);
-    rc[r] = static_cast<int>(2 * (mine[1] - mine[0]) * (ms[1] - ms[0]));
-  }
-  offsets(sc, so);
-  offsets(rc, ro);
-  receive_.resize(static_cast<std::size_t>(ro[ranks_ - 1] + rc[ranks_ - 1]));
-  MPI_Alltoallv(send_.data(), sc.data(), so.data(), MPI_DOUBLE, receive_.data(), rc.data(), ro.data(), MPI_DOUBLE,
-                comm_);
-  const double* from = receive_.data();
-  for (int t = 0; t < ranks_; ++t) {
-    const Range ms = mode_slab(t);
-    for (index_t i = mine[0]; i < mine[1]; ++i)
-      for (index_t m = ms[0]; m < ms[1]; ++m, from += 2)
-        slab_spectral_[static_cast<std::size_t>((i - mine[0]) * modes_ + m)] = {from[0], from[1]};
-  }
+  transpose_spectra(
+      ranks_, comm_, send_, receive_, [&](int r) { return std::array<Range, 2>{x_slab(r), my_modes}; },
+      [&](index_t i, index_t m) { return mode_columns_[static_cast<std::size_t>(i * count + m - my_modes[0])]; },
+      [&](int r) { return std::array<Range, 2>{mine, mode_slab(r)}; },
+      [&](index_t i, index_t m) -> std::complex<double>& {
+        return slab_spectral_[static_cast<std::size_t>((i - mine[0]) * modes_ + m)];
+      });
 }
 
 SolveReport RankFftPoisson::solve(const double* rhs, double* x) {
@@ -246,44 +245,12 @@ SolveReport RankFftPoisson::solve(const double* rhs, double* x) {
 }
 
 // ||rhs - mean - lap(x)|| and ||rhs - mean|| over the whole grid: x's ghosts from the
-// neighbours (a halo exchange of this block) and from the x walls' conditions.
+// neighbours (BlockHalo) and from the x walls' conditions.
 double RankFftPoisson::residual(const double* rhs, double mean, const double* x, double& rhs_norm) {
   const Layout L = layout_;
   double* g = ghosted_.data();
   interior_copy(L, x, g);
-  // lateral neighbours (periodic included) through a one-layer exchange along y and z
-  for (int d = 1; d < 3; ++d) {
-    if (!L.active(d)) continue;
-    const int lo = decomposition_.neighbor(rank_, d, false), hi = decomposition_.neighbor(rank_, d, true);
-    const int a = (d + 1) % 3, b = (d + 2) % 3;
-    std::vector<double> up, down, from_low, from_high;
-    for (index_t p = 0; p < L.e[a]; ++p)
-      for (index_t q = 0; q < L.e[b]; ++q) {
-        std::array<index_t, 3> top{}, bottom{};
-        top[d] = L.n[d] - 1;
-        top[a] = bottom[a] = p - L.g[a];
-        top[b] = bottom[b] = q - L.g[b];
-        up.push_back(g[L.at(top[0], top[1], top[2])]);
-        down.push_back(g[L.at(bottom[0], bottom[1], bottom[2])]);
-      }
-    from_low.resize(up.size());
-    from_high.resize(up.size());
-    MPI_Sendrecv(up.data(), static_cast<int>(up.size()), MPI_DOUBLE, hi, 200 + d, from_low.data(),
-                 static_cast<int>(from_low.size()), MPI_DOUBLE, lo, 200 + d, comm_, MPI_STATUS_IGNORE);
-    MPI_Sendrecv(down.data(), static_cast<int>(down.size()), MPI_DOUBLE, lo, 210 + d, from_high.data(),
-                 static_cast<int>(from_high.size()), MPI_DOUBLE, hi, 210 + d, comm_, MPI_STATUS_IGNORE);
-    std::size_t m = 0;
-    for (index_t p = 0; p < L.e[a]; ++p)
-      for (index_t q = 0; q < L.e[b]; ++q, ++m) {
-        std::array<index_t, 3> below{}, above{};
-        below[d] = -1;
-        above[d] = L.n[d];
-        below[a] = above[a] = p - L.g[a];
-        below[b] = above[b] = q - L.g[b];
-        g[L.at(below[0], below[1], below[2])] = from_low[m];
-        g[L.at(above[0], above[1], above[2])] = from_high[m];
-      }
-  }
+  halo_.fill(g);  // lateral neighbours, periodic images included; the x walls below
   const Halo lo = spec_.lo[0] == PoissonBC::dirichlet ? Halo::odd : Halo::even;
   const Halo hi = spec_.hi[0] == PoissonBC::dirichlet ? Halo::odd : Halo::even;
   fill_halo_direction(g, L, 0, lo, hi);

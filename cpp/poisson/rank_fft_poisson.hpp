@@ -14,6 +14,7 @@
 #include <complex>
 #include <vector>
 
+#include "core/block_halo.hpp"
 #include "core/decomposition.hpp"
 #include "poisson/fft_poisson.hpp"
 
@@ -49,6 +50,7 @@ class RankFftPoisson : public PoissonSolver {
   Decomposition decomposition_;
   int rank_ = 0, ranks_ = 1;
   MPI_Comm comm_;
+  BlockHalo halo_;  // the residual's ghost layer
   Layout layout_;
   index_t nx_ = 1, ny_ = 1, nz_ = 1, plane_ = 1, modes_ = 1;
   std::vector<double> slab_real_;                      // my x-planes, [i - x0][j * nz + k]

@@ -122,9 +122,11 @@ void CoupledStep::exchange_to_gas() {
   for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
     eps_next[L.at(i, j, k)] = eps[(i * n1 + j) * n2 + k];
   });
+  to_ghosted(fields_.data() + cells);  // the drag coefficient, moved to every component's faces
+  for (int c = 0; c < 3; ++c) ghosted_to_faces(gas_.interphase_coefficient[static_cast<std::size_t>(c)], c);
   for (int c = 0; c < 3; ++c) {
-    cells_to_faces(fields_.data() + (2 + c) * cells, gas_.interphase_force[static_cast<std::size_t>(c)], c);
-    cells_to_faces(fields_.data() + cells, gas_.interphase_coefficient[static_cast<std::size_t>(c)], c);
+    to_ghosted(fields_.data() + (2 + c) * cells);
+    ghosted_to_faces(gas_.interphase_force[static_cast<std::size_t>(c)], c);
   }
 }
 
@@ -137,24 +139,31 @@ void CoupledStep::bound_volume_fraction(std::vector<double>& eps) {
     }
 }
 
-// Face values of a cell-centred force density along `component`, conserving the total.
-// Periodic: face i (low side of cell i) gets the mean of cells i-1 and i (across a rank seam,
-// cell i-1 is the neighbour's, in the ghost layer). Bounded: the boundary faces carry nothing
-// (their velocity is set by the boundary condition) and the outer halves of the first and last
-// cells go to the nearest interior face.
-void CoupledStep::cells_to_faces(const double* cells, Field& faces, int component) {
-  const GridBlock& block = gas_.block();
-  const Layout L = faces.layout;
-  const int c = component;
+// A cell field (k fastest over the block's cells) into the ghosted scratch, its ghosts filled
+// across periodic sides and rank seams (the wall sides' ghosts are never read).
+void CoupledStep::to_ghosted(const double* cells) {
+  const Layout L = ghosted_.layout;
   double* ghosted = ghosted_.data();
   const index_t n1 = L.n[1], n2 = L.n[2];
   for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
     ghosted[L.at(i, j, k)] = cells[(i * n1 + j) * n2 + k];
   });
-  HaloRules periodic;  // the wall sides' ghosts are never read
+  HaloRules periodic;
   for (int d = 0; d < 3; ++d)
     if (!gas_.settings().grid.box.periodic[d]) periodic.lo[d] = periodic.hi[d] = Halo::keep;
-  block.fill(ghosted, periodic);
+  gas_.block().fill(ghosted, periodic);
+}
+
+// Face values of the ghosted cell-centred force density along `component`, conserving the total.
+// Periodic: face i (low side of cell i) gets the mean of cells i-1 and i (across a rank seam,
+// cell i-1 is the neighbour's, in the ghost layer). Bounded: the boundary faces carry nothing
+// (their velocity is set by the boundary condition) and the outer halves of the first and last
+// cells go to the nearest interior face.
+void CoupledStep::ghosted_to_faces(Field& faces, int component) const {
+  const GridBlock& block = gas_.block();
+  const Layout L = faces.layout;
+  const int c = component;
+  const double* ghosted = ghosted_.data();
   const auto shape = gas_.face_shape(c);
   const bool wall_lo = block.wall(c, false), wall_hi = block.wall(c, true);
   const index_t n = L.n[c], sc = L.s[c];

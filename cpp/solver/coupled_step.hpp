@@ -59,7 +59,8 @@ class CoupledStep {
   void exchange_to_gas();
   // Bound eps_f below by the floor, counting the cells that needed it.
   void bound_volume_fraction(std::vector<double>& eps);
-  void cells_to_faces(const double* cells, Field& faces, int component);
+  void to_ghosted(const double* cells);
+  void ghosted_to_faces(Field& faces, int component) const;
   void check_gas();
 
   GasSolver& gas_;

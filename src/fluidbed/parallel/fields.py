@@ -14,8 +14,8 @@ from .ranks import Ranks
 
 def block_of(field: np.ndarray, decomposition, rank: int) -> np.ndarray:
     """The rank's interior cells of a whole-grid field (the inverse of gather_field)."""
-    (x0, x1), (y0, y1), (z0, z1) = decomposition.cell_range(rank)
-    return np.ascontiguousarray(field[x0:x1, y0:y1, z0:z1])
+    ranges = decomposition.cell_range(rank)
+    return block_from(field, [first for first, _ in ranges], [end - first for first, end in ranges])
 
 
 def gather_field(ranks: Ranks, decomposition, block: np.ndarray) -> np.ndarray | None:
@@ -25,14 +25,8 @@ def gather_field(ranks: Ranks, decomposition, block: np.ndarray) -> np.ndarray |
     expected = tuple(end - first for first, end in decomposition.cell_range(ranks.rank))
     if block.shape != expected:
         raise ValueError(f"rank {ranks.rank}'s block has shape {block.shape}, its cells are {expected}")
-    blocks = ranks.comm.gather(np.ascontiguousarray(block), root=0)
-    if not ranks.root:
-        return None
-    whole = np.empty(tuple(decomposition.cells), dtype=block.dtype)
-    for rank, part in enumerate(blocks):
-        (x0, x1), (y0, y1), (z0, z1) = decomposition.cell_range(rank)
-        whole[x0:x1, y0:y1, z0:z1] = part
-    return whole
+    first = [f for f, _ in decomposition.cell_range(ranks.rank)]
+    return gather_block(ranks, first, block, decomposition.cells)
 
 
 def gather_block(ranks: Ranks, first_cell, block: np.ndarray, whole_shape) -> np.ndarray | None:

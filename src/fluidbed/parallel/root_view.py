@@ -36,8 +36,7 @@ class OnRoot:
 
     def start(self, sim) -> None:
         if sim.ranks.root:
-            getattr(self.hook, "start", lambda view: None)(SimpleNamespace(run_dir=sim.run_dir, case=sim.case,
-                                                                            grid=sim.grid, time=sim.time))
+            getattr(self.hook, "start", lambda view: None)(_outline(sim))
 
     def __call__(self, sim) -> None:
         view = root_view(sim)
@@ -46,5 +45,9 @@ class OnRoot:
 
     def finish(self, sim) -> None:
         if sim.ranks.root:
-            getattr(self.hook, "finish", lambda view: None)(SimpleNamespace(run_dir=sim.run_dir, case=sim.case,
-                                                                             grid=sim.grid, time=sim.time))
+            getattr(self.hook, "finish", lambda view: None)(_outline(sim))
+
+
+def _outline(sim) -> SimpleNamespace:
+    """What a hook's start and finish read (they write, they do not sample): no gather."""
+    return SimpleNamespace(run_dir=sim.run_dir, case=sim.case, grid=sim.grid, time=sim.time)
