@@ -9,10 +9,13 @@ import h5py
 import numpy as np
 
 from .atomic import atomic_path
+from .ranked_file import Share, check_parts, write_ranked
 
 FORMAT = "fluidbed-checkpoint-1"
 ARRAYS = ("position", "velocity", "force", "radius", "inverse_mass", "id")
 SCALARS = ("time", "step", "displacement_bound", "steps_since_sort")
+# On several ranks each row also carries its place in the common storage order (ascending).
+ORDER_KEY = "order_key"
 
 
 def checkpoint_name(step: int) -> str:
@@ -20,7 +23,7 @@ def checkpoint_name(step: int) -> str:
 
 
 def write_checkpoint(path: Path, state: dict, case_toml: str) -> None:
-    """Arrays become datasets and numbers attributes; ARRAYS and SCALARS must be present and
+    """One process's checkpoint. Arrays become datasets and numbers attributes; ARRAYS and SCALARS must be present and
     finite (CheckpointError otherwise: a state that cannot be continued is never saved). A bad
     file already at the path is kept beside it as NAME.corrupt."""
     _check_complete(path, state)
@@ -37,6 +40,37 @@ def write_checkpoint(path: Path, state: dict, case_toml: str) -> None:
                     f.attrs[name] = value
 
 
+def write_checkpoint_ranks(ranks, path: Path, rows: dict, blocks: dict[str, Share], values: dict,
+                           case_toml: str) -> None:
+    """The checkpoint of several ranks, written by all at once (ranked_file.py): each rank's
+    particle rows (ARRAYS and ORDER_KEY) and gas blocks in a part of its own; rank 0 writes the
+    index with the scalars `values` (numbers as attributes, arrays as datasets). The index also
+    holds each part's row count and the bounding box of its centres, so that a restart on any
+    rank count reads only the parts near each rank's block (read_checkpoint_share)."""
+    path = Path(path)
+    position = np.asarray(rows["position"])
+    bounds = (np.stack([position.min(axis=0), position.max(axis=0)]) if len(position)
+              else np.full((2, 3), np.nan))
+
+    def index_extras(f):
+        f.attrs["format"] = FORMAT
+        f.attrs["case_toml"] = case_toml
+        for name, value in values.items():
+            if isinstance(value, np.ndarray):
+                f.create_dataset(name, data=value)
+            else:
+                f.attrs[name] = value
+
+    def check():
+        _check_complete(path, {**rows, **values})
+        if path.exists() and ranks.root:
+            _keep_if_corrupt(path)
+
+    shares = {name: Share(np.asarray(value)) for name, value in rows.items()}
+    write_ranked(ranks, path, {**shares, **blocks}, index_extras, check=check,
+                 part_attrs={"rows": len(position), "bounds": bounds})
+
+
 class CheckpointError(ValueError):
     """A checkpoint file that cannot be restarted from (truncated, empty, foreign, incomplete)."""
 
@@ -46,18 +80,98 @@ def read_checkpoint(path: str | Path) -> tuple[dict, str]:
     fluidbed checkpoint."""
     try:
         with h5py.File(path, "r") as f:
-            if f.attrs.get("format") != FORMAT:
-                raise CheckpointError(f"{path} is not a fluidbed checkpoint (no format tag {FORMAT!r})")
-            state = {name: value.item() if hasattr(value, "item") else value
-                     for name, value in f.attrs.items() if name not in ("format", "case_toml")}
+            state, case_toml = _header(path, f)
             state.update({name: f[name][...] for name in f})
-            case_toml = str(f.attrs["case_toml"])
     except CheckpointError:
         raise
     except (OSError, KeyError, ValueError) as err:
         raise CheckpointError(f"{path} cannot be read ({err})") from None
+    if ORDER_KEY in state:  # written by several ranks: rows in the common storage order, as one process keeps them
+        order = np.argsort(state.pop(ORDER_KEY), kind="stable")
+        state.update({name: state[name][order] for name in ARRAYS})
     _check_complete(path, state)
     return state, case_toml
+
+
+def _header(path, f: h5py.File) -> tuple[dict, str]:
+    """The scalars (attributes) and the case of an open checkpoint, after checking its tag and
+    its parts."""
+    if f.attrs.get("format") != FORMAT:
+        raise CheckpointError(f"{path} is not a fluidbed checkpoint (no format tag {FORMAT!r})")
+    try:
+        check_parts(f)
+    except OSError as err:
+        raise CheckpointError(str(err)) from None
+    state = {name: value.item() if hasattr(value, "item") else value
+             for name, value in f.attrs.items()
+             if name not in ("format", "case_toml", "parts") and not name.startswith("part_")}
+    return state, str(f.attrs["case_toml"])
+
+
+def check_checkpoint(path: str | Path) -> str:
+    """The case TOML of a checkpoint whose structure is complete (tag, parts, one row per
+    particle in every array), without reading its arrays; CheckpointError otherwise."""
+    try:
+        with h5py.File(path, "r") as f:
+            state, case_toml = _header(path, f)
+            missing = [k for k in (*ARRAYS, *SCALARS) if k not in state and k not in f]
+            if missing:
+                raise CheckpointError(f"{path} lacks {', '.join(missing)}")
+            uneven = [k for k in ARRAYS if len(f[k]) != len(f["id"])]
+            if uneven:
+                raise CheckpointError(f"{path}: {', '.join(uneven)} do not have one row per particle ({len(f['id'])})")
+    except CheckpointError:
+        raise
+    except (OSError, KeyError, ValueError) as err:
+        raise CheckpointError(f"{path} cannot be read ({err})") from None
+    return case_toml
+
+
+class LazyArray:
+    """A checkpoint's dataset read only where it is indexed: each rank takes its block."""
+
+    def __init__(self, path, name: str, shape: tuple):
+        self.path, self.name, self.shape = path, name, shape
+
+    def __getitem__(self, index):
+        with h5py.File(self.path, "r") as f:
+            return f[self.name][index]
+
+
+def read_checkpoint_share(path: str | Path, wanted) -> tuple[dict, int]:
+    """For a restart on several ranks: the scalars, the particle rows of the parts whose
+    bounding box wanted(bounds) accepts (every row of a file one process wrote) with their
+    ORDER_KEY (the row, for such a file), and every other array as a LazyArray. Returns the
+    state and the whole checkpoint's particle count."""
+    try:
+        with h5py.File(path, "r") as f:
+            state, _ = _header(path, f)
+            count = len(f["id"])
+            selected = _selected_rows(f, wanted, count)
+            for name in (*ARRAYS, ORDER_KEY):
+                if name in f:
+                    state[name] = np.concatenate([f[name][rows] for rows in selected] or [f[name][:0]])
+            if ORDER_KEY not in f:
+                state[ORDER_KEY] = np.concatenate([np.arange(rows.start, rows.stop) for rows in selected] or [np.zeros(0, np.int64)])
+            for name in f:
+                if name not in state:
+                    state[name] = f[name][...] if f[name].ndim <= 1 else LazyArray(path, name, f[name].shape)
+    except CheckpointError:
+        raise
+    except (OSError, KeyError, ValueError) as err:
+        raise CheckpointError(f"{path} cannot be read ({err})") from None
+    bad = [k for k in ARRAYS if not np.all(np.isfinite(state[k]))]
+    if bad:
+        raise CheckpointError(f"{path} holds non-finite {', '.join(bad)}")
+    return state, count
+
+
+def _selected_rows(f: h5py.File, wanted, count: int) -> list[slice]:
+    if "part_rows" not in f.attrs:
+        return [slice(0, count)]
+    ends = np.cumsum(f.attrs["part_rows"])
+    return [slice(int(end - n), int(end)) for end, n, bounds in zip(ends, f.attrs["part_rows"], f.attrs["part_bounds"])
+            if n and wanted(bounds)]
 
 
 def _check_complete(path, state: dict) -> None:
@@ -90,13 +204,15 @@ def latest_checkpoint(run_dir: str | Path) -> Path | None:
     return found[-1] if found else None
 
 
-def latest_valid_checkpoint(run_dir: str | Path) -> tuple[Path, dict, str, list[str]] | None:
+def latest_valid_checkpoint(run_dir: str | Path, read_arrays: bool = True) -> tuple[Path, dict | None, str, list[str]] | None:
     """The newest checkpoint that reads back complete: (path, state, case TOML, why each newer
-    one was passed over). None when there is none. Bad files are left where they are."""
+    one was passed over). None when there is none. Bad files are left where they are. Without
+    read_arrays only the structure is checked, and the state is None (several ranks: each reads
+    its own rows and checks them)."""
     passed_over: list[str] = []
     for path in reversed(list_checkpoints(run_dir)):
         try:
-            state, case_toml = read_checkpoint(path)
+            state, case_toml = read_checkpoint(path) if read_arrays else (None, check_checkpoint(path))
         except CheckpointError as err:
             passed_over.append(str(err))
             continue

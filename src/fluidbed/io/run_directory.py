@@ -22,6 +22,9 @@ FORMAT = "fluidbed-run-1"
 OWN_PATTERNS = (
     MARKER, "case.toml", "log.txt", "diagnostics.csv", "coupling.csv", "snapshots.xdmf",
     "snapshots/snapshot_*.h5", "checkpoints/checkpoint_*.h5",
+    # several ranks: each snapshot's and checkpoint's parts, one file per rank (ranked_file.py)
+    "snapshots/snapshot_*.parts-*/rank_*.h5", "checkpoints/checkpoint_*.parts-*/rank_*.h5",
+    "snapshots/snapshot_*.parts-*/.*.tmp*", "checkpoints/checkpoint_*.parts-*/.*.tmp*",
     "analysis/bed_height.csv", "analysis/profiles.npz", "analysis/tracers.npz", "analysis/bubbles.npz",
     "analysis/bubble_tracks.npz", "analysis/bubble_events.csv",
     "report/index.html", "report/fig*.png",
@@ -80,6 +83,9 @@ def start_run_directory(d: Path, old: list[Path], case_name: str) -> None:
     """Remove the previous run's files (as listed by check_run_directory) and mark d as a run."""
     for path in old:
         path.unlink(missing_ok=True)
+    for folder in {path.parent for path in old if ".parts-" in path.parent.name}:
+        if not any(folder.iterdir()):
+            folder.rmdir()
     for name in OWN_FOLDERS:
         folder = d / name
         if folder.is_dir() and not any(folder.iterdir()):

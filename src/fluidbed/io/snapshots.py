@@ -9,6 +9,7 @@ import h5py
 import numpy as np
 
 from .atomic import atomic_path, write_text_atomic
+from .ranked_file import Share, check_parts, write_ranked
 
 FORMAT = "fluidbed-snapshot-1"
 
@@ -17,32 +18,56 @@ def snapshot_name(step: int) -> str:
     return f"snapshot_{step:09d}.h5"
 
 
+PARTICLE_ARRAYS = ("position", "velocity", "diameter", "id")
+
+
+def _paraview_layout(value: np.ndarray) -> np.ndarray:
+    """The same field with x fastest, for XDMF readers."""
+    return np.transpose(value, (2, 1, 0, 3) if value.ndim == 4 else (2, 1, 0))
+
+
+def _write_header(f: h5py.File, time: float, step: int, case_toml: str, grid: dict) -> None:
+    f.attrs["time"] = time
+    f.attrs["step"] = step
+    f.attrs["format"] = FORMAT
+    f.create_group("case").attrs["toml"] = case_toml
+    gg = f.create_group("grid")
+    for name in ("lo", "length", "cells"):
+        gg.attrs[name] = np.asarray(grid[name])
+
+
 def write_snapshot(path: Path, *, time: float, step: int, case_toml: str, particles: dict,
                    grid: dict, fields: dict | None = None) -> None:
     """particles: position, velocity (n, 3), diameter, id (n,); grid: lo, length, cells."""
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
-            f.attrs["time"] = time
-            f.attrs["step"] = step
-            f.attrs["format"] = FORMAT
-            f.create_group("case").attrs["toml"] = case_toml
-            g = f.create_group("particles")
-            for name in ("position", "velocity", "diameter", "id"):
-                g.create_dataset(name, data=np.ascontiguousarray(particles[name]))
-            gg = f.create_group("grid")
-            for name in ("lo", "length", "cells"):
-                gg.attrs[name] = np.asarray(grid[name])
-            if fields:
-                fg = f.create_group("fields")
-                pv = f.create_group("paraview")  # the same fields with x fastest, for XDMF readers
-                for name, value in fields.items():
-                    fg.create_dataset(name, data=np.ascontiguousarray(value))
-                    axes = (2, 1, 0, 3) if value.ndim == 4 else (2, 1, 0)
-                    pv.create_dataset(name, data=np.ascontiguousarray(np.transpose(value, axes)))
+            _write_header(f, time, step, case_toml, grid)
+            for name in PARTICLE_ARRAYS:
+                f.create_dataset(f"particles/{name}", data=np.ascontiguousarray(particles[name]))
+            for name, value in (fields or {}).items():
+                f.create_dataset(f"fields/{name}", data=np.ascontiguousarray(value))
+                f.create_dataset(f"paraview/{name}", data=np.ascontiguousarray(_paraview_layout(value)))
+
+
+def write_snapshot_ranks(ranks, path: Path, *, time: float, step: int, case_toml: str, particles: dict,
+                         grid: dict, fields: dict, first_cell) -> int:
+    """The snapshot of several ranks, written by all at once (ranked_file.py): each rank's
+    particles (rows) and field blocks (its cells, from first_cell) in a part of its own, one
+    index of whole arrays. Returns the particle count (collective)."""
+    shares = {f"particles/{name}": Share(particles[name]) for name in PARTICLE_ARRAYS}
+    cells = tuple(int(c) for c in grid["cells"])
+    for name, block in fields.items():
+        vector = (3,) if block.ndim == 4 else ()
+        shares[f"fields/{name}"] = Share(block, (*first_cell, 0)[:block.ndim], (*cells, *vector))
+        shares[f"paraview/{name}"] = Share(_paraview_layout(block), (*first_cell[::-1], 0)[:block.ndim],
+                                           (*cells[::-1], *vector))
+    shapes = write_ranked(ranks, path, shares, lambda f: _write_header(f, time, step, case_toml, grid))
+    return shapes["particles/id"][0]
 
 
 def read_snapshot(path: str | Path) -> dict:
     with h5py.File(path, "r") as f:
+        check_parts(f)
         out = {"time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
                "case_toml": f["case"].attrs["toml"],
                "particles": {k: f["particles"][k][...] for k in f["particles"]},
@@ -54,6 +79,7 @@ def read_snapshot(path: str | Path) -> dict:
 def snapshot_info(path: str | Path) -> dict:
     """time, step, particle count, grid and field names of a snapshot, without reading arrays."""
     with h5py.File(path, "r") as f:
+        check_parts(f)
         return {"time": float(f.attrs["time"]), "step": int(f.attrs["step"]),
                 "count": int(f["particles/id"].shape[0]),
                 "grid": {k: np.asarray(v) for k, v in f["grid"].attrs.items()},

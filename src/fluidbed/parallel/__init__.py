@@ -3,6 +3,6 @@ and the decomposition of a case across them (cpp/core/decomposition.hpp, bound a
 fluidbed._core)."""
 
 from .launch import launched_ranks
-from .ranks import Ranks, check_supported, decomposition_for, world
+from .ranks import Ranks, check_supported, decomposition_for, near_block, world
 
-__all__ = ["Ranks", "check_supported", "decomposition_for", "launched_ranks", "world"]
+__all__ = ["Ranks", "check_supported", "decomposition_for", "launched_ranks", "near_block", "world"]

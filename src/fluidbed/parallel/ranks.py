@@ -47,6 +47,22 @@ class Ranks:
             raise value
         return value
 
+    def all_or_none(self, work):
+        """work() on every rank; when it fails on any (CaseError, OSError, ValueError), the
+        first rank's failure is raised on every rank, so that none waits on the others."""
+        try:
+            outcome = (True, work())
+        except (CaseError, OSError, ValueError) as err:
+            outcome = (False, err)
+        if not self.several:
+            if not outcome[0]:
+                raise outcome[1]
+            return outcome[1]
+        failures = [err for ok, err in self.comm.allgather((outcome[0], None if outcome[0] else outcome[1])) if not ok]
+        if failures:
+            raise failures[0]
+        return outcome[1]
+
     def gather_rows(self, arrays: dict, by: str = "id") -> dict | None:
         """Every rank's rows of these arrays on rank 0, ordered by the array `by` (None
         elsewhere)."""
@@ -121,3 +137,25 @@ def check_supported(case, ranks: Ranks) -> None:
     if case.numerics.sort_interval != 1:
         raise CaseError("numerics.sort_interval", case.numerics.sort_interval,
                         "must be 1 on several ranks (each rank restores the common particle order at every list build)")
+
+
+def near_block(case, decomposition, rank: int):
+    """wanted(bounds) -> whether a box of particle centres ((2, 3): lowest and highest corner)
+    may hold centres of the rank's block: its cells' extent, open beyond a wall (centres there
+    belong to the block at the wall) and with the periodic images of the box. It may accept
+    more than it needs; the rows read are then sorted by their owner."""
+    extents = []
+    for d, (first, end) in enumerate(decomposition.cell_range(rank)):
+        spacing = case.box_length[d] / case.cells[d]
+        lo, hi = first * spacing, end * spacing
+        if not case.periodic[d]:
+            lo = -np.inf if first == 0 else lo
+            hi = np.inf if end == case.cells[d] else hi
+        shifts = (-case.box_length[d], 0.0, case.box_length[d]) if case.periodic[d] else (0.0,)
+        extents.append((lo, hi, shifts))
+
+    def wanted(bounds) -> bool:
+        low, high = np.asarray(bounds)
+        return all(any(low[d] + s <= hi and high[d] + s >= lo for s in shifts)
+                   for d, (lo, hi, shifts) in enumerate(extents))
+    return wanted

@@ -21,6 +21,7 @@ import numpy as np
 
 from .. import _core
 from ..gas import GasSolver
+from ..io.ranked_file import Share
 from ..parallel.fields import block_from, gather_block
 from ..parallel.ranks import Ranks
 
@@ -157,6 +158,18 @@ class TwoWayCoupling:
             out[f"gas_superficial_velocity_{c}"] = gather_block(self.ranks, first, gas.superficial_velocity[c],
                                                                 self._face_shape(c))
         return out if self.ranks.root else None
+
+    def state_blocks(self) -> tuple[dict, dict]:
+        """The gas's restart state as this rank's blocks of the whole arrays (Share) and its
+        scalars, for a checkpoint written by every rank at once."""
+        gas = self.gas
+        first = tuple(gas.block_first_cell)
+        blocks = {"gas_volume_fraction": Share(np.array(gas.volume_fraction), first, tuple(self.cells)),
+                  "gas_pressure": Share(np.array(gas.pressure), first, tuple(self.cells))}
+        for c in range(3):
+            blocks[f"gas_superficial_velocity_{c}"] = Share(np.array(gas.superficial_velocity[c]), first,
+                                                            self._face_shape(c))
+        return blocks, {"gas_time": gas.time, "gas_step_count": gas.step_count}
 
     def _face_shape(self, c: int) -> tuple:
         shape = list(self.cells)

@@ -18,11 +18,12 @@ from ..case.run_target import check_run_target
 from ..errors import RunFailure
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..io.atomic import write_text_atomic
-from ..io.checkpoints import checkpoint_name
+from ..io.checkpoints import ARRAYS as CHECKPOINT_ARRAYS, ORDER_KEY, checkpoint_name, read_checkpoint_share, write_checkpoint_ranks
+from ..io.ranked_file import remove_ranked
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
-from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_xdmf
-from ..parallel import Ranks, check_supported, decomposition_for, world
+from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_snapshot_ranks, write_xdmf
+from ..parallel import Ranks, check_supported, decomposition_for, near_block, world
 from ..parallel.reductions import ranks_bed_height
 from .coupling import TwoWayCoupling
 from .health import failure_message
@@ -267,19 +268,24 @@ class Simulation:
         return {"lo": list(self.grid.lo), "length": list(self.grid.length), "cells": list(self.grid.cells)}
 
     def write_snapshot(self) -> Path | None:
-        """The snapshot of this step (on several ranks: every rank's particles, in id order,
-        gathered into one file by rank 0; every rank must call it)."""
+        """The snapshot of this step (on several ranks: each rank writes its particles and its
+        block of the gas fields, and rank 0 the index that joins them; every rank must call it)."""
         if self.run_dir is None:
             return None
         name = snapshot_name(self.step)
-        fields = self._gathered_fields()
-        record = self.ranks.gather_rows(self._particle_record())
+        path = self.run_dir / "snapshots" / name
+        fields = self.fields or {}
+        header = dict(time=self.time, step=self.step, case_toml=self.case.to_toml(), grid=self.grid_info())
+        if self.ranks.several:
+            first = self.coupling.gas.block_first_cell if fields else (0, 0, 0)
+            count = write_snapshot_ranks(self.ranks, path, particles=self._particle_record(), fields=fields,
+                                         first_cell=first, **header)
+        else:
+            count = self.particles.count
+            write_snapshot(path, particles=self._particle_record(), fields=fields, **header)
         if not self.ranks.root:
             return None
-        write_snapshot(self.run_dir / "snapshots" / name, time=self.time, step=self.step,
-                       case_toml=self.case.to_toml(), particles=record,
-                       grid=self.grid_info(), fields=fields)
-        entry = (name, self.time, len(record["id"]), self.grid_info(), sorted(fields) if fields else [])
+        entry = (name, self.time, count, self.grid_info(), sorted(fields))
         self._snapshots = [e for e in self._snapshots if e[0] != name] + [entry]
         write_xdmf(self.run_dir, self._snapshots)
         return self.run_dir / "snapshots" / name
@@ -287,44 +293,53 @@ class Simulation:
     def state(self) -> dict | None:
         """Everything a restart needs (on several ranks: gathered to rank 0, None elsewhere;
         every rank must call it)."""
-        core = self._core
-        names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
         gas = self.coupling.state() if self.coupling is not None else None  # collective
         if self.ranks.several:  # rows in the common storage order, as one process stores them
-            own = core.ghost == 0
-            rows = {name: np.array(getattr(core, name))[own] for name in (*names, "order_key")}
-            state = self.ranks.gather_rows(rows, by="order_key")
+            state = self.ranks.gather_rows(self._own_rows(), by=ORDER_KEY)
             if state is None:
                 return None
-            del state["order_key"]
+            del state[ORDER_KEY]
         else:
-            state = {name: np.array(getattr(core, name)) for name in names}
-        state.update(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
-                     steps_since_sort=core.steps_since_sort,
-                     list_frame_velocity=np.array(core.list_frame_velocity))
+            state = {name: np.array(getattr(self._core, name)) for name in CHECKPOINT_ARRAYS}
+        state.update(self._scalars())
         if gas is not None:
             state.update(gas)
         return state
 
+    def _own_rows(self) -> dict:
+        """This rank's particles (no ghosts) with their keys of the common storage order."""
+        own = self._core.ghost == 0
+        return {name: np.array(getattr(self._core, name))[own] for name in (*CHECKPOINT_ARRAYS, ORDER_KEY)}
+
+    def _scalars(self) -> dict:
+        core = self._core
+        return dict(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
+                    steps_since_sort=core.steps_since_sort, list_frame_velocity=np.array(core.list_frame_velocity))
+
     def write_checkpoint(self) -> Path | None:
+        """The checkpoint of this step (on several ranks: each rank writes its particles and
+        its gas blocks, rank 0 the index that joins them; every rank must call it)."""
         if self.run_dir is None:
             return None
         path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
-        state = self.state()
-        if state is None:
-            return None
-        write_checkpoint(path, state, self.case.to_toml())
-        log.info("checkpoint %s at t = %.6g s", path.name, self.time)
-        return path
+        if self.ranks.several:
+            blocks, values = self.coupling.state_blocks() if self.coupling is not None else ({}, {})
+            write_checkpoint_ranks(self.ranks, path, self._own_rows(), blocks, {**self._scalars(), **values},
+                                   self.case.to_toml())
+        else:
+            write_checkpoint(path, self.state(), self.case.to_toml())
+        if self.ranks.root:
+            log.info("checkpoint %s at t = %.6g s", path.name, self.time)
+        return path if self.ranks.root else None
 
     def _load_state(self, state: dict, mine: np.ndarray | None = None) -> None:
         """Overwrite the core's state; on several ranks, with the checkpoint's rows `mine`."""
         core = self._core
-        names = ("position", "velocity", "force", "radius", "inverse_mass", "id")
+        names = CHECKPOINT_ARRAYS
         if mine is not None:
             # this rank's rows, keyed by their row in the file (the order of the last sort)
             core.load_particles(*(np.ascontiguousarray(state[name][mine]) for name in names),
-                                order_key=np.flatnonzero(mine).astype(np.int64))
+                                order_key=np.ascontiguousarray(state[ORDER_KEY][mine], dtype=np.int64))
             self.particles = ParticleArrays(core)
         else:
             if len(state["id"]) != core.count:
@@ -346,31 +361,39 @@ class Simulation:
         """Continue the run in run_dir from its latest checkpoint (bit-for-bit)."""
         ranks = world()
         run_dir = Path(run_dir)
-        found = latest_valid_checkpoint(run_dir)
+        # several ranks: rank 0 checks the files' structure, and each rank then reads its rows
+        found = ranks.on_root(lambda: latest_valid_checkpoint(run_dir, read_arrays=not ranks.several))
         if found is None:
             raise CaseError("--restart", str(run_dir),
                             "must be a run directory holding a readable checkpoints/checkpoint_*.h5"
                             + ("" if run_dir.is_dir() else " (no such folder)"))
         path, state, case_toml, passed_over = found
-        for why in passed_over:
-            log.warning("skipping a checkpoint that cannot be restarted from (the file is kept): %s", why)
+        if ranks.root:
+            for why in passed_over:
+                log.warning("skipping a checkpoint that cannot be restarted from (the file is kept): %s", why)
         case = Case.from_dict(tomllib.loads(case_toml), f"checkpoint {path}")
         case = case.with_overrides(overrides) if overrides else case
         check_supported(case, ranks)
         sim = cls.__new__(cls)
         sim.ranks = ranks
-        sim._init_restart(case, run_dir, state, hooks)
+        if ranks.several:
+            decomposition = decomposition_for(case, ranks)
+            state, count = ranks.all_or_none(
+                lambda: read_checkpoint_share(path, near_block(case, decomposition, ranks.rank)))
+        else:
+            decomposition, count = None, len(state["id"])
+        sim._init_restart(case, run_dir, state, hooks, decomposition, count)
         if ranks.root:
             log.info("restarted from %s at t = %.6g s (step %d)", path.name, sim.time, sim.step)
         return sim
 
-    def _init_restart(self, case, run_dir, state, hooks) -> None:
+    def _init_restart(self, case, run_dir, state, hooks, decomposition, count: int) -> None:
+        """state: the whole checkpoint (one process) or this rank's share of it (several)."""
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"],
                 "id": state["id"]}
-        preflight(case, len(init["position"]), self.ranks.size)
-        decomposition, mine = None, None
+        preflight(case, count, self.ranks.size)
+        mine = None
         if self.ranks.several:
-            decomposition = decomposition_for(case, self.ranks)
             mine = _owned_by(case, decomposition, self.ranks.rank)(init["position"])
             init = {k: np.asarray(v)[mine] for k, v in init.items()}
         self._build(case, run_dir, init, self.ranks, decomposition)
@@ -400,7 +423,7 @@ class Simulation:
                 log.warning("snapshot %s cannot be read and is left out of snapshots.xdmf (%s)", snap, err)
                 continue
             if info["step"] > self.step:
-                snap.unlink()
+                remove_ranked(snap)
                 later += 1
             else:
                 self._snapshots.append((snap.name, info["time"], info["count"], info["grid"], info["fields"]))
