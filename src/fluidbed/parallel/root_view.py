@@ -1,8 +1,8 @@
 """On-the-fly analyses on several ranks: each call of a hook gathers what it reads onto rank 0
 (every rank's particles, in id order, and the whole gas grid) and runs the hook there, as on one
-process. The hooks write their files from rank 0. Gathering costs what a snapshot does (about
-60 bytes per particle and 8 bytes per cell and field on rank 0, one message per rank) at every
-call, which is negligible for the paper's 2-D beds at the default interval and a second or more
+process. The hooks write their files from rank 0. Gathering costs about 60 bytes per particle
+and 8 bytes per cell and field on rank 0, one message per rank, at every step that any hook is
+due (the hooks due at one step share the gather), which is negligible for the paper's 2-D beds at the default interval and a second or more
 per call for Table 3's 34.6 M particles: raise analysis.every_steps there."""
 
 from __future__ import annotations
@@ -15,7 +15,17 @@ PARTICLE_ARRAYS = ("id", "position", "velocity", "radius")
 
 
 def root_view(sim) -> SimpleNamespace | None:
-    """What a hook reads of sim, gathered on rank 0 (None on the others). Collective."""
+    """What a hook reads of sim, gathered on rank 0 (None on the others). Collective. The
+    hooks due at one step share one gather (sim._root_view, dropped after them)."""
+    cached = getattr(sim, "_root_view", None)
+    if cached is not None and cached[0] == sim.step:
+        return cached[1]
+    view = _gathered_view(sim)
+    sim._root_view = (sim.step, view)
+    return view
+
+
+def _gathered_view(sim) -> SimpleNamespace | None:
     own = sim.particles
     rows = sim.ranks.gather_rows({name: np.asarray(getattr(own, name)) for name in PARTICLE_ARRAYS})
     fields = sim._gathered_fields()

@@ -551,6 +551,7 @@ class Simulation:
                 hook(self)
                 key = type(getattr(hook, "hook", hook)).__name__
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
+        self._root_view = None  # what the hooks on several ranks gathered at this step (root_view.py)
 
     def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
         """Advance to end_time (default: the case's) or by a number of steps (rounded up to
