@@ -6,6 +6,7 @@
 
 #include "bindings/register.hpp"
 #include "core/block_halo.hpp"
+#include "core/communication_clock.hpp"
 #include "core/decomposition.hpp"
 #include "core/parallel.hpp"
 
@@ -22,6 +23,9 @@ const char* side_name(SideKind k) {
 void bind_core(nb::module_& m) {
   m.def("max_threads", &max_threads, "Number of OpenMP threads the core uses.");
   m.def("set_threads", &set_threads, nb::arg("n"), "Set the number of OpenMP threads.");
+  m.def("grid_communication_seconds", [] { return grid_communication_seconds(); },
+        "Seconds this process has spent in the grid's MPI calls (halo fills and folds, line "
+        "redistributions, the FFT's transposes, global sums; waits for slower ranks included).");
 
   nb::class_<Decomposition>(m, "Decomposition",
                             "The grid cut into px x py x pz blocks, one per rank (cpp/core/decomposition.hpp).")

@@ -1,4 +1,5 @@
 #include "core/block_halo.hpp"
+#include "core/communication_clock.hpp"
 
 #ifdef FLUIDBED_WITH_MPI
 namespace fluidbed {
@@ -41,8 +42,11 @@ void BlockHalo::exchange(int d, int to, int from, std::vector<double>& send, std
   receive.assign(send.size(), 0.0);
   const int tag = 2 * d + (to == high_[d] ? 1 : 0);
   MPI_Status status;
-  MPI_Sendrecv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, to, tag, receive.data(),
-               static_cast<int>(receive.size()), MPI_DOUBLE, from, tag, comm_, &status);
+  {
+    const CommunicationTimer timer;
+    MPI_Sendrecv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, to, tag, receive.data(),
+                 static_cast<int>(receive.size()), MPI_DOUBLE, from, tag, comm_, &status);
+  }
   if (from == MPI_PROC_NULL) receive.clear();
 }
 

@@ -1,4 +1,5 @@
 #include "core/rank_block.hpp"
+#include "core/communication_clock.hpp"
 
 #ifdef FLUIDBED_WITH_MPI
 #include <algorithm>
@@ -31,13 +32,19 @@ RankBlock::~RankBlock() {
 
 double RankBlock::sum_all(double local) const {
   double total = 0.0;
-  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  }
   return total;
 }
 
 double RankBlock::max_all(double local) const {
   double total = 0.0;
-  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_MAX, comm_);
+  }
   return total;
 }
 
@@ -86,8 +93,11 @@ void RankBlock::fold_margins(double* field, const std::array<index_t, 3>& extent
         });
       receive.assign(in_width > 0 ? size : 0, 0.0);
       MPI_Status status;
-      MPI_Sendrecv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, to, 100 + 2 * d + high, receive.data(),
-                   static_cast<int>(receive.size()), MPI_DOUBLE, from, 100 + 2 * d + high, comm_, &status);
+      {
+        const CommunicationTimer timer;
+        MPI_Sendrecv(send.data(), static_cast<int>(send.size()), MPI_DOUBLE, to, 100 + 2 * d + high, receive.data(),
+                     static_cast<int>(receive.size()), MPI_DOUBLE, from, 100 + 2 * d + high, comm_, &status);
+      }
       if (in_width > 0)
         slab.visit(high ? margin_lo[d] : margin_lo[d] + inner - width, width,
                    [&](index_t q, std::size_t m) { field[q] += receive[m]; });
@@ -108,7 +118,10 @@ RankBlock::LinePlan RankBlock::plan(int d, const std::array<index_t, 3>& count) 
   // Segment lengths differ where a block's first face is a boundary face (not solved).
   long long mine = static_cast<long long>(count[d]);
   std::vector<long long> all(static_cast<std::size_t>(p.members));
-  MPI_Allgather(&mine, 1, MPI_LONG_LONG, all.data(), 1, MPI_LONG_LONG, row_[d]);
+  {
+    const CommunicationTimer timer;
+    MPI_Allgather(&mine, 1, MPI_LONG_LONG, all.data(), 1, MPI_LONG_LONG, row_[d]);
+  }
   p.segment.assign(all.begin(), all.end());
   const index_t my_lines = p.first_line(p.me + 1) - p.first_line(p.me);
   p.send_counts.resize(p.members);
@@ -158,8 +171,11 @@ void RankBlock::gather_lines(const double* field, int d, const std::array<index_
   share.length = 0;
   for (index_t s : p.segment) share.length += s;
   std::vector<double> received(static_cast<std::size_t>(share.lines * share.length));
-  MPI_Alltoallv(send.data(), p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, received.data(),
-                p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, row_[d]);
+  {
+    const CommunicationTimer timer;
+    MPI_Alltoallv(send.data(), p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, received.data(),
+                  p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, row_[d]);
+  }
   // From [member][line][segment] to [line][member's segment]
   share.values.resize(received.size());
   index_t along = 0;
@@ -187,8 +203,11 @@ void RankBlock::scatter_lines(double* field, int d, const std::array<index_t, 3>
   const index_t n = count[d];
   std::vector<double>& mine = share.scratch;
   mine.resize(static_cast<std::size_t>(p.lines * n));
-  MPI_Alltoallv(back.data(), p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, mine.data(),
-                p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, row_[d]);
+  {
+    const CommunicationTimer timer;
+    MPI_Alltoallv(back.data(), p.receive_counts.data(), p.receive_offsets.data(), MPI_DOUBLE, mine.data(),
+                  p.send_counts.data(), p.send_offsets.data(), MPI_DOUBLE, row_[d]);
+  }
   const LineIndex at{layout(), d, (d + 1) % 3, (d + 2) % 3, begin, count};
   for (index_t l = 0; l < p.lines; ++l)
     for (index_t i = 0; i < n; ++i) field[at.at(l, i)] = mine[static_cast<std::size_t>(l * n + i)];

@@ -1,4 +1,5 @@
 #include "poisson/hypre_poisson.hpp"
+#include "core/communication_clock.hpp"
 
 #if defined(FLUIDBED_WITH_MPI) && defined(FLUIDBED_WITH_HYPRE)
 #include <HYPRE_struct_ls.h>
@@ -307,7 +308,10 @@ void HyprePoisson::from_hypre(void* vector, double* block) const {
 
 double HyprePoisson::global_sum(double local) const {
   double total = 0.0;
-  MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Allreduce(&local, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+  }
   return total;
 }
 

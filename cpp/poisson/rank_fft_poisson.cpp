@@ -1,4 +1,5 @@
 #include "poisson/rank_fft_poisson.hpp"
+#include "core/communication_clock.hpp"
 
 #ifdef FLUIDBED_WITH_MPI
 #include <fftw3.h>
@@ -97,8 +98,11 @@ void RankFftPoisson::blocks_to_slabs(const double* rhs, double mean, double scal
   offsets(send_counts_, send_offsets_);
   offsets(receive_counts_, receive_offsets_);
   receive_.resize(static_cast<std::size_t>(receive_offsets_[ranks_ - 1] + receive_counts_[ranks_ - 1]));
-  MPI_Alltoallv(send_.data(), send_counts_.data(), send_offsets_.data(), MPI_DOUBLE, receive_.data(),
-                receive_counts_.data(), receive_offsets_.data(), MPI_DOUBLE, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Alltoallv(send_.data(), send_counts_.data(), send_offsets_.data(), MPI_DOUBLE, receive_.data(),
+                  receive_counts_.data(), receive_offsets_.data(), MPI_DOUBLE, comm_);
+  }
   for (int r = 0; r < ranks_; ++r) {
     const Range ry = cells(r, 1), rz = cells(r, 2);
     const double* from = receive_.data() + receive_offsets_[r];
@@ -121,8 +125,11 @@ void RankFftPoisson::slabs_to_blocks(double* x) {
   }
   // the counts of blocks_to_slabs, the other way
   receive_.resize(static_cast<std::size_t>(send_offsets_[ranks_ - 1] + send_counts_[ranks_ - 1]));
-  MPI_Alltoallv(send_.data(), receive_counts_.data(), receive_offsets_.data(), MPI_DOUBLE, receive_.data(),
-                send_counts_.data(), send_offsets_.data(), MPI_DOUBLE, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Alltoallv(send_.data(), receive_counts_.data(), receive_offsets_.data(), MPI_DOUBLE, receive_.data(),
+                  send_counts_.data(), send_offsets_.data(), MPI_DOUBLE, comm_);
+  }
   const Range y = cells(rank_, 1), z = cells(rank_, 2);
   const double* from = receive_.data();
   for (int s = 0; s < ranks_; ++s) {
@@ -158,8 +165,11 @@ void transpose_spectra(int ranks, MPI_Comm comm, std::vector<double>& send, std:
   offsets(sc, so);
   offsets(rc, ro);
   receive.resize(static_cast<std::size_t>(ro[ranks - 1] + rc[ranks - 1]));
-  MPI_Alltoallv(send.data(), sc.data(), so.data(), MPI_DOUBLE, receive.data(), rc.data(), ro.data(), MPI_DOUBLE,
-                comm);
+  {
+    const CommunicationTimer timer;
+    MPI_Alltoallv(send.data(), sc.data(), so.data(), MPI_DOUBLE, receive.data(), rc.data(), ro.data(), MPI_DOUBLE,
+                  comm);
+  }
   const double* from = receive.data();
   for (int r = 0; r < ranks; ++r) {
     const auto [xr, mr] = received(r);
@@ -202,7 +212,10 @@ SolveReport RankFftPoisson::solve(const double* rhs, double* x) {
   const double cells_total = static_cast<double>(nx_ * plane_);
   auto global_sum = [&](double v) {
     double total = 0.0;
-    MPI_Allreduce(&v, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+    {
+      const CommunicationTimer timer;
+      MPI_Allreduce(&v, &total, 1, MPI_DOUBLE, MPI_SUM, comm_);
+    }
     return total;
   };
   const double rhs_mean = singular ? global_sum(interior_sum_q(L, [=](index_t q) { return rhs[q]; })) / cells_total : 0.0;
@@ -266,7 +279,10 @@ double RankFftPoisson::residual(const double* rhs, double mean, const double* x,
   });
   sums[1] = interior_sum_q(L, [=](index_t q) { return (rhs[q] - mean) * (rhs[q] - mean); });
   double totals[2] = {0.0, 0.0};
-  MPI_Allreduce(sums, totals, 2, MPI_DOUBLE, MPI_SUM, comm_);
+  {
+    const CommunicationTimer timer;
+    MPI_Allreduce(sums, totals, 2, MPI_DOUBLE, MPI_SUM, comm_);
+  }
   rhs_norm = std::sqrt(totals[1]);
   return std::sqrt(totals[0]);
 }

@@ -6,10 +6,13 @@ Workloads:
             4e-4 m, 127,008 particles of 200 um, 2600 kg/m^3, simple-cubic at solid fraction 0.5
             up to 0.0512 m, one particle thick (2.19e-4 m), e = 0.8, collision time 1.5e-4 s,
             dt = 1e-5 s, gas 1.2 kg/m^3 and 1.8e-5 Pa s entering at 0.1 m/s
+  3D-slab   the 3-D bed of Table 3 at the paper's resolution on 1/36 of its lateral area:
+            0.15 x 0.0125 x 0.0125 m, 384 x 32 x 32 cells, 950,616 particles, U_in = 5 U_mf
 The time in each part of the coupled step (interpolation, particles, mollification, gas) is
 reported as a share. Under `mpirun -np N fluidbed bench coupled` the bed and the gas grid are
 decomposed (lateral cuts); the time is the slowest rank's, the shares rank 0's (the parts then
-include the waits for the other ranks), and the numbers count all ranks' particles.
+include the waits for the other ranks), and the numbers count all ranks' particles; the time
+rank 0 spends in MPI calls (the grid's and the particles') is reported as shares too.
 """
 
 from __future__ import annotations
@@ -25,9 +28,12 @@ from .machine import machine_record
 
 
 def workload_case(name: str, substeps: int, integrator: str = "rk2", overrides=()) -> Case:
+    common = [f"time.particle_substeps={substeps}", "analysis.enabled=false", f"time.integrator='{integrator}'"]
     if name == "R3":
-        return Case.load("R3", [f"time.particle_substeps={substeps}", "analysis.enabled=false",
-                                f"time.integrator='{integrator}'", *overrides])
+        return Case.load("R3", [*common, *overrides])
+    if name == "3D-slab":
+        return Case.load("3D", ["domain.length=[0.15, 0.0125, 0.0125]", "domain.cells=[384, 32, 32]", *common,
+                                *overrides])
     d, dt = 2e-4, 1e-5
     # stiffness from the contact duration t_c = 1.5e-4 s (e = 0.8 shortens it slightly: ignored)
     return Case.from_dict({
@@ -51,9 +57,11 @@ def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int,
     ranks = sim.ranks
     if ranks.several:
         ranks.comm.Barrier()
+    communication = _communication_seconds(sim)
     t0 = time.perf_counter()
     sim.run(steps=gas_steps * substeps, progress=False)
     seconds = time.perf_counter() - t0
+    communication = {k: v - communication[k] for k, v in _communication_seconds(sim).items()}
     if ranks.several:
         from mpi4py import MPI
 
@@ -70,13 +78,22 @@ def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int,
             "seconds_per_particle_step": seconds / steps,
             "seconds_per_simulated_second": seconds / (steps * sim.time_step),
             "share": {k: v / seconds for k, v in parts.items()},
-            "bytes_per_particle": ranks.total(sim.memory_bytes) / n}
+            "bytes_per_particle": ranks.total(sim.memory_bytes) / n,
+            "communication_share": {k: v / seconds for k, v in communication.items()}}
+
+
+def _communication_seconds(sim) -> dict:
+    """Rank 0's seconds so far in MPI calls: the grid's (halos, folds, transposes, sums) and the
+    particles' (migration, ghosts, and the step's reductions, which wait for the slowest rank)."""
+    traffic = sim._core.exchange_traffic
+    return {"grid": _core.grid_communication_seconds(), "particle exchanges": traffic["seconds"],
+            "particle reductions": traffic["reduction_seconds"]}
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="fluidbed bench coupled", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d"])
+    parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d", "3D-slab"])
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--substeps", nargs="+", type=int, default=[5])
     parser.add_argument("--integrators", nargs="+", default=["rk2"], choices=["rk2", "verlet"])
@@ -99,6 +116,9 @@ def main(argv=None) -> int:
                 print(f"{name:8s} {integrator:6s} ranks {r['ranks']} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
                       f"{r['seconds_per_particle_step']:.4f} s per particle step, "
                       f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
+                if r["ranks"] > 1:
+                    waits = ", ".join(f"{k} {100 * v:.1f} %" for k, v in r["communication_share"].items())
+                    print(f"{'':8s} in MPI calls on rank 0 (within the parts above): {waits}", flush=True)
     if args.json and _on_root():
         args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps({"meta": machine_record(), "results": results}, indent=1))
