@@ -43,14 +43,17 @@ def write_checkpoint(path: Path, state: dict, case_toml: str) -> None:
 def write_checkpoint_ranks(ranks, path: Path, rows: dict, blocks: dict[str, Share], values: dict,
                            case_toml: str) -> None:
     """The checkpoint of several ranks, written by all at once (ranked_file.py): each rank's
-    particle rows (ARRAYS and ORDER_KEY) and gas blocks in a part of its own; rank 0 writes the
-    index with the scalars `values` (numbers as attributes, arrays as datasets). The index also
-    holds each part's row count and the bounding box of its centres, so that a restart on any
-    rank count reads only the parts near each rank's block (read_checkpoint_share)."""
+    particle rows (ARRAYS and ORDER_KEY; arrays, or functions that make them, one at a time)
+    and gas blocks in a part of its own; rank 0 writes the index with the scalars `values`
+    (numbers as attributes, arrays as datasets). The index also holds each part's row count and
+    the bounding box of its centres, so that a restart on any rank count reads only the parts
+    near each rank's block (read_checkpoint_share)."""
     path = Path(path)
-    position = np.asarray(rows["position"])
+    position = Share(rows["position"]).array()
     bounds = (np.stack([position.min(axis=0), position.max(axis=0)]) if len(position)
               else np.full((2, 3), np.nan))
+    count = len(position)
+    del position
 
     def index_extras(f):
         f.attrs["format"] = FORMAT
@@ -62,13 +65,19 @@ def write_checkpoint_ranks(ranks, path: Path, rows: dict, blocks: dict[str, Shar
                 f.attrs[name] = value
 
     def check():
-        _check_complete(path, {**rows, **values})
+        missing = [k for k in (*ARRAYS, ORDER_KEY) if k not in rows] + [k for k in SCALARS if k not in values]
+        if missing:
+            raise CheckpointError(f"{path} lacks {', '.join(missing)}")
         if path.exists() and ranks.root:
             _keep_if_corrupt(path)
 
-    shares = {name: Share(np.asarray(value)) for name, value in rows.items()}
-    write_ranked(ranks, path, {**shares, **blocks}, index_extras, check=check,
-                 part_attrs={"rows": len(position), "bounds": bounds})
+    def check_array(name, array):
+        if name in ARRAYS and not np.all(np.isfinite(array)):
+            raise CheckpointError(f"{path} holds non-finite {name}")
+
+    shares = {name: Share(value) for name, value in rows.items()}
+    write_ranked(ranks, path, {**shares, **blocks}, index_extras, check=check, check_array=check_array,
+                 part_attrs={"rows": count, "bounds": bounds})
 
 
 class CheckpointError(ValueError):

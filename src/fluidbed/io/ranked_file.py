@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import secrets
 import shutil
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,10 +25,15 @@ from .atomic import atomic_path
 @dataclass(frozen=True)
 class Share:
     """A rank's share of one whole array: rows appended in rank order (start None), or the
-    block that starts at index `start` of the whole array of shape `whole`."""
-    data: np.ndarray
+    block that starts at index `start` of the whole array of shape `whole`. data may be a
+    function that returns the array: it is then made only when written, and freed after, so
+    that a large state never exists twice at once."""
+    data: np.ndarray | Callable[[], np.ndarray]
     start: tuple | None = None
     whole: tuple | None = None
+
+    def array(self) -> np.ndarray:
+        return np.ascontiguousarray(self.data() if callable(self.data) else self.data)
 
 
 def parts_folder_pattern(path: Path) -> str:
@@ -35,24 +41,24 @@ def parts_folder_pattern(path: Path) -> str:
 
 
 def write_ranked(ranks, path: Path, shares: dict[str, Share], write_index_extras, part_attrs: dict | None = None,
-                 check=None) -> dict[str, tuple]:
+                 check=None, check_array=None) -> dict[str, tuple]:
     """Every rank writes its shares; rank 0 writes the index (write_index_extras(file) adds its
     attributes and small datasets). part_attrs: this rank's small values, stored in its part and
-    stacked in the index as attributes part_<key>. check(): run first on every rank; an
-    exception on any rank, there or in the writes, is raised on every rank and no index is
-    written. Returns each whole array's shape (every rank; collective)."""
+    stacked in the index as attributes part_<key>. check() runs first on every rank, and
+    check_array(name, array) on each share before it is written; an exception on any rank,
+    there or in the writes, is raised on every rank and no index is written. The row shares of
+    a rank must have one row count. Returns each whole array's shape (every rank; collective)."""
     path = Path(path)
     token = ranks.comm.bcast(secrets.token_hex(4) if ranks.root else None, root=0)
     folder = path.with_name(f"{path.stem}.parts-{token}")
     part_attrs = part_attrs or {}
-    failure = None
+    failure, layout = None, {}
     try:
         if check is not None:
             check()
-        _write_part(folder / part_name(ranks.rank), shares, ranks.rank, part_attrs)
+        layout = _write_part(folder / part_name(ranks.rank), shares, ranks.rank, part_attrs, check_array)
     except Exception as err:  # any rank's failure stops every rank, none left waiting
         failure = err
-    layout = {name: (s.data.shape, s.data.dtype.str, s.start, s.whole) for name, s in shares.items()}
     gathered = ranks.comm.gather((failure, layout, part_attrs), root=0)
     outcome = None
     if ranks.root:
@@ -77,14 +83,25 @@ def part_name(rank: int) -> str:
     return f"rank_{rank:05d}.h5"
 
 
-def _write_part(part: Path, shares: dict[str, Share], rank: int, part_attrs: dict) -> None:
+def _write_part(part: Path, shares: dict[str, Share], rank: int, part_attrs: dict, check_array) -> dict:
+    """The part's file; returns (shape, dtype, start, whole) of each share."""
+    layout = {}
     with atomic_path(part) as tmp:
         with h5py.File(tmp, "w") as f:
             f.attrs["rank"] = rank
             for key, value in part_attrs.items():
                 f.attrs[key] = value
             for name, share in shares.items():
-                f.create_dataset(name, data=np.ascontiguousarray(share.data))
+                array = share.array()
+                if check_array is not None:
+                    check_array(name, array)
+                f.create_dataset(name, data=array)
+                layout[name] = (array.shape, array.dtype.str, share.start, share.whole)
+                del array
+    rows = {name: shape[0] for name, (shape, _, start, _) in layout.items() if start is None}
+    if len(set(rows.values())) > 1:
+        raise ValueError(f"rank {rank}'s row arrays differ in length ({rows})")
+    return layout
 
 
 def _whole_shape(name: str, pieces: list[tuple]) -> tuple:

@@ -52,8 +52,9 @@ def write_snapshot(path: Path, *, time: float, step: int, case_toml: str, partic
 def write_snapshot_ranks(ranks, path: Path, *, time: float, step: int, case_toml: str, particles: dict,
                          grid: dict, fields: dict, first_cell) -> int:
     """The snapshot of several ranks, written by all at once (ranked_file.py): each rank's
-    particles (rows) and field blocks (its cells, from first_cell) in a part of its own, one
-    index of whole arrays. Returns the particle count (collective)."""
+    particles (rows: arrays, or functions that make them, one at a time) and field blocks (its
+    cells, from first_cell) in a part of its own, one index of whole arrays. Returns the
+    particle count (collective)."""
     shares = {f"particles/{name}": Share(particles[name]) for name in PARTICLE_ARRAYS}
     cells = tuple(int(c) for c in grid["cells"])
     for name, block in fields.items():

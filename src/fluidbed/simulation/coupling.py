@@ -164,10 +164,10 @@ class TwoWayCoupling:
         scalars, for a checkpoint written by every rank at once."""
         gas = self.gas
         first = tuple(gas.block_first_cell)
-        blocks = {"gas_volume_fraction": Share(np.array(gas.volume_fraction), first, tuple(self.cells)),
-                  "gas_pressure": Share(np.array(gas.pressure), first, tuple(self.cells))}
+        blocks = {"gas_volume_fraction": Share(np.asarray(gas.volume_fraction), first, tuple(self.cells)),
+                  "gas_pressure": Share(np.asarray(gas.pressure), first, tuple(self.cells))}
         for c in range(3):
-            blocks[f"gas_superficial_velocity_{c}"] = Share(np.array(gas.superficial_velocity[c]), first,
+            blocks[f"gas_superficial_velocity_{c}"] = Share(np.asarray(gas.superficial_velocity[c]), first,
                                                             self._face_shape(c))
         return blocks, {"gas_time": gas.time, "gas_step_count": gas.step_count}
 

@@ -249,9 +249,14 @@ class Simulation:
 
     # outputs -------------------------------------------------------------------------------
     def _particle_record(self) -> dict:
+        return {name: make() for name, make in self._particle_record_makers().items()}
+
+    def _particle_record_makers(self) -> dict:
+        """A function per snapshot array that makes it when called (several ranks write one at
+        a time, so that the copies never exist all at once)."""
         P = self.particles
-        return {"position": self.wrapped_position(), "velocity": np.array(P.velocity),
-                "diameter": P.diameter, "id": np.array(P.id)}
+        return {"position": self.wrapped_position, "velocity": lambda: np.array(P.velocity),
+                "diameter": lambda: P.diameter, "id": lambda: np.array(P.id)}
 
     def wrapped_position(self) -> np.ndarray:
         """A copy of the particle centres folded into the box. The core wraps positions only
@@ -278,7 +283,7 @@ class Simulation:
         header = dict(time=self.time, step=self.step, case_toml=self.case.to_toml(), grid=self.grid_info())
         if self.ranks.several:
             first = self.coupling.gas.block_first_cell if fields else (0, 0, 0)
-            count = write_snapshot_ranks(self.ranks, path, particles=self._particle_record(), fields=fields,
+            count = write_snapshot_ranks(self.ranks, path, particles=self._particle_record_makers(), fields=fields,
                                          first_cell=first, **header)
         else:
             count = self.particles.count
@@ -306,10 +311,15 @@ class Simulation:
             state.update(gas)
         return state
 
-    def _own_rows(self) -> dict:
-        """This rank's particles (no ghosts) with their keys of the common storage order."""
+    def _own_rows(self, lazy: bool = False) -> dict:
+        """This rank's particles (no ghosts) with their keys of the common storage order; lazy:
+        a function per array that copies it when called (a checkpoint writes one at a time)."""
         own = self._core.ghost == 0
-        return {name: np.array(getattr(self._core, name))[own] for name in (*CHECKPOINT_ARRAYS, ORDER_KEY)}
+
+        def rows(name):
+            return lambda: np.asarray(getattr(self._core, name))[own]
+        made = {name: rows(name) for name in (*CHECKPOINT_ARRAYS, ORDER_KEY)}
+        return made if lazy else {name: make() for name, make in made.items()}
 
     def _scalars(self) -> dict:
         core = self._core
@@ -324,7 +334,7 @@ class Simulation:
         path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
         if self.ranks.several:
             blocks, values = self.coupling.state_blocks() if self.coupling is not None else ({}, {})
-            write_checkpoint_ranks(self.ranks, path, self._own_rows(), blocks, {**self._scalars(), **values},
+            write_checkpoint_ranks(self.ranks, path, self._own_rows(lazy=True), blocks, {**self._scalars(), **values},
                                    self.case.to_toml())
         else:
             write_checkpoint(path, self.state(), self.case.to_toml())
