@@ -147,6 +147,8 @@ void bind_particles(nb::module_& m) {
       }, nb::arg("position"), nb::arg("velocity"), nb::arg("force"), nb::arg("radius"), nb::arg("inverse_mass"),
          nb::arg("id"), nb::arg("order_key"),
          "Replace this rank's particles (a restart on several ranks; rows in the order of their keys); refresh() follows.")
+      .def("release_particles", &DemSolver::release_particles,
+           "Free this rank's particles before load_particles (the two stores never exist at once).")
       .def("refresh", &DemSolver::refresh,
            "Rebuild neighbour lists after the particle state was overwritten in place.")
       .def_rw("time", &DemSolver::time)

@@ -99,6 +99,13 @@ void DemSolver::load_particles(ParticleStore particles) {
   else if (particles_.position_stage.size() != particles_.velocity.size()) particles_.position_stage.assign(particles_.velocity.size(), 0.0);
 }
 
+void DemSolver::release_particles() {
+  ParticleStore empty;
+  empty.keyed = particles_.keyed;
+  empty.position_stage_kept = particles_.position_stage_kept;
+  particles_ = std::move(empty);
+}
+
 // The key of the common storage order, from the whole box's bin (at this sort) and the id.
 void DemSolver::set_order_keys() {
   const ParticleView p = particles_.view();

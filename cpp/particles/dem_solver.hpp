@@ -99,6 +99,9 @@ class DemSolver {
   // Replace the particles (a restart on several ranks: this rank's own, with their order
   // keys); refresh() follows.
   void load_particles(ParticleStore particles);
+  // Frees this rank's particles before load_particles brings a checkpoint's (a restart on
+  // several ranks), so that the two stores never exist at once; the store's kind stays.
+  void release_particles();
 
   ParticleStore& particles() { return particles_; }
   const DemSettings& settings() const { return settings_; }

@@ -18,6 +18,7 @@ import numpy as np
 import pytest
 
 from fluidbed import Case, _core
+from fluidbed.io import checkpoints
 from fluidbed.io.checkpoints import CheckpointError, read_checkpoint, read_checkpoint_share
 from fluidbed.parallel import near_block
 
@@ -126,19 +127,26 @@ def test_a_restart_passes_over_a_checkpoint_that_lacks_a_part(runs, tmp_path):
         assert np.abs(a - b).max() <= max(2 * spread, 1e-12) * scale, (key, spread)
 
 
-def test_a_restart_on_two_ranks_reads_only_the_parts_near_each_block(runs):
+def test_a_restart_on_two_ranks_reads_only_the_parts_near_each_block(runs, monkeypatch):
+    monkeypatch.setattr(checkpoints, "CHUNK_ROWS", 100)  # several chunks per part
     path = sorted((runs["three"] / "checkpoints").glob("checkpoint_*.h5"))[-1]
     case = Case.load(runs["three"] / "case.toml")
     whole, _ = read_checkpoint(path)
     decomposition = _core.Decomposition(case.cells, [1, 2, 1], case.periodic)
-    owners = _core.particle_owners(decomposition, [0.0, 0.0, 0.0], case.box_length, case.periodic,
-                                   np.ascontiguousarray(whole["position"]))
+
+    def owners(position):
+        return _core.particle_owners(decomposition, [0.0, 0.0, 0.0], case.box_length, case.periodic,
+                                     np.ascontiguousarray(position))
     for rank in range(2):
         share, count = read_checkpoint_share(path, near_block(case, decomposition, rank))
         assert count == len(whole["id"])
-        assert set(whole["id"][owners == rank]) <= set(share["id"])  # every particle it owns
+        assert set(whole["id"][owners(whole["position"]) == rank]) <= set(share["id"])  # every particle it owns
         assert len(share["id"]) < count  # but not all: two of the three parts
         assert len(set(share["order_key"])) == len(share["id"])
+        # kept as they are read: its own rows only, with the keys of the common storage order
+        mine, _ = read_checkpoint_share(path, near_block(case, decomposition, rank), lambda p: owners(p) == rank)
+        in_common_order = mine["id"][np.argsort(mine["order_key"])]
+        np.testing.assert_array_equal(in_common_order, whole["id"][owners(whole["position"]) == rank])
     one = sorted((runs["one"] / "checkpoints").glob("checkpoint_*.h5"))[-1]
     share, count = read_checkpoint_share(one, near_block(case, decomposition, 0))
     np.testing.assert_array_equal(share["order_key"], np.arange(count))  # one process's file: every row, its place

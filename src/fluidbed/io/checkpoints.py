@@ -147,21 +147,22 @@ class LazyArray:
             return f[self.name][index]
 
 
-def read_checkpoint_share(path: str | Path, wanted) -> tuple[dict, int]:
-    """For a restart on several ranks: the scalars, the particle rows of the parts whose
-    bounding box wanted(bounds) accepts (every row of a file one process wrote) with their
-    ORDER_KEY (the row, for such a file), and every other array as a LazyArray. Returns the
-    state and the whole checkpoint's particle count."""
+# Rows read at once by a restart on several ranks: the whole checkpoint never passes through
+# one rank's memory, only its own rows and one chunk of the others.
+CHUNK_ROWS = 1 << 20
+
+
+def read_checkpoint_share(path: str | Path, wanted, owned=None) -> tuple[dict, int]:
+    """For a restart on several ranks: the scalars; the particle rows of the parts whose
+    bounding box wanted(bounds) accepts (every row of a file one process wrote), read in chunks
+    and kept where owned(position) is true (all, without owned), with their ORDER_KEY (the row,
+    for a file one process wrote); and every other array as a LazyArray. Returns the state and
+    the whole checkpoint's particle count."""
     try:
         with h5py.File(path, "r") as f:
             state, _ = _header(path, f)
             count = len(f["id"])
-            selected = _selected_rows(f, wanted, count)
-            for name in (*ARRAYS, ORDER_KEY):
-                if name in f:
-                    state[name] = np.concatenate([f[name][rows] for rows in selected] or [f[name][:0]])
-            if ORDER_KEY not in f:
-                state[ORDER_KEY] = np.concatenate([np.arange(rows.start, rows.stop) for rows in selected] or [np.zeros(0, np.int64)])
+            state.update(_owned_rows(f, _selected_rows(f, wanted, count), owned))
             for name in f:
                 if name not in state:
                     state[name] = f[name][...] if f[name].ndim <= 1 else LazyArray(path, name, f[name].shape)
@@ -173,6 +174,28 @@ def read_checkpoint_share(path: str | Path, wanted) -> tuple[dict, int]:
     if bad:
         raise CheckpointError(f"{path} holds non-finite {', '.join(bad)}")
     return state, count
+
+
+def _owned_rows(f: h5py.File, selected: list[slice], owned) -> dict:
+    pieces = {name: [] for name in (*ARRAYS, ORDER_KEY)}
+    for rows in selected:
+        for start in range(rows.start, rows.stop, CHUNK_ROWS):
+            chunk = slice(start, min(start + CHUNK_ROWS, rows.stop))
+            keep = owned(f["position"][chunk]) if owned is not None else slice(None)
+            for name in ARRAYS:
+                pieces[name].append(f[name][chunk][keep])
+            key = f[ORDER_KEY][chunk] if ORDER_KEY in f else np.arange(chunk.start, chunk.stop, dtype=np.int64)
+            pieces[ORDER_KEY].append(key[keep])
+    out = {}
+    for name in list(pieces):
+        out[name] = np.concatenate(pieces.pop(name)) if selected else _empty(f, name)
+    return out
+
+
+def _empty(f: h5py.File, name: str) -> np.ndarray:
+    if name in f:
+        return f[name][:0]
+    return np.zeros(0, np.int64)
 
 
 def _selected_rows(f: h5py.File, wanted, count: int) -> list[slice]:

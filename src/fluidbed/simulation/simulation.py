@@ -80,6 +80,12 @@ def _owned_by(case: Case, decomposition, rank: int):
     return keep
 
 
+def _rows(values, mine: np.ndarray) -> np.ndarray:
+    """values[mine], without a copy when every row is mine (a restart reads only its own)."""
+    values = np.asarray(values)
+    return np.ascontiguousarray(values) if mine.all() else np.ascontiguousarray(values[mine])
+
+
 def contact_duration(stiffness: float, reduced_mass: float, restitution: float) -> float:
     """Duration of a linear spring-dashpot contact: pi / sqrt(k/m - (eta / 2m)^2)."""
     log_e = math.log(restitution)
@@ -347,9 +353,11 @@ class Simulation:
         core = self._core
         names = CHECKPOINT_ARRAYS
         if mine is not None:
-            # this rank's rows, keyed by their row in the file (the order of the last sort)
-            core.load_particles(*(np.ascontiguousarray(state[name][mine]) for name in names),
-                                order_key=np.ascontiguousarray(state[ORDER_KEY][mine], dtype=np.int64))
+            # this rank's rows with their keys of the common storage order (the last sort's)
+            rows = {name: _rows(state[name], mine) for name in (*names, ORDER_KEY)}
+            core.release_particles()
+            core.load_particles(**rows)
+            del rows
             self.particles = ParticleArrays(core)
         else:
             if len(state["id"]) != core.count:
@@ -389,7 +397,8 @@ class Simulation:
         if ranks.several:
             decomposition = decomposition_for(case, ranks)
             state, count = ranks.all_or_none(
-                lambda: read_checkpoint_share(path, near_block(case, decomposition, ranks.rank)))
+                lambda: read_checkpoint_share(path, near_block(case, decomposition, ranks.rank),
+                                              _owned_by(case, decomposition, ranks.rank)))
         else:
             decomposition, count = None, len(state["id"])
         sim._init_restart(case, run_dir, state, hooks, decomposition, count)
@@ -405,7 +414,7 @@ class Simulation:
         mine = None
         if self.ranks.several:
             mine = _owned_by(case, decomposition, self.ranks.rank)(init["position"])
-            init = {k: np.asarray(v)[mine] for k, v in init.items()}
+            init = {k: _rows(v, mine) for k, v in init.items()}
         self._build(case, run_dir, init, self.ranks, decomposition)
         self._load_state(state, mine)
         self.hooks = list(hooks)
