@@ -146,6 +146,14 @@ def test_a_coupled_restart_on_two_ranks_is_bit_for_bit(coupled_runs, tmp_path):
     got, want = restarted(coupled_runs, tmp_path, 2), final_state(coupled_runs["two"])
     for key in want:
         np.testing.assert_array_equal(got[key], want[key], err_msg=key)
+    # the analyses (on rank 0) carry on too: their files are those of the uninterrupted run
+    for name in ("bed_height.csv", "bubble_events.csv"):
+        assert (tmp_path / "run" / "analysis" / name).read_text() == (coupled_runs["two"] / "analysis" / name).read_text()
+    for name in ("profiles.npz", "tracers.npz", "bubbles.npz"):
+        with np.load(tmp_path / "run" / "analysis" / name) as x, np.load(coupled_runs["two"] / "analysis" / name) as y:
+            assert sorted(x.files) == sorted(y.files), name
+            for key in x.files:
+                np.testing.assert_array_equal(x[key], y[key], err_msg=f"{name}: {key}")
 
 
 @pytest.mark.parametrize("ranks", [1, 3])

@@ -21,7 +21,7 @@ FORMAT = "fluidbed-run-1"
 # `.NAME.tmp*` files only when killed mid-write).
 OWN_PATTERNS = (
     MARKER, "case.toml", "log.txt", "diagnostics.csv", "coupling.csv", "snapshots.xdmf",
-    "snapshots/snapshot_*.h5", "checkpoints/checkpoint_*.h5",
+    "snapshots/snapshot_*.h5", "checkpoints/checkpoint_*.h5", "checkpoints/analysis_*.pkl",
     # several ranks: each snapshot's and checkpoint's parts, one file per rank (ranked_file.py)
     "snapshots/snapshot_*.parts-*/rank_*.h5", "checkpoints/checkpoint_*.parts-*/rank_*.h5",
     "snapshots/snapshot_*.parts-*/.*.tmp*", "checkpoints/checkpoint_*.parts-*/.*.tmp*",

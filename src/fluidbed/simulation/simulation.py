@@ -17,6 +17,7 @@ from ..case import Case, CaseError
 from ..case.run_target import check_run_target
 from ..errors import RunFailure
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
+from ..analysis.resume import load_hooks, save_hooks, state_path
 from ..io.atomic import write_text_atomic
 from ..io.checkpoints import ARRAYS as CHECKPOINT_ARRAYS, ORDER_KEY, checkpoint_name, read_checkpoint_share, write_checkpoint_ranks
 from ..io.ranked_file import remove_ranked
@@ -142,6 +143,7 @@ class Simulation:
         self._coupling_rows: dict[str, list] = {}
         self.cfl_exceeded_steps = 0
         self._snapshots: list[tuple] = []
+        self._analysis: list = []
         self._chunk = 8
 
     @property
@@ -149,13 +151,17 @@ class Simulation:
         """Particles of the whole run (all ranks)."""
         return self.ranks.total(self.particles.count)
 
-    def _analysis_hooks(self) -> list:
+    def _analysis_hooks(self, resumed: list | None = None) -> list:
+        """The case's on-the-fly analyses (resumed: those of a checkpoint, on the process that
+        runs them); self._analysis keeps them unwrapped, for the state saved with checkpoints."""
         a = self.case.analysis
+        self._analysis = []
         if not a.enabled or self.run_dir is None:
             return []
         from ..analysis.hooks import standard_hooks
 
-        hooks = standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
+        hooks = resumed or standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
+        self._analysis = hooks
         if self.ranks.several:  # each call gathers the particles and the grid onto rank 0
             from ..parallel.root_view import OnRoot
 
@@ -344,6 +350,7 @@ class Simulation:
                                    self.case.to_toml())
         else:
             write_checkpoint(path, self.state(), self.case.to_toml())
+        self._save_analysis()
         if self.ranks.root:
             log.info("checkpoint %s at t = %.6g s", path.name, self.time)
         return path if self.ranks.root else None
@@ -417,12 +424,9 @@ class Simulation:
             init = {k: _rows(v, mine) for k, v in init.items()}
         self._build(case, run_dir, init, self.ranks, decomposition)
         self._load_state(state, mine)
-        self.hooks = list(hooks)
+        self.hooks = list(hooks) + self._analysis_hooks(self._resumed_analysis())
         if self.ranks.root and not is_run(run_dir):  # a run written before the marker existed
             start_run_directory(run_dir, [], case.name)
-        if case.analysis.enabled and self.ranks.root:
-            log.info("on-the-fly analyses are not resumed after a restart: "
-                     "`fluidbed report` recomputes them from the snapshots")
         self._open_outputs()
         for series in (self._diag_file, self._coupling_file):
             if series is not None and series.truncate_after(self.step):
@@ -430,6 +434,27 @@ class Simulation:
         if self.ranks.root:
             self._resume_snapshots(run_dir)
         self._log_parameters()
+
+    def _analysis_settings(self) -> dict:
+        return dict(self.case.analysis)
+
+    def _resumed_analysis(self) -> list | None:
+        """The analyses as the checkpoint left them (on the process that runs them), or None:
+        they then start afresh, and the log says why."""
+        if not self.case.analysis.enabled or not self.ranks.root:
+            return None
+        hooks, why = load_hooks(state_path(self.run_dir, self.step), self._analysis_settings())
+        if hooks is None:
+            log.warning("on-the-fly analyses start afresh at step %d: %s", self.step, why)
+        else:
+            log.info("on-the-fly analyses resumed as they were at step %d", self.step)
+        return hooks
+
+    def _save_analysis(self) -> None:
+        """The analyses' state beside this step's checkpoint, as the hooks are now (the time
+        loop saves it again after the hooks due at a checkpoint's step have run)."""
+        if self._analysis and self.ranks.root and self.run_dir is not None:
+            save_hooks(state_path(self.run_dir, self.step), self._analysis, self._analysis_settings())
 
     def _resume_snapshots(self, run_dir: Path) -> None:
         """List the snapshots up to the restart step; later ones are removed, since the run
@@ -562,7 +587,8 @@ class Simulation:
         out = self.case.output
         if due(self._interval_steps(out.snapshot_interval)) and self.step != target:
             self.write_snapshot()
-        if due(self._interval_steps(out.checkpoint_interval)) and self.step != target:
+        checkpoint = due(self._interval_steps(out.checkpoint_interval)) and self.step != target
+        if checkpoint:
             self.write_checkpoint()
         for hook in self.hooks:
             if due(hook.every_steps):
@@ -571,6 +597,8 @@ class Simulation:
                 key = type(getattr(hook, "hook", hook)).__name__
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
         self._root_view = None  # what the hooks on several ranks gathered at this step (root_view.py)
+        if checkpoint:
+            self._save_analysis()  # again, now that the hooks due at this step have run
 
     def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
         """Advance to end_time (default: the case's) or by a number of steps (rounded up to
