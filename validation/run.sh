@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# One run of the validation campaign (docs/validation.md), started or continued from its latest
+# checkpoint, to its end time; stopping it at any moment loses at most one checkpoint interval.
+#
+#   validation/run.sh CASE [--set KEY=VALUE ...]
+#
+# CASE: a built-in case of the paper (R1-R5, P1-P5, 3D) or a case file. The run lives in
+# validation/runs/CASE (not kept in the repository: only its statistics are, in
+# validation/results/). The campaign's settings, the same for every run:
+# - velocity Verlet: the faster of the two second-order integrators (about 17 minutes per
+#   simulated second of R3 on 2 cores, against 19 for rk2, benchmarks/README.md);
+# - 8 s of simulated time: about 1 s of start-up transient, then 25 flow-through times
+#   L_x / U_in of R3 (0.27 s each), what the paper needed in 2-D; statistics from 1 s on;
+# - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
+# Extra --set options (and END_TIME=...) override them; give the same ones at every call.
+set -euo pipefail
+case=${1:?case name or file}
+shift
+here=$(cd "$(dirname "$0")" && pwd)
+dir="$here/runs/$(basename "$case" .toml)"
+end_time=${END_TIME:-8.0}
+settings=(--set "time.integrator='verlet'" --set output.snapshot_interval=0.05
+          --set output.checkpoint_interval=0.02 --set analysis.start_time=1.0 "$@")
+python=${PYTHON:-python}
+if compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null; then
+  exec "$python" -m fluidbed.cli run --restart "$dir" --end-time "$end_time" "$@"
+fi
+exec "$python" -m fluidbed.cli run "$case" --out "$dir" --end-time "$end_time" "${settings[@]}"
