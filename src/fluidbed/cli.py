@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import logging
 import os
+import signal
 import sys
 from pathlib import Path
 
@@ -75,12 +77,38 @@ def cmd_run(args) -> int:
         run_dir = Path(args.out) if args.out else Path(case.output.directory)
         sim = Simulation(case, run_dir=run_dir, overwrite=args.overwrite)
     try:
-        sim.run(steps=args.steps) if args.steps is not None else sim.run()
+        with _stop_on_signals(sim):
+            sim.run(steps=args.steps) if args.steps is not None else sim.run()
         if sim.ranks.root:
             print(f"run directory: {sim.run_dir}  (open {sim.run_dir / 'snapshots.xdmf'} in ParaView)")
     finally:
         sim.close()
+    if sim.stopped is not None:
+        if sim.ranks.root:
+            _print_error("stopped", f"{sim.stopped} at step {sim.step} (t = {sim.time:.6g} s), checkpoint written: "
+                         f"continue with `fluidbed run --restart {sim.run_dir}`")
+        return 128 + STOP_SIGNALS.get(sim.stopped, signal.SIGTERM)
     return 0
+
+
+STOP_SIGNALS = {"SIGTERM": signal.SIGTERM, "SIGINT": signal.SIGINT}
+
+
+@contextlib.contextmanager
+def _stop_on_signals(sim):
+    """SIGTERM (a batch system's notice, `kill`) and a first Ctrl-C stop the run after its
+    current chunk of steps with a checkpoint; a second Ctrl-C interrupts at once."""
+    def stop(signum, frame):
+        name = signal.Signals(signum).name
+        if signum == signal.SIGINT and getattr(sim, "_stop_reason", None) is not None:
+            raise KeyboardInterrupt
+        sim.request_stop(name)
+    previous = {s: signal.signal(s, stop) for s in STOP_SIGNALS.values()}
+    try:
+        yield
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def cmd_cases(args) -> int:

@@ -81,6 +81,12 @@ def _owned_by(case: Case, decomposition, rank: int):
     return keep
 
 
+def _mpi_max():
+    from mpi4py import MPI
+
+    return MPI.LOR
+
+
 def _rows(values, mine: np.ndarray) -> np.ndarray:
     """values[mine], without a copy when every row is mine (a restart reads only its own)."""
     values = np.asarray(values)
@@ -145,6 +151,8 @@ class Simulation:
         self._snapshots: list[tuple] = []
         self._analysis: list = []
         self._chunk = 8
+        self.stopped: str | None = None  # why the last run() stopped before its end (request_stop)
+        self._stop_reason: str | None = None
 
     @property
     def particle_count(self) -> int:
@@ -611,6 +619,7 @@ class Simulation:
         # a new run's first snapshot (rank 0 knows the snapshots a restart found)
         if self.run_dir is not None and self.ranks.on_root(lambda: not self._snapshots):
             self.write_snapshot()
+        self.stopped = None
         try:
             while self.step < target:
                 chunk = self._round_up(min(self._next_event(target) - self.step, self._chunk))
@@ -620,12 +629,30 @@ class Simulation:
                 self._adapt_chunk(chunk, wallclock.perf_counter() - t0)
                 self._events(previous, target)
                 bar.update(self.step)
+                if self._stop_agreed():
+                    self.stopped = self._stop_reason or "a stop requested on another rank"
+                    self._stop_reason = None  # a later run() runs
+                    if self.ranks.root:
+                        log.warning("stopping at step %d (t = %.6g s) on %s: writing a checkpoint to continue from",
+                                    self.step, self.time, self.stopped)
+                    break
         except RunFailure as failure:
             bar.close(self.step)
             self._log_to_file(logging.ERROR, str(failure))  # the caller shows it to the user
             raise
         bar.close(self.step)
         self._finish()
+
+    def request_stop(self, reason: str = "request") -> None:
+        """Stop the run at the end of the current chunk of steps (a whole gas step), with the
+        snapshot and the checkpoint a finished run writes; safe to call from a signal handler.
+        run() then returns with sim.stopped set to the reason."""
+        self._stop_reason = reason
+
+    def _stop_agreed(self) -> bool:
+        """Whether any rank was asked to stop (all then stop after the same chunk)."""
+        asked = self._stop_reason is not None
+        return bool(self.ranks.comm.allreduce(asked, op=_mpi_max())) if self.ranks.several else asked
 
     def _adapt_chunk(self, chunk: int, seconds: float) -> None:
         """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress.
