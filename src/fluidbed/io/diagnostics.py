@@ -11,7 +11,7 @@ from .atomic import write_text_atomic
 COLUMNS = ("step", "time", "kinetic_energy", "max_overlap_ratio", "max_cfl")
 COUPLING_COLUMNS = ("step", "time", "pressure_drop", "bed_weight", "bed_height", "bed_volume_fraction",
                     "gas_kinetic_energy", "particle_kinetic_energy", "exchange_x", "exchange_y", "exchange_z",
-                    "floor_hits")
+                    "floor_hits", "gas_cfl")
 
 
 class CsvSeries:
@@ -37,13 +37,17 @@ class CsvSeries:
         """Keep the complete rows up to a step (a restart continues from a checkpoint taken
         there); a row torn by a crash, or one of a later step, goes. Returns the rows dropped."""
         lines = self.path.read_text(errors="replace").splitlines()
-        kept = [ln for ln in lines[1:] if self._complete_row(ln, step)]
+        # a file of an earlier version has fewer columns, the first ones: its rows get NaN for the new
+        header = lines[0].split(",") if lines else []
+        width = len(header) if header == list(self.columns[:len(header)]) and header else len(self.columns)
+        padding = ",nan" * (len(self.columns) - width)
+        kept = [ln + padding for ln in lines[1:] if self._complete_row(ln, step, width)]
         write_text_atomic(self.path, "\n".join([",".join(self.columns), *kept]) + "\n")
         return max(0, len(lines) - 1) - len(kept)
 
-    def _complete_row(self, line: str, last_step: int) -> bool:
+    def _complete_row(self, line: str, last_step: int, width: int) -> bool:
         fields = line.split(",")
-        if len(fields) != len(self.columns):
+        if len(fields) != width:
             return False
         try:
             step = int(fields[0])

@@ -81,10 +81,14 @@ def _owned_by(case: Case, decomposition, rank: int):
     return keep
 
 
-def _mpi_max():
+def _mpi_op(name: str):
     from mpi4py import MPI
 
-    return MPI.LOR
+    return getattr(MPI, name)
+
+
+# The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
+GAS_CFL_WARNING = 0.7
 
 
 def _rows(values, mine: np.ndarray) -> np.ndarray:
@@ -586,7 +590,23 @@ class Simulation:
                "bed_height": height, "bed_volume_fraction": c.bed_volume_fraction(height),
                "gas_kinetic_energy": c.gas_kinetic_energy(), "particle_kinetic_energy": self.kinetic_energy(),
                "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
-               "floor_hits": c.floor_hits}
+               "floor_hits": c.floor_hits, "gas_cfl": self._gas_cfl()}
+
+    def _gas_cfl(self) -> float:
+        """max over cells and directions of |u_g| dt_gas / dx of the interstitial gas velocity
+        (all ranks). The gas step loses stability as it nears 1; the run warns once above
+        GAS_CFL_WARNING, with what to change."""
+        speed = np.abs(self.coupling.gas.cell_velocity().reshape(-1, 3))
+        fastest = speed.max(axis=0) if len(speed) else np.zeros(3)
+        local = float(np.max(fastest * self.time_step * self.coupling.substeps / np.asarray(self.grid.spacing)))
+        cfl = self.ranks.comm.allreduce(local, op=_mpi_op("MAX")) if self.ranks.several else local
+        if cfl > GAS_CFL_WARNING and not getattr(self, "_gas_cfl_warned", False):
+            self._gas_cfl_warned = True
+            if self.ranks.root:
+                log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
+                            "(R3 at 5 substeps blew up at 0.97); lower time.particle_substeps (now %d) or time.time_step",
+                            cfl, self.time, GAS_CFL_WARNING, self.coupling.substeps)
+        return cfl
 
     def _events(self, previous: int, target: int) -> None:
         def due(k):
@@ -652,7 +672,7 @@ class Simulation:
     def _stop_agreed(self) -> bool:
         """Whether any rank was asked to stop (all then stop after the same chunk)."""
         asked = self._stop_reason is not None
-        return bool(self.ranks.comm.allreduce(asked, op=_mpi_max())) if self.ranks.several else asked
+        return bool(self.ranks.comm.allreduce(asked, op=_mpi_op("LOR"))) if self.ranks.several else asked
 
     def _adapt_chunk(self, chunk: int, seconds: float) -> None:
         """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress.
