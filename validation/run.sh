@@ -11,9 +11,12 @@
 #   simulated second of R3 on 2 cores, against 19 for rk2, benchmarks/README.md);
 # - 8 s of simulated time: about 1 s of start-up transient, then 25 flow-through times
 #   L_x / U_in of R3 (0.27 s each), what the paper needed in 2-D; statistics from 1 s on;
-# - 2 particle steps per gas step (not the default 5): in R3's start-up eruption the gas reaches
-#   3.6 m/s at t = 0.2 s, a gas CFL of 0.97 with 5 substeps, and the gas step then blew up
-#   (t = 0.21 s); with 2 the gas CFL stays near 0.4. This doubles the cost per simulated second;
+# - 2 particle steps per gas step (not the default 5): R3 started from its lattice lifts as a
+#   plug, the gas in the gap below reaches 3.6 m/s at t = 0.2 s, a gas CFL of 0.97 with 5
+#   substeps, and the gas step then blew up (t = 0.21 s); with 2 the gas CFL stays near 0.4.
+#   This doubles the cost per simulated second. (With 2, the plug still reaches the top wall
+#   at t = 0.24 s and the run stops there: the start of R3 is an open question, see
+#   validation/README.md);
 # - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
 # Extra --set options (and END_TIME=...) override them; give the same ones at every call.
 set -euo pipefail
