@@ -100,7 +100,7 @@ def _stop_on_signals(sim):
     current chunk of steps with a checkpoint; a second Ctrl-C interrupts at once."""
     def stop(signum, frame):
         name = signal.Signals(signum).name
-        if signum == signal.SIGINT and getattr(sim, "_stop_reason", None) is not None:
+        if signum == signal.SIGINT and sim.stop_requested:
             raise KeyboardInterrupt
         sim.request_stop(name)
     previous = {s: signal.signal(s, stop) for s in STOP_SIGNALS.values()}

@@ -3,6 +3,7 @@ bit-for-bit as if the run had never stopped."""
 
 from __future__ import annotations
 
+import contextlib
 from pathlib import Path
 
 import h5py
@@ -87,14 +88,9 @@ class CheckpointError(ValueError):
 def read_checkpoint(path: str | Path) -> tuple[dict, str]:
     """The state and the resolved case TOML; CheckpointError when the file is not a complete
     fluidbed checkpoint."""
-    try:
-        with h5py.File(path, "r") as f:
-            state, case_toml = _header(path, f)
-            state.update({name: f[name][...] for name in f})
-    except CheckpointError:
-        raise
-    except (OSError, KeyError, ValueError) as err:
-        raise CheckpointError(f"{path} cannot be read ({err})") from None
+    with _opened(path) as f:
+        state, case_toml = _header(path, f)
+        state.update({name: f[name][...] for name in f})
     if ORDER_KEY in state:  # written by several ranks: rows in the common storage order, as one process keeps them
         order = np.argsort(state.pop(ORDER_KEY), kind="stable")
         state.update({name: state[name][order] for name in ARRAYS})
@@ -120,20 +116,27 @@ def _header(path, f: h5py.File) -> tuple[dict, str]:
 def check_checkpoint(path: str | Path) -> str:
     """The case TOML of a checkpoint whose structure is complete (tag, parts, one row per
     particle in every array), without reading its arrays; CheckpointError otherwise."""
+    with _opened(path) as f:
+        state, case_toml = _header(path, f)
+        missing = [k for k in (*ARRAYS, *SCALARS) if k not in state and k not in f]
+        if missing:
+            raise CheckpointError(f"{path} lacks {', '.join(missing)}")
+        uneven = [k for k in ARRAYS if len(f[k]) != len(f["id"])]
+        if uneven:
+            raise CheckpointError(f"{path}: {', '.join(uneven)} do not have one row per particle ({len(f['id'])})")
+    return case_toml
+
+
+@contextlib.contextmanager
+def _opened(path):
+    """The checkpoint file open for reading; a file that cannot be read raises CheckpointError."""
     try:
         with h5py.File(path, "r") as f:
-            state, case_toml = _header(path, f)
-            missing = [k for k in (*ARRAYS, *SCALARS) if k not in state and k not in f]
-            if missing:
-                raise CheckpointError(f"{path} lacks {', '.join(missing)}")
-            uneven = [k for k in ARRAYS if len(f[k]) != len(f["id"])]
-            if uneven:
-                raise CheckpointError(f"{path}: {', '.join(uneven)} do not have one row per particle ({len(f['id'])})")
+            yield f
     except CheckpointError:
         raise
     except (OSError, KeyError, ValueError) as err:
         raise CheckpointError(f"{path} cannot be read ({err})") from None
-    return case_toml
 
 
 class LazyArray:
@@ -158,21 +161,14 @@ def read_checkpoint_share(path: str | Path, wanted, owned=None) -> tuple[dict, i
     and kept where owned(position) is true (all, without owned), with their ORDER_KEY (the row,
     for a file one process wrote); and every other array as a LazyArray. Returns the state and
     the whole checkpoint's particle count."""
-    try:
-        with h5py.File(path, "r") as f:
-            state, _ = _header(path, f)
-            count = len(f["id"])
-            state.update(_owned_rows(f, _selected_rows(f, wanted, count), owned))
-            for name in f:
-                if name not in state:
-                    state[name] = f[name][...] if f[name].ndim <= 1 else LazyArray(path, name, f[name].shape)
-    except CheckpointError:
-        raise
-    except (OSError, KeyError, ValueError) as err:
-        raise CheckpointError(f"{path} cannot be read ({err})") from None
-    bad = [k for k in ARRAYS if not np.all(np.isfinite(state[k]))]
-    if bad:
-        raise CheckpointError(f"{path} holds non-finite {', '.join(bad)}")
+    with _opened(path) as f:
+        state, _ = _header(path, f)
+        count = len(f["id"])
+        state.update(_owned_rows(f, _selected_rows(f, wanted, count), owned))
+        for name in f:
+            if name not in state:
+                state[name] = f[name][...] if f[name].ndim <= 1 else LazyArray(path, name, f[name].shape)
+    _check_finite(path, state)
     return state, count
 
 
@@ -181,9 +177,10 @@ def _owned_rows(f: h5py.File, selected: list[slice], owned) -> dict:
     for rows in selected:
         for start in range(rows.start, rows.stop, CHUNK_ROWS):
             chunk = slice(start, min(start + CHUNK_ROWS, rows.stop))
-            keep = owned(f["position"][chunk]) if owned is not None else slice(None)
+            position = f["position"][chunk]
+            keep = owned(position) if owned is not None else slice(None)
             for name in ARRAYS:
-                pieces[name].append(f[name][chunk][keep])
+                pieces[name].append((position if name == "position" else f[name][chunk])[keep])
             key = f[ORDER_KEY][chunk] if ORDER_KEY in f else np.arange(chunk.start, chunk.stop, dtype=np.int64)
             pieces[ORDER_KEY].append(key[keep])
     out = {}
@@ -214,6 +211,10 @@ def _check_complete(path, state: dict) -> None:
     uneven = [k for k in ARRAYS if len(state[k]) != count]
     if uneven:
         raise CheckpointError(f"{path}: {', '.join(uneven)} do not have one row per particle ({count})")
+    _check_finite(path, state)
+
+
+def _check_finite(path, state: dict) -> None:
     bad = [k for k in ARRAYS if not np.all(np.isfinite(state[k]))]
     if bad:
         raise CheckpointError(f"{path} holds non-finite {', '.join(bad)}")

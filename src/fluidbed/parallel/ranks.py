@@ -78,6 +78,21 @@ class Ranks:
     def total(self, value):
         return self.comm.allreduce(value) if self.several else value
 
+    def maximum(self, value):
+        if not self.several:
+            return value
+        from mpi4py import MPI
+
+        return self.comm.allreduce(value, op=MPI.MAX)
+
+    def any(self, flag: bool) -> bool:
+        """Whether the flag is set on any rank (every rank gets the answer)."""
+        if not self.several:
+            return bool(flag)
+        from mpi4py import MPI
+
+        return bool(self.comm.allreduce(bool(flag), op=MPI.LOR))
+
 
 def world() -> Ranks:
     """The ranks this process belongs to; one process without a launcher."""

@@ -81,12 +81,6 @@ def _owned_by(case: Case, decomposition, rank: int):
     return keep
 
 
-def _mpi_op(name: str):
-    from mpi4py import MPI
-
-    return getattr(MPI, name)
-
-
 # The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
 GAS_CFL_WARNING = 0.7
 
@@ -157,6 +151,7 @@ class Simulation:
         self._chunk = 8
         self.stopped: str | None = None  # why the last run() stopped before its end (request_stop)
         self._stop_reason: str | None = None
+        self._gas_cfl_warned = False
 
     @property
     def particle_count(self) -> int:
@@ -350,9 +345,11 @@ class Simulation:
         return dict(time=core.time, step=core.step, displacement_bound=core.displacement_bound,
                     steps_since_sort=core.steps_since_sort, list_frame_velocity=np.array(core.list_frame_velocity))
 
-    def write_checkpoint(self) -> Path | None:
+    def write_checkpoint(self, analysis: bool = True) -> Path | None:
         """The checkpoint of this step (on several ranks: each rank writes its particles and
-        its gas blocks, rank 0 the index that joins them; every rank must call it)."""
+        its gas blocks, rank 0 the index that joins them; every rank must call it), and the
+        analyses' state beside it (analysis=False: the caller saves it after the hooks due at
+        this step)."""
         if self.run_dir is None:
             return None
         path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
@@ -362,7 +359,8 @@ class Simulation:
                                    self.case.to_toml())
         else:
             write_checkpoint(path, self.state(), self.case.to_toml())
-        self._save_analysis()
+        if analysis:
+            self._save_analysis()
         if self.ranks.root:
             log.info("checkpoint %s at t = %.6g s", path.name, self.time)
         return path if self.ranks.root else None
@@ -463,8 +461,8 @@ class Simulation:
         return hooks
 
     def _save_analysis(self) -> None:
-        """The analyses' state beside this step's checkpoint, as the hooks are now (the time
-        loop saves it again after the hooks due at a checkpoint's step have run)."""
+        """The analyses' state beside this step's checkpoint, as the hooks are now (after
+        their calls at this step: the time loop saves it once they have run)."""
         if self._analysis and self.ranks.root and self.run_dir is not None:
             save_hooks(state_path(self.run_dir, self.step), self._analysis, self._analysis_settings())
 
@@ -599,8 +597,8 @@ class Simulation:
         speed = np.abs(self.coupling.gas.cell_velocity().reshape(-1, 3))
         fastest = speed.max(axis=0) if len(speed) else np.zeros(3)
         local = float(np.max(fastest * self.time_step * self.coupling.substeps / np.asarray(self.grid.spacing)))
-        cfl = self.ranks.comm.allreduce(local, op=_mpi_op("MAX")) if self.ranks.several else local
-        if cfl > GAS_CFL_WARNING and not getattr(self, "_gas_cfl_warned", False):
+        cfl = self.ranks.maximum(local)
+        if cfl > GAS_CFL_WARNING and not self._gas_cfl_warned:
             self._gas_cfl_warned = True
             if self.ranks.root:
                 log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
@@ -617,7 +615,7 @@ class Simulation:
             self.write_snapshot()
         checkpoint = due(self._interval_steps(out.checkpoint_interval)) and self.step != target
         if checkpoint:
-            self.write_checkpoint()
+            self.write_checkpoint(analysis=False)
         for hook in self.hooks:
             if due(hook.every_steps):
                 t0 = wallclock.perf_counter()
@@ -626,7 +624,7 @@ class Simulation:
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
         self._root_view = None  # what the hooks on several ranks gathered at this step (root_view.py)
         if checkpoint:
-            self._save_analysis()  # again, now that the hooks due at this step have run
+            self._save_analysis()  # now that the hooks due at this step have run
 
     def run(self, end_time: float | None = None, steps: int | None = None, progress: bool = True) -> None:
         """Advance to end_time (default: the case's) or by a number of steps (rounded up to
@@ -669,10 +667,14 @@ class Simulation:
         run() then returns with sim.stopped set to the reason."""
         self._stop_reason = reason
 
+    @property
+    def stop_requested(self) -> bool:
+        """Whether request_stop was called on this process and the run has not stopped yet."""
+        return self._stop_reason is not None
+
     def _stop_agreed(self) -> bool:
         """Whether any rank was asked to stop (all then stop after the same chunk)."""
-        asked = self._stop_reason is not None
-        return bool(self.ranks.comm.allreduce(asked, op=_mpi_op("LOR"))) if self.ranks.several else asked
+        return self.ranks.any(self.stop_requested)
 
     def _adapt_chunk(self, chunk: int, seconds: float) -> None:
         """Aim at about 0.2 s per core call: long enough to amortise Python, short for progress.
