@@ -139,6 +139,7 @@ def restarted(coupled_runs, tmp_path, ranks):
     shutil.copytree(coupled_runs["half"], out)
     done = fluidbed(ranks, "run", "--restart", str(out), "--steps", "200")
     assert done.returncode == 0, done.stderr
+    assert "on-the-fly analyses resumed as they were at step 200" in done.stderr
     return final_state(out)
 
 
@@ -175,6 +176,8 @@ def test_a_coupled_restart_on_another_rank_count_continues(coupled_runs, tmp_pat
         assert spread < 1e-6, (key, spread)
         reference = one if ranks == 1 else two
         assert np.abs(got[key] - reference[key]).max() <= max(2 * spread, 1e-12) * scale, key
+    # the analyses, their tracers handed from 2 ranks to 1 or 3, carry on as in the uninterrupted run
+    assert_analyses_agree(tmp_path / "run" / "analysis", coupled_runs["one"] / "analysis")
 
 
 def test_a_split_narrower_than_the_mollifier_is_refused_on_every_rank(tmp_path):
@@ -188,18 +191,15 @@ def test_a_split_narrower_than_the_mollifier_is_refused_on_every_rank(tmp_path):
     assert not out.exists()
 
 
-def test_the_on_the_fly_analyses_of_two_ranks_are_those_of_one(coupled_runs):
-    """Each analysis call gathers the particles and the gas grid onto rank 0 and runs there:
-    bed height, profiles, tracers and bubbles of the 2-rank run are those of one process, to
-    the round-off the two runs differ by."""
-    one, two = coupled_runs["one"] / "analysis", coupled_runs["two"] / "analysis"
-    assert sorted(p.name for p in two.iterdir()) == sorted(p.name for p in one.iterdir())
-    a = np.genfromtxt(one / "bed_height.csv", delimiter=",", names=True)
-    b = np.genfromtxt(two / "bed_height.csv", delimiter=",", names=True)
+def assert_analyses_agree(got, want):
+    """Bed height, profiles, tracers and bubbles of two runs, to the round-off they differ by."""
+    assert sorted(p.name for p in got.iterdir()) == sorted(p.name for p in want.iterdir())
+    a = np.genfromtxt(want / "bed_height.csv", delimiter=",", names=True)
+    b = np.genfromtxt(got / "bed_height.csv", delimiter=",", names=True)
     assert len(a) == len(b) > 0
     np.testing.assert_allclose(b["bed_height"], a["bed_height"], rtol=1e-9)
     for name in ("profiles.npz", "tracers.npz", "bubbles.npz"):
-        x, y = np.load(one / name), np.load(two / name)
+        x, y = np.load(want / name), np.load(got / name)
         assert sorted(x.files) == sorted(y.files), name
         for key in x.files:
             assert x[key].shape == y[key].shape, (name, key)
@@ -207,6 +207,17 @@ def test_the_on_the_fly_analyses_of_two_ranks_are_those_of_one(coupled_runs):
                 scale = np.nanmax(np.abs(x[key])) if np.isfinite(x[key]).any() else 1.0
                 np.testing.assert_allclose(y[key], x[key], rtol=0, atol=1e-6 * max(scale, 1e-300),
                                            err_msg=f"{name}:{key}")
+
+
+def test_the_on_the_fly_analyses_of_two_ranks_are_those_of_one(coupled_runs):
+    """Each rank runs the analyses on its own particles and block: sums and the bed height
+    reduced onto rank 0, tracers handed between blocks, the gas fraction gathered for bubble
+    labelling only. Bed height, profiles, tracers and bubbles of the 2-rank run are those of
+    one process, to the round-off the two runs differ by."""
+    one, two = coupled_runs["one"] / "analysis", coupled_runs["two"] / "analysis"
+    tracers = np.load(two / "tracers.npz")
+    assert np.isfinite(tracers["arrival_time"]).sum() > 100  # tracers on their way up
+    assert_analyses_agree(two, one)
 
 
 def test_ranks_agree_on_the_chunks_whatever_their_clocks(tmp_path):

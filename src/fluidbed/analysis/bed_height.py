@@ -32,10 +32,13 @@ class BedHeightSeries:
     heights: list = field(default_factory=list)
 
     def add(self, time: float, positions: np.ndarray) -> float:
-        h = bed_height(positions, self.bottom, self.fraction)
+        return self.add_height(time, bed_height(positions, self.bottom, self.fraction))
+
+    def add_height(self, time: float, height: float) -> float:
+        """Record a bed height found elsewhere (over every rank's particles, for instance)."""
         self.times.append(float(time))
-        self.heights.append(h)
-        return h
+        self.heights.append(float(height))
+        return float(height)
 
     def summary(self, start_time: float = -np.inf) -> dict:
         t = np.asarray(self.times)

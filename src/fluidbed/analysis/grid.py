@@ -110,8 +110,13 @@ def interpolate(grid: Grid, field_values: np.ndarray, points: np.ndarray) -> np.
             i1 = i0 + 1
         corner_index.append((i0, i1))
         corner_weight.append((1.0 - frac, frac))
-    values = np.asarray(field_values)
-    out = np.zeros((len(points),) + values.shape[3:])
+    return corner_sum(np.asarray(field_values), corner_index, corner_weight)
+
+
+def corner_sum(values: np.ndarray, corner_index, corner_weight) -> np.ndarray:
+    """Sum over the 8 corners of weight * value: corner_index and corner_weight hold, per
+    axis, the (low, high) cell index and weight of each point."""
+    out = np.zeros((len(corner_weight[0][0]),) + values.shape[3:])
     for cx in (0, 1):
         for cy in (0, 1):
             for cz in (0, 1):

@@ -4,16 +4,25 @@ Each hook runs every ``every_steps`` steps, reads ``sim.time``, ``sim.particles`
 ``sim.fields`` and ``sim.grid``, and writes its results into ``sim.run_dir/analysis/``
 (see ``storage``) every ``write_every`` calls and at ``finish``. A hook that needs the gas
 fields does nothing while ``sim.fields`` is None (particle-only runs).
+
+On several ranks every rank calls each hook with its own particles and its block of the grid
+(``fluidbed.parallel.block_view``): sums and the bed height are reduced onto rank 0, tracers
+move with the blocks they are in, the gas fraction is gathered whole only for bubble
+labelling, and rank 0 holds the results and writes them. ``gathered`` and ``localized`` turn a
+hook into its one-process form for a checkpoint and back into a rank's share at a restart, on
+any rank count.
 """
 
 from __future__ import annotations
+
+import copy
 
 import numpy as np
 
 from . import storage
 from .bed_height import DEFAULT_FRACTION, BedHeightSeries
 from .bubbles import DEFAULT_CUTOFF, identify_bubbles
-from .grid import Grid, interpolate
+from .grid import Grid
 from .residence_time import DEFAULT_MAX_TRACERS, TracerCloud
 from .statistics import (DEFAULT_HIGH_THRESHOLD, DEFAULT_LOW_THRESHOLD, GasProfileAccumulator,
                          ParticleProfileAccumulator)
@@ -39,6 +48,18 @@ def grid_of(sim) -> Grid | None:
     return Grid.from_object(g, periodic=tuple(periodic) if periodic is not None else None)
 
 
+def _ranks(sim):
+    from ..parallel.ranks import Ranks
+
+    return getattr(sim, "ranks", None) or Ranks()
+
+
+def _view(sim, grid):
+    from ..parallel.block_view import BlockView
+
+    return BlockView.of(sim, grid)
+
+
 class _AnalysisHook:
     def __init__(self, every_steps: int, write_every: int):
         if int(every_steps) < 1:
@@ -49,11 +70,16 @@ class _AnalysisHook:
         self.run_dir = None
 
     def start(self, sim) -> None:
-        self.run_dir = getattr(sim, "run_dir", None)
+        self.run_dir = self._writes_to(sim)
+
+    @staticmethod
+    def _writes_to(sim):
+        """The run directory on the process that writes the results (rank 0), else None."""
+        return getattr(sim, "run_dir", None) if _ranks(sim).root else None
 
     def __call__(self, sim) -> None:
         if self.run_dir is None:
-            self.run_dir = getattr(sim, "run_dir", None)
+            self.run_dir = self._writes_to(sim)
         self.sample(sim)
         self.calls += 1
         if self.write_every > 0 and self.calls % self.write_every == 0:
@@ -66,6 +92,18 @@ class _AnalysisHook:
         folder = storage.analysis_dir(self.run_dir)
         if folder is not None:
             self.write_to(folder)
+
+    def gathered(self, sim):
+        """This hook as one process would hold it, on rank 0 (None elsewhere), for a
+        checkpoint. Collective. Rank 0's results are whole already unless a hook says
+        otherwise."""
+        return self if _ranks(sim).root else None
+
+    def localized(self, sim):
+        """This rank's share of a hook in its one-process form (a checkpoint's)."""
+        share = copy.copy(self)
+        share.run_dir = self._writes_to(sim)
+        return share
 
 
 class BedHeightHook(_AnalysisHook):
@@ -82,7 +120,13 @@ class BedHeightHook(_AnalysisHook):
             g = grid_of(sim)
             self.series = BedHeightSeries(fraction=self.fraction,
                                           bottom=0.0 if g is None else float(g.lo[0]))
-        self.series.add(sim.time, sim.particles.position)
+        from ..parallel.reductions import quantile_inverted_cdf
+
+        ranks = _ranks(sim)
+        heights = np.asarray(sim.particles.position)[:, 0] - self.series.bottom
+        height = quantile_inverted_cdf(ranks, heights, self.fraction)  # every rank's particles
+        if ranks.root:
+            self.series.add_height(sim.time, height)
 
     def write_to(self, folder):
         if self.series is not None:
@@ -113,27 +157,43 @@ class ProfileStatisticsHook(_AnalysisHook):
         self.grid = None
 
     def sample(self, sim):
+        ranks = _ranks(sim)
+        position = np.asarray(sim.particles.position)
         if self.particles is None:
             self.grid = grid_of(sim)
             edges = self.particle_bin_edges
             if edges is None and self.grid is not None:
                 edges = np.linspace(0.0, self.grid.length[0], self.grid.cells[0] + 1)
             if edges is None:
-                top = self.particle_top or 2.0 * float(np.max(sim.particles.position[:, 0]))
-                edges = np.linspace(0.0, top, 101)
+                highest = ranks.maximum(float(position[:, 0].max()) if len(position) else -np.inf)
+                edges = np.linspace(0.0, self.particle_top or 2.0 * highest, 101)
             bottom = 0.0 if self.grid is None else float(self.grid.lo[0])
             self.particles = ParticleProfileAccumulator(edges, self.start_time, bottom,
                                                         self.convergence_window)
         fields = getattr(sim, "fields", None)
-        eps_p = None
-        if fields is not None and self.grid is not None:
-            if self.gas is None:
-                self.gas = GasProfileAccumulator(self.grid, self.start_time, self.low_threshold,
-                                                 self.high_threshold, self.convergence_window)
-            self.gas.add(sim.time, fields["volume_fraction"], fields["velocity"])
-            if sim.time >= self.start_time:
-                eps_p = interpolate(self.grid, fields["volume_fraction"], sim.particles.position)
-        self.particles.add(sim.time, sim.particles.position, sim.particles.velocity, eps_p)
+        with_gas = fields is not None and self.grid is not None
+        if with_gas and self.gas is None:
+            self.gas = GasProfileAccumulator(self.grid, self.start_time, self.low_threshold,
+                                             self.high_threshold, self.convergence_window)
+        if sim.time < self.start_time:
+            return
+        sums, eps_p = {}, None
+        if with_gas:
+            view = _view(sim, self.grid)
+            eps = fields["volume_fraction"]
+            for k, v in self.gas.layer_sums(eps, fields["velocity"], view.first_cell[0]).items():
+                sums[f"gas_{k}"] = v
+            eps_p = view.interpolate(view.ghosted(eps), position)
+        for k, v in self.particles.bin_sums(position, sim.particles.velocity, eps_p).items():
+            sums[f"particle_{k}"] = v
+        from ..parallel.block_view import sum_on_root
+
+        sums = sum_on_root(ranks, sums)
+        if sums is None:
+            return
+        if with_gas:
+            self.gas.add_sums(sim.time, {k: sums[f"gas_{k}"] for k in self.gas.SUMS})
+        self.particles.add_sums(sim.time, {k: sums[f"particle_{k}"] for k in self.particles.SUMS})
 
     def arrays(self) -> dict:
         out = {}
@@ -173,13 +233,38 @@ class ResidenceTimeHook(_AnalysisHook):
             return
         if self.cloud is None:
             self.cloud = TracerCloud(grid_of(sim), self.levels, self.seed, self.max_tracers)
+        view = _view(sim, self.cloud.grid)
         u, eps = fields["velocity"], fields["volume_fraction"]
         if self._previous is not None:
             t0, u0, e0 = self._previous
-            self.cloud.advance(t0, sim.time, u, eps, u0, e0)
-        self.cloud.emit(sim.time, u, self.tracers_per_call, eps)
+            self.cloud.advance(t0, sim.time, u, eps, u0, e0, view=view)
+        self.cloud.emit(sim.time, u, self.tracers_per_call, eps, view=view)
         keep = self.time_interpolation
         self._previous = (sim.time, np.array(u) if keep else None, np.array(eps) if keep else None)
+
+    def gathered(self, sim):
+        """The tracers of every rank and the whole grid of the fields kept from the last call,
+        on rank 0."""
+        if self.cloud is None:
+            return super().gathered(sim)
+        view = _view(sim, self.cloud.grid)
+        whole = copy.copy(self)
+        whole.cloud = self.cloud.gathered(view)
+        if self._previous is not None:
+            t0, u0, e0 = self._previous
+            whole._previous = (t0, *(None if f is None else view.gather_field(f) for f in (u0, e0)))
+        return whole if view.root else None
+
+    def localized(self, sim):
+        share = super().localized(sim)
+        if self.cloud is None:
+            return share
+        view = _view(sim, self.cloud.grid)
+        share.cloud = self.cloud.localized(view)
+        if self._previous is not None:
+            t0, u0, e0 = self._previous
+            share._previous = (t0, *(None if f is None else view.block_of(f) for f in (u0, e0)))
+        return share
 
     def write_to(self, folder):
         if self.cloud is not None:
@@ -214,9 +299,18 @@ class BubbleHook(_AnalysisHook):
             self.grid = grid_of(sim)
             self.tracker = BubbleTracker(self.grid, self.distance_factor, self.max_distance,
                                          fixed_distance=self.max_distance is not None)
-        bubbles = identify_bubbles(fields["volume_fraction"], self.grid, self.cutoff,
-                                   self.exclude_top, min_cells=self.min_cells, time=sim.time)
-        speed = np.linalg.norm(interpolate(self.grid, fields["velocity"], bubbles.centre), axis=1)
+        view = _view(sim, self.grid)
+        eps = view.gather_field(fields["volume_fraction"])  # labelled whole, on rank 0
+        bubbles = identify_bubbles(eps, self.grid, self.cutoff, self.exclude_top,
+                                   min_cells=self.min_cells, time=sim.time) if view.root else None
+        centre = view.broadcast(bubbles.centre if view.root else None)
+        mine = view.owner(centre) == view.ranks.rank
+        velocity = np.zeros((len(centre), 3))
+        velocity[mine] = view.interpolate(view.ghosted(fields["velocity"]), centre[mine])
+        velocity = view.sum_on_root(velocity)
+        if not view.root:
+            return
+        speed = np.linalg.norm(velocity, axis=1)
         track = self.tracker.update(sim.time, bubbles, speed)
         self.search_times.append(float(sim.time))
         row = bubbles.as_arrays()

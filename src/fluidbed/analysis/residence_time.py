@@ -15,15 +15,34 @@ linear interpolation. ``residence_times`` then reads t_res and the path-averaged
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 
-from .grid import Grid, interpolate
+from .grid import Grid
 
 DEFAULT_LEVEL_COUNT = 64
 DEFAULT_MAX_TRACERS = 50_000
 
 
+LIVE = ("row", "born", "position", "highest", "integral")
+
+
+def _view(grid, view):
+    """The block view the cloud works in: the whole grid on one process by default."""
+    if view is not None:
+        return view
+    from ..parallel.block_view import BlockView
+
+    return BlockView(grid)
+
+
 class TracerCloud:
+    """Tracers and their record. On several ranks (a BlockView of the rank's block given to
+    emit and advance) each rank moves the live tracers in its block and hands them on to the
+    block they enter; rank 0 draws the emissions and keeps the record of every tracer, from
+    the crossings each rank reports at every call."""
+
     def __init__(self, grid: Grid, levels=None, seed: int = 0,
                  max_tracers: int = DEFAULT_MAX_TRACERS, cfl: float = 0.5):
         self.grid = grid
@@ -43,15 +62,14 @@ class TracerCloud:
         self._emission = np.zeros(0)
         self._arrival = np.zeros((0, len(self.levels)), dtype=np.float32)
         self._path = np.zeros((0, len(self.levels)), dtype=np.float32)
-        # live tracers: row in the record, position, highest height reached, eps integral so far
-        self._row = np.zeros(0, dtype=np.intp)
-        self._position = np.zeros((0, 3))
-        self._highest = np.zeros(0)
-        self._integral = np.zeros(0)
+        # live tracers: row in the record, emission time, position, highest height reached,
+        # eps integral so far
+        self.live = _no_tracers()
 
     @property
     def alive(self) -> int:
-        return len(self._row)
+        """Live tracers held here (this rank's, on several ranks)."""
+        return len(self.live["row"])
 
     @property
     def emission_time(self) -> np.ndarray:
@@ -75,18 +93,26 @@ class TracerCloud:
         self._arrival = np.vstack([self._arrival, np.full((grow, k), np.nan, np.float32)])
         self._path = np.vstack([self._path, np.full((grow, k), np.nan, np.float32)])
 
-    def emit(self, time: float, velocity: np.ndarray, count: int, volume_fraction=None) -> int:
-        """Release up to ``count`` tracers at the inlet, weighted by the inflow flux."""
-        count = int(min(count, self.max_tracers - self._emitted))
-        if count <= 0:
-            return 0
-        g = self.grid
-        flux = np.maximum(np.asarray(velocity)[0, :, :, 0], 0.0)
+    def emit(self, time: float, velocity: np.ndarray, count: int, volume_fraction=None, view=None) -> int:
+        """Release up to ``count`` tracers at the inlet, weighted by the inflow flux; fields of
+        the view's block (the whole grid by default). Returns the count released (on rank 0)."""
+        view = _view(self.grid, view)
+        flux = np.maximum(np.asarray(velocity)[..., 0], 0.0)
         if volume_fraction is not None:
-            flux = flux * np.asarray(volume_fraction)[0]
+            flux = flux * np.asarray(volume_fraction)
+        bottom = view.bottom_layer(flux)
+        new = (self._draw(time, bottom[0], count) if view.root else None) or _no_tracers()
+        released = len(new["row"])
+        new = view.to_owners(new, view.owner(new["position"]))
+        self.live = {k: np.concatenate([self.live[k], new[k]]) for k in LIVE}
+        return released
+
+    def _draw(self, time: float, flux: np.ndarray, count: int) -> dict | None:
+        count = int(min(count, self.max_tracers - self._emitted))
         total = flux.sum()
-        if total <= 0:
-            return 0
+        if count <= 0 or total <= 0:
+            return None
+        g = self.grid
         cell = self.rng.choice(flux.size, size=count, p=(flux / total).ravel())
         j, k = np.unravel_index(cell, flux.shape)
         position = np.empty((count, 3))
@@ -97,76 +123,124 @@ class TracerCloud:
         self._reserve(first + count)
         self._emission[first:first + count] = float(time)
         self._emitted += count
-        self._row = np.append(self._row, np.arange(first, first + count))
-        self._position = np.vstack([self._position, position])
-        self._highest = np.append(self._highest, np.zeros(count))
-        self._integral = np.append(self._integral, np.zeros(count))
-        return count
+        return {"row": np.arange(first, first + count), "born": np.full(count, float(time)),
+                "position": position, "highest": np.zeros(count), "integral": np.zeros(count)}
 
-    def _sample(self, field_old, field_new, alpha, points):
-        new = interpolate(self.grid, field_new, points)
+    def _sample(self, view, field_old, field_new, alpha, points):
+        new = view.interpolate(field_new, points)
         if field_old is None or alpha >= 1.0:
             return new
-        return (1.0 - alpha) * interpolate(self.grid, field_old, points) + alpha * new
+        return (1.0 - alpha) * view.interpolate(field_old, points) + alpha * new
 
     def advance(self, t0: float, t1: float, velocity_new, volume_fraction_new=None,
-                velocity_old=None, volume_fraction_old=None) -> None:
-        """Move the live tracers from t0 to t1; fields given at t1 (and optionally at t0)."""
-        if self.alive == 0 or t1 <= t0:
+                velocity_old=None, volume_fraction_old=None, view=None) -> None:
+        """Move the live tracers from t0 to t1; fields given at t1 (and optionally at t0), as
+        the view's blocks (the whole grid by default). Collective on several ranks."""
+        view = _view(self.grid, view)
+        if t1 <= t0 or view.total(self.alive) == 0:
             return
         g = self.grid
-        # sub-steps so that no tracer crosses more than cfl cells along any axis
+        # sub-steps so that no tracer crosses more than cfl cells along any axis: a tracer then
+        # stays within the ghost layer of its block over one sub-step
         fields = [np.asarray(velocity_new)] + ([np.asarray(velocity_old)] if velocity_old is not None else [])
-        cells_per_time = max(np.abs(f[..., a]).max() / g.spacing[a]
-                             for f in fields for a in range(3) if g.cells[a] > 1)
+        cells_per_time = view.maximum(max(np.abs(f[..., a]).max() / g.spacing[a]
+                                          for f in fields for a in range(3) if g.cells[a] > 1))
         substeps = max(1, int(np.ceil(cells_per_time * (t1 - t0) / self.cfl)))
+        u_new, u_old = view.ghosted(velocity_new), _ghosted(view, velocity_old)
+        e_new, e_old = _ghosted(view, volume_fraction_new), _ghosted(view, volume_fraction_old)
         h = (t1 - t0) / substeps
         bottom = g.lo[0]
+        crossings = []
         for s in range(substeps):
             a0, a1 = s / substeps, (s + 1) / substeps
             tau0 = t0 + s * h
-            x = self._position
-            k1 = self._sample(velocity_old, velocity_new, a0, x)
-            k2 = self._sample(velocity_old, velocity_new, a1, x + h * k1)
+            x = self.live["position"]
+            k1 = self._sample(view, u_old, u_new, a0, x)
+            k2 = self._sample(view, u_old, u_new, a1, x + h * k1)
             x_new = x + 0.5 * h * (k1 + k2)
             x_new[:, 0] = bottom + np.abs(x_new[:, 0] - bottom)  # reflect at the inlet plane
-            if volume_fraction_new is not None:
-                e0 = self._sample(volume_fraction_old, volume_fraction_new, a0, x)
-                e1 = self._sample(volume_fraction_old, volume_fraction_new, a1, x_new)
+            if e_new is not None:
+                e0 = self._sample(view, e_old, e_new, a0, x)
+                e1 = self._sample(view, e_old, e_new, a1, x_new)
             else:
                 e0 = e1 = np.ones(len(x))
-            self._record_crossings(x[:, 0] - bottom, x_new[:, 0] - bottom, tau0, h, e0, e1)
-            self._integral += 0.5 * h * (e0 + e1)
-            self._position = g.wrap(x_new)
+            crossings.append(self._crossings(x[:, 0] - bottom, x_new[:, 0] - bottom, tau0, h, e0, e1))
+            self.live["integral"] = self.live["integral"] + 0.5 * h * (e0 + e1)
+            self.live["position"] = g.wrap(x_new)
             self._retire()
+            if view.several:
+                self.live = view.to_owners(self.live, view.owner(self.live["position"]))
+        self._record(view, crossings)
 
-    def _record_crossings(self, z0, z1, tau0, h, e0, e1):
-        lo = np.searchsorted(self.levels, self._highest, side="right")
+    def _crossings(self, z0, z1, tau0, h, e0, e1) -> dict:
+        """The levels first reached in one sub-step: row, level, time from emission and path
+        integral at the crossing (linear within the sub-step)."""
+        live = self.live
+        lo = np.searchsorted(self.levels, live["highest"], side="right")
         hi = np.searchsorted(self.levels, z1, side="right")
         n_new = np.maximum(hi - lo, 0)
-        if n_new.sum():
-            tracer = np.repeat(np.arange(len(z0)), n_new)
-            offset = np.arange(n_new.sum()) - np.repeat(np.cumsum(n_new) - n_new, n_new)
-            level = lo[tracer] + offset
-            dz = z1[tracer] - z0[tracer]
-            f = np.clip((self.levels[level] - z0[tracer]) / np.where(dz > 0, dz, 1.0), 0.0, 1.0)
-            row = self._row[tracer]
-            self.arrival_time[row, level] = tau0 + f * h - self.emission_time[row]
-            e_cross = e0[tracer] + f * (e1[tracer] - e0[tracer])
-            self.path_integral[row, level] = (self._integral[tracer]
-                                              + 0.5 * f * h * (e0[tracer] + e_cross))
-        self._highest = np.maximum(self._highest, z1)
+        tracer = np.repeat(np.arange(len(z0)), n_new)
+        offset = np.arange(n_new.sum()) - np.repeat(np.cumsum(n_new) - n_new, n_new)
+        level = lo[tracer] + offset
+        dz = z1[tracer] - z0[tracer]
+        f = np.clip((self.levels[level] - z0[tracer]) / np.where(dz > 0, dz, 1.0), 0.0, 1.0)
+        e_cross = e0[tracer] + f * (e1[tracer] - e0[tracer])
+        found = {"row": live["row"][tracer], "level": level,
+                 "arrival": tau0 + f * h - live["born"][tracer],
+                 "path": live["integral"][tracer] + 0.5 * f * h * (e0[tracer] + e_cross)}
+        live["highest"] = np.maximum(live["highest"], z1)
+        return found
+
+    def _record(self, view, crossings: list) -> None:
+        """The crossings of every rank written into the record (on rank 0)."""
+        found = {k: np.concatenate([c[k] for c in crossings]) for k in ("row", "level", "arrival", "path")}
+        found = view.rows_on_root(found)
+        if found is None:
+            return
+        row, level = found["row"].astype(np.intp), found["level"].astype(np.intp)
+        self._arrival[row, level] = found["arrival"]
+        self._path[row, level] = found["path"]
 
     def _retire(self):
-        done = self._highest >= self.levels[-1]
+        done = self.live["highest"] >= self.levels[-1]
         if done.any():
-            keep = ~done
-            self._row, self._position = self._row[keep], self._position[keep]
-            self._highest, self._integral = self._highest[keep], self._integral[keep]
+            self.live = {k: v[~done] for k, v in self.live.items()}
+
+    def gathered(self, view) -> "TracerCloud | None":
+        """The whole cloud on rank 0 as one process holds it (live tracers in emission order),
+        for a checkpoint; None elsewhere. Collective."""
+        live = view.rows_on_root(self.live)
+        if live is None:
+            return None
+        whole = copy.copy(self)
+        order = np.argsort(live["row"], kind="stable")
+        whole.live = {k: v[order] for k, v in live.items()}
+        return whole
+
+    def localized(self, view) -> "TracerCloud":
+        """This rank's share of a whole cloud (gathered): its live tracers; the record stays
+        on rank 0 only."""
+        share = copy.copy(self)
+        mine = view.owner(self.live["position"]) == view.ranks.rank
+        share.live = {k: v[mine] for k, v in self.live.items()}
+        if not view.root:
+            share._emitted = 0
+            share._emission = np.zeros(0)
+            share._arrival = share._path = np.zeros((0, len(self.levels)), dtype=np.float32)
+        return share
 
     def results(self) -> dict:
         return {"levels": self.levels, "emission_time": self.emission_time,
                 "arrival_time": self.arrival_time, "path_integral": self.path_integral}
+
+
+def _no_tracers() -> dict:
+    return {"row": np.zeros(0, dtype=np.intp), "born": np.zeros(0), "position": np.zeros((0, 3)),
+            "highest": np.zeros(0), "integral": np.zeros(0)}
+
+
+def _ghosted(view, field):
+    return None if field is None else view.ghosted(field)
 
 
 def residence_times(results: dict, height: float, emitted_before: float | None = None

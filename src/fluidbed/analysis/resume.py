@@ -15,7 +15,8 @@ from pathlib import Path
 
 from .storage import _atomic
 
-FORMAT = "fluidbed-analysis-state-1"
+#: 2: tracers held per rank (residence_time.TracerCloud.live); files of format 1 start afresh
+FORMAT = "fluidbed-analysis-state-2"
 
 
 def state_path(run_dir: str | Path, step: int) -> Path:

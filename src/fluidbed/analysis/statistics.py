@@ -83,21 +83,37 @@ class GasProfileAccumulator:
         """Accumulate one sample; returns False (and ignores it) before ``start_time``."""
         if time < self.start_time:
             return False
+        return self.add_sums(time, self.layer_sums(volume_fraction, velocity))
+
+    def layer_sums(self, volume_fraction: np.ndarray, velocity: np.ndarray, first_layer: int = 0) -> dict:
+        """One sample's sums per x layer of the whole grid from a block of cells whose first
+        layer is ``first_layer`` (the whole grid by default): the sums of several blocks add
+        up to those of the whole grid."""
         eps = np.asarray(volume_fraction, dtype=float)
         u = np.asarray(velocity, dtype=float)
         lateral = (1, 2)
-        self.count += eps.shape[1] * eps.shape[2]
-        self.eps += eps.sum(axis=lateral)
-        self.eps2 += (eps * eps).sum(axis=lateral)
-        self.u += u.sum(axis=lateral)
-        self.u2 += (u * u).sum(axis=lateral)
-        self.eps_u += (eps[..., None] * u).sum(axis=lateral)
+        out = {k: np.zeros_like(getattr(self, k)) for k in self.SUMS}
+        rows = slice(first_layer, first_layer + eps.shape[0])
+        out["count"][rows] = eps.shape[1] * eps.shape[2]
+        out["eps"][rows] = eps.sum(axis=lateral)
+        out["eps2"][rows] = (eps * eps).sum(axis=lateral)
+        out["u"][rows] = u.sum(axis=lateral)
+        out["u2"][rows] = (u * u).sum(axis=lateral)
+        out["eps_u"][rows] = (eps[..., None] * u).sum(axis=lateral)
         low = eps < self.low_threshold
         high = eps > self.high_threshold
-        self.u_low += np.where(low, u[..., 0], 0.0).sum(axis=lateral)
-        self.count_low += low.sum(axis=lateral)
-        self.u_high += np.where(high, u[..., 0], 0.0).sum(axis=lateral)
-        self.count_high += high.sum(axis=lateral)
+        out["u_low"][rows] = np.where(low, u[..., 0], 0.0).sum(axis=lateral)
+        out["count_low"][rows] = low.sum(axis=lateral)
+        out["u_high"][rows] = np.where(high, u[..., 0], 0.0).sum(axis=lateral)
+        out["count_high"][rows] = high.sum(axis=lateral)
+        return out
+
+    def add_sums(self, time: float, sums: dict) -> bool:
+        """Accumulate one sample given as its layer sums (layer_sums, added over blocks)."""
+        if time < self.start_time:
+            return False
+        for k in self.SUMS:
+            setattr(self, k, getattr(self, k) + sums[k])
         self.samples += 1
         self._convergence.update(self.samples, _safe_divide(self.eps, self.count))
         return True
@@ -139,7 +155,7 @@ class GasProfileAccumulator:
 class ParticleProfileAccumulator:
     """Particle statistics binned by height: mean and rms velocity, <eps_f' u_p'> (Fig. 8c, h-j)."""
 
-    SUMS = ("count", "u", "u2", "eps", "eps2", "eps_u")
+    SUMS = ("count", "u", "u2", "eps", "eps2", "eps_u", "eps_count")
 
     def __init__(self, bin_edges: np.ndarray, start_time: float = 0.0, bottom: float = 0.0,
                  convergence_window: int = 20):
@@ -160,23 +176,37 @@ class ParticleProfileAccumulator:
     def add(self, time, position, velocity, volume_fraction_at_particles=None) -> bool:
         if time < self.start_time:
             return False
+        return self.add_sums(time, self.bin_sums(position, velocity, volume_fraction_at_particles))
+
+    def bin_sums(self, position, velocity, volume_fraction_at_particles=None) -> dict:
+        """One sample's sums per height bin over these particles (the sums of every rank's
+        particles add up to those of all)."""
         x = np.asarray(position)[:, 0] - self.bottom
         u = np.asarray(velocity, dtype=float)
         nb = len(self.count)
         b = np.searchsorted(self.bin_edges, x, side="right") - 1
         inside = (b >= 0) & (b < nb)
         b, u = b[inside], u[inside]
-        self.count += np.bincount(b, minlength=nb)
+        out = {k: np.zeros_like(getattr(self, k)) for k in self.SUMS}
+        out["count"] = np.bincount(b, minlength=nb).astype(float)
         for k in range(3):
-            self.u[:, k] += np.bincount(b, u[:, k], minlength=nb)
-            self.u2[:, k] += np.bincount(b, u[:, k] ** 2, minlength=nb)
+            out["u"][:, k] = np.bincount(b, u[:, k], minlength=nb)
+            out["u2"][:, k] = np.bincount(b, u[:, k] ** 2, minlength=nb)
         if volume_fraction_at_particles is not None:
             e = np.asarray(volume_fraction_at_particles, dtype=float)[inside]
-            self.eps_count += np.bincount(b, minlength=nb)
-            self.eps += np.bincount(b, e, minlength=nb)
-            self.eps2 += np.bincount(b, e * e, minlength=nb)
+            out["eps_count"] = np.bincount(b, minlength=nb).astype(float)
+            out["eps"] = np.bincount(b, e, minlength=nb)
+            out["eps2"] = np.bincount(b, e * e, minlength=nb)
             for k in range(3):
-                self.eps_u[:, k] += np.bincount(b, e * u[:, k], minlength=nb)
+                out["eps_u"][:, k] = np.bincount(b, e * u[:, k], minlength=nb)
+        return out
+
+    def add_sums(self, time, sums: dict) -> bool:
+        """Accumulate one sample given as its bin sums (bin_sums, added over ranks)."""
+        if time < self.start_time:
+            return False
+        for k in self.SUMS:
+            setattr(self, k, getattr(self, k) + sums[k])
         self.samples += 1
         self._convergence.update(self.samples, _safe_divide(self.u[:, 0], self.count))
         return True

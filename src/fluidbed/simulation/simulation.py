@@ -168,11 +168,7 @@ class Simulation:
         from ..analysis.hooks import standard_hooks
 
         hooks = resumed or standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
-        self._analysis = hooks
-        if self.ranks.several:  # each call gathers the particles and the grid onto rank 0
-            from ..parallel.root_view import OnRoot
-
-            return [OnRoot(hook) for hook in hooks]
+        self._analysis = hooks  # on several ranks each rank holds its share (analysis/hooks.py)
         return hooks
 
     # state ---------------------------------------------------------------------------------
@@ -449,22 +445,30 @@ class Simulation:
         return dict(self.case.analysis)
 
     def _resumed_analysis(self) -> list | None:
-        """The analyses as the checkpoint left them (on the process that runs them), or None:
-        they then start afresh, and the log says why."""
-        if not self.case.analysis.enabled or not self.ranks.root:
+        """The analyses as the checkpoint left them, this rank's share of them, or None: they
+        then start afresh, and the log says why. Collective."""
+        if not self.case.analysis.enabled:
             return None
-        hooks, why = load_hooks(state_path(self.run_dir, self.step), self._analysis_settings())
+        loaded = (load_hooks(state_path(self.run_dir, self.step), self._analysis_settings())
+                  if self.ranks.root else None)
+        hooks, why = self.ranks.comm.bcast(loaded, root=0) if self.ranks.several else loaded
         if hooks is None:
-            log.warning("on-the-fly analyses start afresh at step %d: %s", self.step, why)
-        else:
+            if self.ranks.root:
+                log.warning("on-the-fly analyses start afresh at step %d: %s", self.step, why)
+            return None
+        if self.ranks.root:
             log.info("on-the-fly analyses resumed as they were at step %d", self.step)
-        return hooks
+        return [hook.localized(self) for hook in hooks]
 
     def _save_analysis(self) -> None:
         """The analyses' state beside this step's checkpoint, as the hooks are now (after
-        their calls at this step: the time loop saves it once they have run)."""
-        if self._analysis and self.ranks.root and self.run_dir is not None:
-            save_hooks(state_path(self.run_dir, self.step), self._analysis, self._analysis_settings())
+        their calls at this step: the time loop saves it once they have run), in the form one
+        process holds them (gathered onto rank 0: collective)."""
+        if not self._analysis or self.run_dir is None:
+            return
+        whole = [hook.gathered(self) for hook in self._analysis]
+        if self.ranks.root:
+            save_hooks(state_path(self.run_dir, self.step), whole, self._analysis_settings())
 
     def _resume_snapshots(self, run_dir: Path) -> None:
         """List the snapshots up to the restart step; later ones are removed, since the run
@@ -622,7 +626,6 @@ class Simulation:
                 hook(self)
                 key = type(getattr(hook, "hook", hook)).__name__
                 self.hook_seconds[key] = self.hook_seconds.get(key, 0.0) + wallclock.perf_counter() - t0
-        self._root_view = None  # what the hooks on several ranks gathered at this step (root_view.py)
         if checkpoint:
             self._save_analysis()  # now that the hooks due at this step have run
 
