@@ -1,7 +1,7 @@
 """A scaling model of the particle phase of Table 3 (34,645,976 particles, velocity Verlet, one
 thread per rank), built from what was measured on the 2-core test machine, for P = 64, 512 and
 4,096 ranks: per-rank compute, ghost rows, ghost refreshes, list rebuilds and the step's
-reductions. The gas phase is not part of it (it does not run on several ranks yet).
+reductions. The gas phase and the coupling are added in coupled_scaling_model.py.
 
 Measured inputs (benchmarks/README.md, 2026-12-16, 2-core AMD EPYC):
   ROW_SECONDS     17.0 ns per row and step: 1,000,000 particles in 17.0 ms on one thread
@@ -21,6 +21,7 @@ reduction takes 2 log2(P) latencies.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 ROW_SECONDS = 17.0e-9
 BUILD_ROW_SECONDS = 9e-3 / 530_000
@@ -29,10 +30,29 @@ GHOST_DEPTH_SPACINGS = 1.23
 LATENCY = 2e-6
 BANDWIDTH = 10e9
 
-N = 34_645_976
 SPACING = 2.2972e-4            # lattice spacing of Table 3 [m]
-SITES = (326, 326, 326)        # lattice sites along x (the bed's height), y, z
-BED = tuple(n * SPACING for n in SITES)
+
+
+@dataclass(frozen=True)
+class Bed:
+    """A packed bed at Table 3's resolution: lattice sites along x (its height), y, z, and the
+    gas grid over the box (twice the bed's height)."""
+    name: str
+    sites: tuple
+    cells: tuple
+
+    @property
+    def particles(self) -> int:
+        return math.prod(self.sites)
+
+    @property
+    def extent(self) -> tuple:
+        return tuple(n * SPACING for n in self.sites)
+
+
+TABLE3 = Bed("Table 3", (326, 326, 326), (384, 192, 192))  # 34,645,976 particles
+N = TABLE3.particles
+BED = TABLE3.extent
 
 
 def lateral_blocks(ranks: int) -> tuple[int, int, int]:
@@ -41,21 +61,22 @@ def lateral_blocks(ranks: int) -> tuple[int, int, int]:
     return 1, py, ranks // py
 
 
-def bed_blocks(ranks: int) -> tuple[int, int, int]:
+def bed_blocks(ranks: int, bed: Bed = TABLE3) -> tuple[int, int, int]:
     """Cube-like blocks of the bed itself (an ideal 3-D cut of the particle region)."""
     p = [1, 1, 1]
     for _ in range(int(math.log2(ranks))):
-        d = max(range(3), key=lambda k: BED[k] / p[k])
+        d = max(range(3), key=lambda k: bed.extent[k] / p[k])
         p[d] *= 2
     return tuple(p)
 
 
-def step_seconds(ranks: int, blocks, ghost_cost: float = 1.0, depth_spacings: float = GHOST_DEPTH_SPACINGS) -> dict:
+def step_seconds(ranks: int, blocks, ghost_cost: float = 1.0, depth_spacings: float = GHOST_DEPTH_SPACINGS,
+                 bed: Bed = TABLE3) -> dict:
     """ghost_cost: a ghost row's compute relative to an own row (measured: 1, since ghosts are
     integrated and swept like own rows); depth_spacings: the ghost layer beyond a cut face."""
-    size = [BED[d] / blocks[d] for d in range(3)]
+    size = [bed.extent[d] / blocks[d] for d in range(3)]
     depth = depth_spacings * SPACING
-    own = N / ranks
+    own = bed.particles / ranks
     grown = math.prod(size[d] + (2 * depth if blocks[d] > 1 else 0.0) for d in range(3))
     ghosts = own * (grown / math.prod(size) - 1.0)
     cut = sum(1 for b in blocks if b > 1)
@@ -65,7 +86,7 @@ def step_seconds(ranks: int, blocks, ghost_cost: float = 1.0, depth_spacings: fl
     rebuild = (2 * cut * LATENCY + 56.0 * ghosts / BANDWIDTH) / BUILD_EVERY  # counts, then borders
     reduce = 2 * math.log2(ranks) * LATENCY
     total = compute + refresh + rebuild + reduce
-    ideal = N * ROW_SECONDS * (1 + BUILD_ROW_SECONDS / ROW_SECONDS / BUILD_EVERY) / ranks
+    ideal = bed.particles * ROW_SECONDS * (1 + BUILD_ROW_SECONDS / ROW_SECONDS / BUILD_EVERY) / ranks
     return {"blocks": blocks, "own": own, "ghosts_per_own": ghosts / own, "compute": compute,
             "communication": refresh + rebuild + reduce, "step": total, "efficiency": ideal / total}
 

@@ -192,14 +192,10 @@ def main(argv=None) -> int:
         log.setLevel(logging.WARNING)  # rank 0 tells the story; the others only what goes wrong
     try:
         return args.func(args)
-    except CaseError as err:  # the same on every rank (checks of identical input, or agreed on)
-        if rank == 0:
-            _print_error("error", err)
-        return 2
+    except CaseError as err:  # on every rank when the check is of identical input, or agreed on
+        return _stop(rank, "error", err, 2)
     except RunFailure as failure:  # every rank stops at the same step (a reduction decides)
-        if rank == 0:
-            _print_error("run stopped", str(failure).removeprefix("run stopped "))
-        return 3
+        return _stop(rank, "run stopped", str(failure).removeprefix("run stopped "), 3)
     except BrokenPipeError:
         # the reader went away (`fluidbed cases --keys | head`): say nothing more
         sys.stdout = open(os.devnull, "w")
@@ -211,6 +207,21 @@ def main(argv=None) -> int:
     except BaseException:
         _abort_other_ranks(1, traceback=True)
         raise
+
+
+def _stop(rank: int, kind: str, message, code: int) -> int:
+    """One line from rank 0 when every rank stops on the error; when only this rank does (a
+    check of its own share), this rank's line, then every rank is ended rather than left
+    waiting."""
+    from .parallel.ranks import all_stop_together
+
+    if all_stop_together():
+        if rank == 0:
+            _print_error(kind, message)
+        return code
+    _print_error(kind, f"rank {rank}: {message}")
+    _abort_other_ranks(code)
+    return code
 
 
 def _abort_other_ranks(code: int, traceback: bool = False) -> None:

@@ -5,6 +5,7 @@ import re
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -34,3 +35,15 @@ def test_one_process_is_one_rank(monkeypatch):
     assert launched_ranks() == 1
     monkeypatch.setenv("PMI_SIZE", "4")
     assert launched_ranks() == 4
+
+
+@needs_mpi
+@pytest.mark.parametrize("refusing", [0, 2])
+def test_a_refusal_on_one_rank_alone_ends_every_rank(refusing):
+    """A check that fails on one rank while the others wait in a collective call: that rank
+    says why, naming itself, and ends the run on every rank instead of leaving them waiting
+    (mpirun returns with the refusal's status 2)."""
+    pytest.importorskip("mpi4py")
+    done = mpirun(3, str(Path(__file__).with_name("local_refusal_ranks.py")), str(refusing), timeout=180)
+    assert done.returncode == 2, done.stdout + done.stderr
+    assert f"fluidbed: error: rank {refusing}: numerics.threads = 99: refused by this rank's own check" in done.stderr

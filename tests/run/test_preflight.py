@@ -93,3 +93,26 @@ def test_on_several_ranks_a_node_needs_its_ranks_shares(monkeypatch):
     # without the launcher's word, every rank is counted on this node
     assert sum(pf.node_estimate(case, case.particle_count, 64).values()) == pytest.approx(
         whole * pf.RANK_SHARE_MARGIN, rel=0.02)
+
+
+def test_with_the_split_a_node_counts_its_ranks_own_blocks(monkeypatch):
+    """Given each rank's particles and the decomposition, a node's estimate is its heaviest
+    ranks' own particles with the ghosts within one list reach of their cut faces, and their
+    blocks: for Table 3 cut once laterally, a few per cent over one process, not 25 %."""
+    from fluidbed import _core
+
+    for name in pf.LOCAL_RANK_COUNT_VARIABLES:
+        monkeypatch.delenv(name, raising=False)
+    case = Case.load("3D")
+    n = case.particle_count
+    split = _core.Decomposition(list(case.cells), [1, 2, 1], list(case.periodic))
+    p = case.particles
+    reach = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    ghosts = 1.0 + 2.0 * reach / (case.box_length[1] / 2)  # one cut: both faces of each block
+    whole = pf.estimate_bytes(case, n)
+    both = pf.node_estimate(case, n, 2, [n // 2, n - n // 2], split)
+    assert both["particles"] == pytest.approx(whole["particles"] * ghosts, rel=1e-4)
+    assert 1.0 < sum(both.values()) / sum(whole.values()) < 1.12
+    monkeypatch.setenv("OMPI_COMM_WORLD_LOCAL_SIZE", "1")  # one rank per node: the heavier one
+    heavier = pf.node_estimate(case, n, 2, [n // 4, n - n // 4], split)
+    assert heavier["particles"] == pytest.approx(pf.estimate_bytes(case, 0.75 * n * ghosts)["particles"], rel=1e-4)

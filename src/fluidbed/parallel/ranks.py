@@ -94,6 +94,30 @@ class Ranks:
         return bool(self.comm.allreduce(bool(flag), op=MPI.LOR))
 
 
+#: How long a rank that stops on an error waits for the others to stop on it too.
+AGREEMENT_SECONDS = 20.0
+_agreement = None  # a copy of COMM_WORLD for agreeing on a stop, apart from the run's collectives
+
+
+def all_stop_together(timeout: float = AGREEMENT_SECONDS) -> bool:
+    """Whether every rank reached this call (each stopping on the same error) within the
+    timeout, on a communicator of its own so that it cannot pair with the run's collectives.
+    False means the error is this rank's alone, and the others wait in the run: the caller
+    then aborts them. True on one process, and before any collective call was made (every
+    rank then runs the same checks of the same input)."""
+    if _agreement is None:
+        return True
+    import time
+
+    request = _agreement.Ibarrier()
+    deadline = time.monotonic() + timeout
+    while not request.Test():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.01)
+    return True
+
+
 def world() -> Ranks:
     """The ranks this process belongs to; one process without a launcher."""
     n = launched_ranks()
@@ -108,6 +132,9 @@ def world() -> Ranks:
         raise CaseError("mpirun -np", n, "needs mpi4py: pip install 'fluidbed[mpi]' (./setup.sh installs it "
                         "where Open MPI is found)") from None
     comm = MPI.COMM_WORLD
+    global _agreement
+    if _agreement is None:
+        _agreement = comm.Dup()
     return Ranks(comm, comm.Get_rank(), comm.Get_size())
 
 

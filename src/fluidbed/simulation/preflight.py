@@ -83,8 +83,13 @@ def _value_of(case: Case, key: str, particle_count: int):
             "domain.length": case.box_length[:case.dimension]}[key]
 
 
-# On several ranks a block's share may exceed the even split by its ghosts and an uneven cut.
+# On several ranks without the split at hand, a block's share may exceed the even split by its
+# ghosts and an uneven cut; with it (node_estimate's shares and decomposition) each rank's own
+# particles, ghosts and block are counted instead.
 RANK_SHARE_MARGIN = 1.25
+# Cells beyond a rank seam that the mollifier deposits into before folding them back: its
+# kernel's reach (support 2.5 dx, Eq. 17, plus the drift of a centre between list builds).
+MOLLIFIER_MARGIN_CELLS = 4
 # How many ranks of the run share this node, as the launcher tells it (Open MPI, MPICH, Slurm).
 LOCAL_RANK_COUNT_VARIABLES = ("OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS", "SLURM_NTASKS_PER_NODE")
 
@@ -97,23 +102,55 @@ def ranks_on_this_node(ranks: int) -> int:
     return ranks  # unknown: all of them, the cautious guess
 
 
-def node_estimate(case: Case, particle_count: int, ranks: int) -> dict[str, int]:
-    """What the ranks of this node need together: each its share of the particles, the cells and
-    the bins (with RANK_SHARE_MARGIN); one process: the whole estimate."""
+def node_estimate(case: Case, particle_count: int, ranks: int, shares=None, decomposition=None) -> dict[str, int]:
+    """What the ranks of this node need together; one process: the whole estimate. With each
+    rank's particle count (shares) and the decomposition: the heaviest ranks, as many as share
+    the node, each with its own particles and their ghosts, its block's cells with ghost
+    layers and mollifier margins, and its bins. Without: even shares with RANK_SHARE_MARGIN."""
     if ranks == 1:
         return estimate_bytes(case, particle_count)
-    share = math.ceil(particle_count / ranks * RANK_SHARE_MARGIN)
     local = ranks_on_this_node(ranks)
-    parts = estimate_bytes(case, share)
-    whole = estimate_bytes(case, 0)  # the grid's cells and bins, shared out like the particles
-    return {"particles": parts["particles"] * local,
-            **{key: math.ceil(whole[key] * RANK_SHARE_MARGIN * local / ranks) for key in ("domain.cells", "domain.length")}}
+    if shares is None or decomposition is None:
+        share = math.ceil(particle_count / ranks * RANK_SHARE_MARGIN)
+        parts = estimate_bytes(case, share)
+        whole = estimate_bytes(case, 0)  # the grid's cells and bins, shared out like the particles
+        return {"particles": parts["particles"] * local,
+                **{key: math.ceil(whole[key] * RANK_SHARE_MARGIN * local / ranks) for key in ("domain.cells", "domain.length")}}
+    loads = [rank_estimate(case, shares[rank], decomposition, rank) for rank in range(ranks)]
+    heaviest = sorted(loads, key=lambda load: sum(load.values()), reverse=True)[:local]
+    return {key: sum(load[key] for load in heaviest) for key in loads[0]}
 
 
-def preflight(case: Case, particle_count: int, ranks: int = 1) -> None:
+def rank_estimate(case: Case, own_particles: int, decomposition, rank: int) -> dict[str, int]:
+    """One rank's bytes: its particles with the ghosts within the neighbour list's reach of its
+    cut faces, its block of the gas grid (one ghost layer, and the mollifier's margins beyond
+    the cuts for the coupling's fields), and the bins over its block and ghost window."""
+    p = case.particles
+    reach = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    ranges = decomposition.cell_range(rank)
+    widened = 1.0  # the block and its ghost window, over the block
+    cells, margined = [], []
+    for d, (first, end) in enumerate(ranges):
+        n = end - first
+        cut = decomposition.blocks[d] > 1
+        if cut:
+            widened *= 1.0 + 2.0 * reach / (n * case.box_length[d] / case.cells[d])
+        cells.append(n)
+        margined.append(n + 2 * MOLLIFIER_MARGIN_CELLS if cut else n)
+    bytes_ = estimate_bytes(case, math.ceil(own_particles * widened))
+    block_fraction = math.prod(cells) / math.prod(case.cells)
+    if case.gas.enabled:
+        other_fields = GAS_BYTES_PER_CELL - 8 * COUPLING_FIELDS
+        bytes_["domain.cells"] = ghosted_cells(cells) * other_fields + ghosted_cells(margined) * 8 * COUPLING_FIELDS
+    bytes_["domain.length"] = math.ceil(bin_count(case) * block_fraction * widened) * BYTES_PER_BIN
+    return bytes_
+
+
+def preflight(case: Case, particle_count: int, ranks: int = 1, shares=None, decomposition=None) -> None:
     """Raise CaseError if the run cannot fit in this machine's memory or the core's indices.
-    On several ranks: what the ranks on this node need together, and each rank's indices."""
-    parts = node_estimate(case, particle_count, ranks)
+    On several ranks: what the ranks on this node need together (from each rank's particle
+    count and the split, where given), and each rank's indices."""
+    parts = node_estimate(case, particle_count, ranks, shares, decomposition)
     need = sum(parts.values())
     available, installed = machine_memory()
     if need > available:
@@ -124,7 +161,8 @@ def preflight(case: Case, particle_count: int, ranks: int = 1) -> None:
                         f"{parts['particles'] / GIB:.3g} GiB, gas cells: {parts['domain.cells'] / GIB:.3g} GiB, "
                         f"neighbour bins: {parts['domain.length'] / GIB:.3g} GiB), more than the "
                         f"{available / GIB:.3g} GiB available ({installed / GIB:.3g} GiB installed)")
-    if particle_count / ranks * RANK_SHARE_MARGIN > MAX_INDEX:
+    largest = max(shares) * 1.1 if shares is not None and ranks > 1 else particle_count / ranks * RANK_SHARE_MARGIN
+    if largest > MAX_INDEX:
         raise CaseError("particles", particle_count, f"at most {MAX_INDEX:,} particles per rank (32-bit indices in the core)")
     bins = bin_count(case)
     if bins > MAX_INDEX:

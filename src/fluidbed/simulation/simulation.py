@@ -115,7 +115,10 @@ class Simulation:
         decomposition = decomposition_for(case, ranks) if ranks.several else None
         keep = _owned_by(case, decomposition, ranks.rank) if decomposition is not None else None
         init = initial_particles(case, particles, keep)
-        preflight(case, ranks.total(len(init["position"])), ranks.size)  # memory, before anything is allocated
+        shares = ranks.comm.allgather(len(init["position"])) if ranks.several else None
+        total = ranks.total(len(init["position"]))
+        # memory, before anything is allocated; a node that cannot hold its ranks stops them all
+        ranks.all_or_none(lambda: preflight(case, total, ranks.size, shares, decomposition))
         old_files = ranks.on_root(lambda: check_run_directory(run_dir, overwrite)) if run_dir is not None else []
         self._build(case, run_dir, init, ranks, decomposition)
         if run_dir is not None and ranks.root:  # only now, when everything was accepted, is anything written
@@ -423,11 +426,12 @@ class Simulation:
         """state: the whole checkpoint (one process) or this rank's share of it (several)."""
         init = {"position": state["position"], "velocity": state["velocity"], "diameter": 2.0 * state["radius"],
                 "id": state["id"]}
-        preflight(case, count, self.ranks.size)
         mine = None
         if self.ranks.several:
             mine = _owned_by(case, decomposition, self.ranks.rank)(init["position"])
             init = {k: _rows(v, mine) for k, v in init.items()}
+        shares = self.ranks.comm.allgather(len(init["position"])) if self.ranks.several else None
+        self.ranks.all_or_none(lambda: preflight(case, count, self.ranks.size, shares, decomposition))
         self._build(case, run_dir, init, self.ranks, decomposition)
         self._load_state(state, mine)
         self.hooks = list(hooks) + self._analysis_hooks(self._resumed_analysis())
