@@ -145,7 +145,7 @@ def cmd_bench(args) -> int:
 
 def cmd_report(args) -> int:
     module = importlib.import_module("fluidbed.report")
-    return module.main([args.run_dir, *args.rest])
+    return module.main(args.rest)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -173,9 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("rest", nargs=argparse.REMAINDER, help="options of the benchmark (--help)")
     bench.set_defaults(func=cmd_bench)
 
-    report = sub.add_parser("report", help="figures and tables of the paper from a run directory")
-    report.add_argument("run_dir")
-    report.add_argument("rest", nargs=argparse.REMAINDER)
+    report = sub.add_parser("report", help="figures and tables of the paper from a run directory "
+                            "(--compare: several runs side by side)", add_help=False)
+    report.add_argument("rest", nargs=argparse.REMAINDER, help="RUN_DIR [options], or --compare RUN_DIR ... (--help)")
     report.set_defaults(func=cmd_report)
     return parser
 
@@ -185,6 +185,9 @@ def _print_error(kind: str, message) -> None:
 
 
 def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["report"]:  # its own options (--compare, --help) go to fluidbed.report
+        return cmd_report(argparse.Namespace(rest=argv[1:]))
     args = build_parser().parse_args(argv)
     _setup_logging()
     rank = launched_rank()

@@ -2,6 +2,7 @@
 
 import h5py
 import numpy as np
+import pytest
 
 from fluidbed.report import build_report, main
 from fluidbed.analysis.hooks import standard_hooks
@@ -38,10 +39,11 @@ def write_snapshot(path, sim, grid, with_gas):
                 f[f"fields/{name}"] = value
 
 
-def make_run(root, with_gas=True, snapshots=25, hooks=False):
+def make_run(root, with_gas=True, snapshots=25, hooks=False, case=CASE, height_scale=1.0):
     sim, grid = fake_run.fake_sim(root, n_particles=500, with_gas=with_gas)
+    sim.particles.position[:, 0] *= height_scale
     (root / "snapshots").mkdir(parents=True)
-    (root / "case.toml").write_text(CASE)
+    (root / "case.toml").write_text(case)
     attached = standard_hooks(every_steps=1) if hooks else []
     for h in attached:
         h.start(sim)
@@ -117,3 +119,44 @@ def test_report_3d_draws_eccentricities(tmp_path):
     page = build_report(root)
     names, text = figures_in(page)
     assert "fig19_eccentricity.png" in names and "fig18_aspect_ratio.png" in names
+
+
+def test_compare_tabulates_and_draws_every_run(tmp_path, capsys):
+    """Two runs on one axis: sorted by U_in/U_mf, each with its own bed height (99 % of a
+    uniform layer: 0.99 of its top) and its bubble of 6 mm, with error bars."""
+    import csv
+
+    from fluidbed.cli import main as fluidbed_main
+    from fluidbed.report.compare import read_comparison
+
+    fast = make_run(tmp_path / "fast", hooks=True, case=CASE.replace("0.3", "0.6"), height_scale=0.5)
+    slow = make_run(tmp_path / "slow", hooks=True)
+    out = tmp_path / "compared"
+    assert fluidbed_main(["report", "--compare", str(fast), str(slow), "-o", str(out)]) == 0
+    assert str(out / "index.html") in capsys.readouterr().out
+    rows = read_comparison(out / "comparison.csv")
+    assert [r["run"] for r in rows] == ["slow", "fast"]  # by inlet velocity
+    assert rows[1]["inlet_factor"] == pytest.approx(2 * rows[0]["inlet_factor"])
+    for row, top in zip(rows, (fake_run.BED, 0.5 * fake_run.BED)):
+        assert row["bed_height_over_h0"] == pytest.approx(0.99 * top / 0.03, rel=0.03)
+        assert row["bed_height_min_over_h0"] <= row["bed_height_over_h0"] <= row["bed_height_max_over_h0"]
+        assert row["bed_height_over_h0_error"] >= 0
+        # the bubble (radius 3 mm, centre at 8 mm + 0.15 m/s t) is inside the 40 mm bed in the
+        # first 20 of the 25 fields
+        assert row["bubbles_at_once"] == pytest.approx(20 / 25)
+        assert row["bubble_diameter_over_h0"] == pytest.approx(0.006 / 0.03, rel=0.03)
+    names, text = figures_in(out / "index.html")
+    assert names == {"compare_fig09_bed_height.png", "compare_fig16_bubbles.png",
+                     "compare_fig05_profiles.png", "compare_fig17_diameters.png"}
+    with open(out / "comparison.csv") as f:
+        assert len(list(csv.reader(f))) == 3
+
+
+def test_compare_refuses_a_missing_or_repeated_run(tmp_path):
+    run = make_run(tmp_path / "run", hooks=True)
+    with pytest.raises(SystemExit):
+        main(["--compare", str(run), str(tmp_path / "missing")])
+    with pytest.raises(SystemExit):
+        main(["--compare", str(run), str(run)])
+    with pytest.raises(SystemExit):
+        main([str(run), str(run)])  # several without --compare

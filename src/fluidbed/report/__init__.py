@@ -2,7 +2,9 @@
 
 ``build_report(run_dir, out_dir=None, start_time=0.0) -> Path`` writes ``index.html`` and the
 PNG figures into ``out_dir`` (default ``RUN_DIR/report``) and returns the page's path;
-``main(argv)`` is the command line (``fluidbed report RUN_DIR``).
+``compare_runs(run_dirs, out_dir, start_time=0.0) -> Path`` draws several runs on common axes
+with a table of their headline numbers (``compare``); ``main(argv)`` is the command line
+(``fluidbed report RUN_DIR``, ``fluidbed report --compare RUN_DIR ...``).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ import argparse
 import html
 from pathlib import Path
 
+from .compare import compare_runs
 from .compute import analyse_run
 from .figures import draw_all
 from .summary import summarise
@@ -37,15 +40,17 @@ def _table(run, summary) -> list[tuple[str, str]]:
         ("statistics from t", _fmt(run.start_time, "s")),
         ("U_mf (Eq. 22)", _fmt(p.minimum_fluidization_velocity, "m/s")),
         ("U_in", f"{_fmt(p.inlet_velocity, 'm/s')} = {_fmt(p.inlet_velocity / p.minimum_fluidization_velocity, '', 3)} U_mf"),
-        ("mean bed height H (min, max)",
-         f"{_fmt(bed['mean'], 'm')} = {_fmt(bed['mean'] / p.initial_bed_height, '', 3)} H0 "
+        ("mean bed height H ± error (min, max)",
+         f"{_fmt(bed['mean'], 'm')} ± {_fmt(bed['error'], 'm', 2)} = {_fmt(bed['mean'] / p.initial_bed_height, '', 3)} H0 "
          f"({_fmt(bed['min'], 'm')}, {_fmt(bed['max'], 'm')}); {bed['samples']} samples"),
         ("mean ε_f in the bed (ε_bulk)", _fmt(summary["bed_volume_fraction"])),
     ]
     b = summary["bubbles"]
     if b is not None:
-        rows += [("bubbles present at once (mean ± std)", f"{_fmt(b['mean_count'], '', 3)} ± {_fmt(b['std_count'], '', 3)}"),
-                 ("bubble D_e (mean ± std)", f"{_fmt(b['mean_diameter'], 'm')} ± {_fmt(b['std_diameter'], 'm')}"),
+        rows += [("bubbles present at once (mean ± std; error of the mean)",
+                  f"{_fmt(b['mean_count'], '', 3)} ± {_fmt(b['std_count'], '', 3)}; ± {_fmt(b['count_error'], '', 2)}"),
+                 ("bubble D_e (mean ± std; error of the mean)",
+                  f"{_fmt(b['mean_diameter'], 'm')} ± {_fmt(b['std_diameter'], 'm')}; ± {_fmt(b['diameter_error'], 'm', 2)}"),
                  ("bubbles found / fields searched", f"{b['found']} / {b['searches']}")]
     else:
         rows.append(("bubbles", "no gas fields"))
@@ -75,7 +80,8 @@ def build_report(run_dir, out_dir=None, start_time: float = 0.0) -> Path:
              ".note{color:#666}</style></head><body>",
              f"<h1>fluidbed report: {html.escape(run.params.name)}</h1>",
              f"<p>Run directory: <code>{html.escape(str(run_dir))}</code></p>",
-             "<h2>Headline numbers</h2><table>"]
+             "<h2>Headline numbers</h2>",
+             "<p class='note'>Errors of the means are batch-means standard errors (10 batches).</p><table>"]
     parts += [f"<tr><th>{html.escape(k)}</th><td>{v}</td></tr>" for k, v in _table(run, summary)]
     parts.append("</table>")
     if run.notes:
@@ -98,18 +104,29 @@ def build_report(run_dir, out_dir=None, start_time: float = 0.0) -> Path:
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="fluidbed report",
-                                     description="The paper's figures and headline numbers from a run directory.")
-    parser.add_argument("run_dir", help="run directory (snapshots/, analysis/, case.toml)")
-    parser.add_argument("-o", "--output", default=None, help="output folder (default RUN_DIR/report)")
+                                     description="The paper's figures and headline numbers from a run directory, "
+                                                 "or from several side by side (--compare).")
+    parser.add_argument("run_dir", nargs="+", help="run directory (snapshots/, analysis/, case.toml); "
+                        "several with --compare")
+    parser.add_argument("--compare", action="store_true",
+                        help="draw the runs on common axes (Figs. 5, 9, 16, 17) and tabulate their headline "
+                             "numbers with batch-means errors (comparison.csv)")
+    parser.add_argument("-o", "--output", default=None,
+                        help="output folder (default RUN_DIR/report; with --compare: ./comparison)")
     parser.add_argument("--start-time", type=float, default=0.0,
                         help="simulated time [s] from which statistics are accumulated (default 0)")
     args = parser.parse_args(argv)
+    if not args.compare and len(args.run_dir) > 1:
+        parser.error(f"run_dir: {len(args.run_dir)} given; one, or several with --compare")
     try:
-        page = build_report(args.run_dir, args.output, args.start_time)
-    except FileNotFoundError as exc:
+        if args.compare:
+            page = compare_runs(args.run_dir, args.output or "comparison", args.start_time)
+        else:
+            page = build_report(args.run_dir[0], args.output, args.start_time)
+    except (FileNotFoundError, ValueError) as exc:
         parser.error(str(exc))
     print(page)
     return 0
 
 
-__all__ = ["build_report", "main"]
+__all__ = ["build_report", "compare_runs", "main"]

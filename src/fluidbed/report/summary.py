@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.batch_means import batch_mean, batch_mean_in_time
 from ..analysis.correlations import bulk_residence_time
 from ..analysis.residence_time import residence_times
 from ..analysis.tracking import filter_tracks, rise_velocities
@@ -44,7 +45,12 @@ def residence_time_sample(run, summary) -> dict | None:
 
 
 def summarise(run) -> dict:
+    """The headline numbers; "error" entries are batch-means standard errors of the means
+    (fluidbed.analysis.batch_means), NaN where a run is too short for them."""
     bed = run.bed_height.summary(run.start_time)
+    times = np.asarray(run.bed_height.times)
+    heights = np.asarray(run.bed_height.heights)
+    bed["error"] = batch_mean(heights[times >= run.start_time])["error"] if times.size else float("nan")
     out = {"bed_height": bed, "bed_volume_fraction": bed_mean_volume_fraction(run, bed["mean"])}
     rt = residence_time_sample(run, out)
     out["residence"] = None
@@ -64,11 +70,14 @@ def summarise(run) -> dict:
         # bubbles carry the exact time of the search that found them
         counts = np.bincount(np.searchsorted(search, t[sel]), minlength=search.size)[:search.size]
         d = np.asarray(b["equivalent_diameter"])[sel]
+        end = float(search[-1]) if search.size else run.start_time
         out["bubbles"] = {
             "mean_count": float(counts.mean()) if counts.size else float("nan"),
             "std_count": float(counts.std()) if counts.size else float("nan"),
+            "count_error": batch_mean(counts)["error"],
             "mean_diameter": float(d.mean()) if d.size else float("nan"),
             "std_diameter": float(d.std()) if d.size else float("nan"),
+            "diameter_error": batch_mean_in_time(t[sel], d, run.start_time, end)["error"],
             "found": int(d.size), "searches": int(search.size)}
         if run.grid is not None and run.tracks:
             out["rise"] = rise_velocities(filter_tracks(run.tracks, min_points=3, min_net_rise=0.0),
