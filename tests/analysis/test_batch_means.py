@@ -51,3 +51,23 @@ def test_events_in_time_windows():
     assert 0.5 < r["error"] / (1 / np.sqrt(5000)) < 2.0  # independent values: about the naive error
     gap = (times < 3) | (times > 5)
     assert batch_mean_in_time(times[gap], values[gap], 0.0, 10.0)["batches"] == 8
+
+
+def test_profile_errors_from_blocks_of_samples():
+    """A layer whose eps_f is an AR(1) process about 0.5 (phi = 0.9, sd 0.05): the profile's
+    batch-means error is the analytic error of the mean, within the scatter of one estimate."""
+    from fluidbed.analysis.grid import Grid
+    from fluidbed.analysis.statistics import GasProfileAccumulator
+
+    grid = Grid(lo=(0, 0, 0), length=(0.02, 0.01, 0.001), cells=(2, 1, 1))
+    acc = GasProfileAccumulator(grid, block_samples=20)
+    rng = np.random.default_rng(8)
+    n, phi, sd = 8000, 0.9, 0.05
+    series = 0.5 + sd * ar1(n, phi, rng)
+    for k, value in enumerate(series):
+        acc.add(float(k), np.full((2, 1, 1), value), np.zeros((2, 1, 1, 3)))
+    p = acc.profiles()
+    exact = sd * np.sqrt((1 + phi) / (1 - phi) / n)
+    assert p["block_volume_fraction"].shape == (400, 2)
+    np.testing.assert_allclose(p["volume_fraction_mean_error"], exact, rtol=0.6)
+    assert np.all(p["volume_fraction_mean_error"] > 2 * sd / np.sqrt(n))  # more than the naive error

@@ -7,14 +7,21 @@ Particle statistics bin the particles by height and average over the particles f
 bin, so that a bin seen by few particles is not diluted by empty cells (honest in the
 freeboard); the gas volume fraction at a particle is interpolated to its centre.
 
-The accumulators hold plain sums, so two of them can be added and their state saved.
+The accumulators hold plain sums, so two of them can be added and their state saved. The gas
+accumulator also keeps the mean eps_f and axial gas velocity profiles of each block of
+``block_samples`` consecutive samples, from which the profiles' batch-means errors follow
+(``fluidbed.analysis.batch_means``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from .batch_means import DEFAULT_BATCHES
 from .grid import Grid
+
+#: Samples per block of the gas profiles' block means (the batches are formed from blocks).
+DEFAULT_BLOCK_SAMPLES = 20
 
 #: Default thresholds on eps_f for the conditioned axial gas velocity (Fig. 8k, 8l). The paper
 #: gives none: below 0.6 is denser than the initial lattice packing, above 0.85 is the bubble
@@ -60,12 +67,16 @@ class GasProfileAccumulator:
     def __init__(self, grid: Grid, start_time: float = 0.0,
                  low_threshold: float = DEFAULT_LOW_THRESHOLD,
                  high_threshold: float = DEFAULT_HIGH_THRESHOLD,
-                 convergence_window: int = 20):
+                 convergence_window: int = 20, block_samples: int = DEFAULT_BLOCK_SAMPLES):
         self.grid = grid
         self.start_time = float(start_time)
         self.low_threshold = float(low_threshold)
         self.high_threshold = float(high_threshold)
         nx = grid.cells[0]
+        self.block_samples = int(block_samples)
+        self._block = {"count": np.zeros(nx), "eps": np.zeros(nx), "u": np.zeros(nx)}
+        self.block_volume_fraction = []  # mean eps_f profile of each completed block
+        self.block_axial_velocity = []
         self.samples = 0
         self.count = np.zeros(nx)
         self.eps = np.zeros(nx)
@@ -115,8 +126,34 @@ class GasProfileAccumulator:
         for k in self.SUMS:
             setattr(self, k, getattr(self, k) + sums[k])
         self.samples += 1
+        self._add_to_block(sums)
         self._convergence.update(self.samples, _safe_divide(self.eps, self.count))
         return True
+
+    def _add_to_block(self, sums: dict) -> None:
+        block = self._block
+        block["count"] += sums["count"]
+        block["eps"] += sums["eps"]
+        block["u"] += sums["u"][:, 0]
+        if self.samples % self.block_samples == 0:
+            self.block_volume_fraction.append(_safe_divide(block["eps"], block["count"]))
+            self.block_axial_velocity.append(_safe_divide(block["u"], block["count"]))
+            for v in block.values():
+                v[:] = 0.0
+
+    def mean_errors(self, batches: int = DEFAULT_BATCHES) -> dict:
+        """Batch-means standard errors of the mean eps_f and axial gas velocity profiles, from
+        the completed blocks (NaN with fewer than 2 blocks per batch)."""
+        out = {}
+        for name, blocks in (("volume_fraction", self.block_volume_fraction),
+                             ("axial_velocity", self.block_axial_velocity)):
+            per_batch = len(blocks) // batches
+            if per_batch < 2:
+                out[name] = np.full(self.grid.cells[0], np.nan)
+                continue
+            means = np.asarray(blocks[:per_batch * batches]).reshape(batches, per_batch, -1).mean(axis=1)
+            out[name] = means.std(axis=0, ddof=1) / np.sqrt(batches)
+        return out
 
     @property
     def convergence(self) -> float:
@@ -144,7 +181,18 @@ class GasProfileAccumulator:
             "low_threshold": self.low_threshold,
             "high_threshold": self.high_threshold,
             "convergence": self.convergence,
+            **self._block_profiles(),
         }
+
+    def _block_profiles(self) -> dict:
+        errors = self.mean_errors()
+        nx = self.grid.cells[0]
+        return {"volume_fraction_mean_error": errors["volume_fraction"],
+                "axial_velocity_mean_error": errors["axial_velocity"],
+                "block_samples": self.block_samples,
+                # (blocks, nx): the means of each block, for errors of quantities derived from them
+                "block_volume_fraction": np.asarray(self.block_volume_fraction).reshape(-1, nx),
+                "block_axial_velocity": np.asarray(self.block_axial_velocity).reshape(-1, nx)}
 
     def state(self) -> dict:
         out = {f"sum_{k}": getattr(self, k) for k in self.SUMS}

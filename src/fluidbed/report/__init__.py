@@ -43,7 +43,8 @@ def _table(run, summary) -> list[tuple[str, str]]:
         ("mean bed height H ± error (min, max)",
          f"{_fmt(bed['mean'], 'm')} ± {_fmt(bed['error'], 'm', 2)} = {_fmt(bed['mean'] / p.initial_bed_height, '', 3)} H0 "
          f"({_fmt(bed['min'], 'm')}, {_fmt(bed['max'], 'm')}); {bed['samples']} samples"),
-        ("mean ε_f in the bed (ε_bulk)", _fmt(summary["bed_volume_fraction"])),
+        ("mean ε_f in the bed (ε_bulk) ± error",
+         f"{_fmt(summary['bed_volume_fraction'])} ± {_fmt(summary['bed_volume_fraction_error'], '', 2)}"),
     ]
     b = summary["bubbles"]
     if b is not None:

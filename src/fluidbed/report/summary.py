@@ -19,9 +19,21 @@ def bed_mean_volume_fraction(run, bed_height: float) -> float:
     g = run.gas_profiles
     if g is None or not np.isfinite(bed_height):
         return float("nan")
+    return _below(np.asarray(g["height"]), np.asarray(g["volume_fraction_mean"]), bed_height)
+
+
+def bed_mean_volume_fraction_error(run, bed_height: float) -> float:
+    """The batch-means error of eps_bulk, from the gas profiles' block means (NaN without)."""
+    g = run.gas_profiles
+    if g is None or "block_volume_fraction" not in g or not np.isfinite(bed_height):
+        return float("nan")
     x = np.asarray(g["height"])
-    eps = np.asarray(g["volume_fraction_mean"])
-    inside = (x <= bed_height) & np.isfinite(eps)
+    per_block = [_below(x, eps, bed_height) for eps in np.asarray(g["block_volume_fraction"])]
+    return batch_mean(per_block)["error"]
+
+
+def _below(height: np.ndarray, eps: np.ndarray, bed_height: float) -> float:
+    inside = (height <= bed_height) & np.isfinite(eps)
     return float(eps[inside].mean()) if inside.any() else float("nan")
 
 
@@ -51,7 +63,8 @@ def summarise(run) -> dict:
     times = np.asarray(run.bed_height.times)
     heights = np.asarray(run.bed_height.heights)
     bed["error"] = batch_mean(heights[times >= run.start_time])["error"] if times.size else float("nan")
-    out = {"bed_height": bed, "bed_volume_fraction": bed_mean_volume_fraction(run, bed["mean"])}
+    out = {"bed_height": bed, "bed_volume_fraction": bed_mean_volume_fraction(run, bed["mean"]),
+           "bed_volume_fraction_error": bed_mean_volume_fraction_error(run, bed["mean"])}
     rt = residence_time_sample(run, out)
     out["residence"] = None
     if rt is not None and len(rt["bed"]):
