@@ -84,11 +84,25 @@ def _non_finite_cell(sim, _value) -> str:
     return "a sum over the gas cells became non-finite"
 
 
+#: A gas CFL (max |u_g| dt_gas / dx) above this in the gas steps before a failure names the gas
+#: step as the cause: the explicit convection of the gas step is stable below about 1.
+GAS_CFL_FAILURE = 0.9
+#: The gas steps before the failure that are looked at.
+RECENT_GAS_STEPS = 50
+
+
 def likely_cause(sim) -> str:
-    """The usual suspects, with their numbers: the time step against the collision time
-    (Eq. 21), the particles' CFL (Eq. 20), the gas CFL of the inlet flow."""
+    """The usual suspects, with their numbers: the gas CFL measured in the gas steps before the
+    failure (first when it exceeded GAS_CFL_FAILURE: the particles' speeds then follow from the
+    gas), the time step against the collision time (Eq. 21), the particles' CFL (Eq. 20), the
+    gas CFL of the inlet flow."""
     case = sim.case
     causes = []
+    recent = _recent_gas_cfl(sim)
+    if recent > GAS_CFL_FAILURE:
+        causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
+                      f"coupling.csv; the gas step is stable below about 1), and the particles' speeds follow "
+                      f"from the gas: lower time.particle_substeps (now {sim.coupling.substeps}) or time.time_step")
     ratio = case.collision_time / sim.time_step
     if ratio < case.time.collision_time_ratio:
         causes.append(f"the time step is tau_col / {ratio:.3g}, the paper asks for tau_col / 5 (Eq. 21): "
@@ -106,3 +120,12 @@ def likely_cause(sim) -> str:
     if not causes:
         causes.append("forces too large for the time step (gravity, inlet velocity, stiffness): lower time.time_step")
     return "likely cause: " + "; ".join(causes)
+
+
+def _recent_gas_cfl(sim) -> float:
+    """The largest finite gas CFL of the last RECENT_GAS_STEPS gas steps (0 without gas)."""
+    if sim.coupling is None:
+        return 0.0
+    values = np.asarray(getattr(sim, "_coupling_rows", {}).get("gas_cfl", [])[-RECENT_GAS_STEPS:], dtype=float)
+    values = values[np.isfinite(values)]
+    return float(values.max()) if len(values) else 0.0
