@@ -36,6 +36,8 @@ void bind_solver(nb::module_& m) {
           nb::arg("two_way"), nb::arg("volume_fraction_floor"), nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
           nb::keep_alive<1, 4>())
       .def("step", &CoupledStep::step, nb::call_guard<nb::gil_scoped_release>(), "One gas step.")
+      .def_prop_rw("substeps", &CoupledStep::substeps, &CoupledStep::set_substeps,
+                   "Particle steps per gas step (at least 1); may change between gas steps.")
       .def(
           "gas_fraction",
           [](CoupledStep& s, nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu> volume,

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 #include "core/reduce.hpp"
 #include "coupling/fluid_force.hpp"
@@ -17,6 +19,11 @@ CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& 
   if (settings_.substeps < 1) throw std::invalid_argument("substeps must be at least 1");
   ghosted_ = Field(gas.layout(), 0.0);
   if (!particles_.particles().has_fluid()) particles_.particles().enable_fluid();
+}
+
+void CoupledStep::set_substeps(int substeps) {
+  if (substeps < 1) throw std::invalid_argument("substeps must be at least 1, got " + std::to_string(substeps));
+  settings_.substeps = substeps;
 }
 
 void CoupledStep::step() {

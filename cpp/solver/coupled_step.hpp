@@ -36,6 +36,10 @@ class CoupledStep {
   CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, const CoupledSettings& settings);
 
   void step();
+  // Particle steps per gas step: the gas step is substeps * dt_p, which a run may change
+  // between gas steps (to hold the gas CFL, simulation/gas_step.py).
+  int substeps() const { return settings_.substeps; }
+  void set_substeps(int substeps);
   // eps_f = 1 - mollified solid volume (volume[i] of storage row i; ghost rows ignored) on the
   // block's cells (k fastest),
   // bounded below by the floor (cells raised are counted in floor_hits): the gas fraction a

@@ -11,7 +11,7 @@ from fluidbed import Case, Simulation
 
 
 def test_the_gas_cfl_is_at_least_that_of_the_inlet_flow_and_warns_above_its_limit(caplog):
-    case = Case.load("demo-2d", ["time.particle_substeps=40", "analysis.enabled=false"])
+    case = Case.load("demo-2d", ["time.particle_substeps=40", "analysis.enabled=false", "time.gas_cfl_limit=0"])
     sim = Simulation(case)
     with caplog.at_level(logging.WARNING, logger="fluidbed"):
         sim.run(steps=3 * 40, progress=False)
@@ -24,12 +24,12 @@ def test_the_gas_cfl_is_at_least_that_of_the_inlet_flow_and_warns_above_its_limi
 
 
 def test_a_failure_after_a_fast_gas_names_the_gas_step_first():
-    """160 particle steps per gas step: the gas crosses several cells per step and the bed then
-    blows apart. The particles' CFL is only the consequence, so the message names the gas
-    step first, with the substeps to lower."""
+    """160 particle steps per gas step, held fixed: the gas crosses several cells per step and
+    the bed then blows apart. The particles' CFL is only the consequence, so the message names
+    the gas step first, with the substeps to lower."""
     from fluidbed import RunFailure
 
-    case = Case.load("demo-2d", ["time.particle_substeps=160", "analysis.enabled=false"])
+    case = Case.load("demo-2d", ["time.particle_substeps=160", "analysis.enabled=false", "time.gas_cfl_limit=0"])
     sim = Simulation(case)
     try:
         sim.run(steps=160 * 30, progress=False)
@@ -41,3 +41,40 @@ def test_a_failure_after_a_fast_gas_names_the_gas_step_first():
     assert cause.startswith("the gas crossed up to ")
     assert "lower time.particle_substeps (now 160)" in cause
     assert float(cause.split()[5]) > 0.9  # the measured gas CFL it quotes
+
+
+def test_the_gas_step_is_cut_to_hold_the_gas_cfl_and_the_run_goes_on():
+    """The same 160 particle steps per gas step with time.gas_cfl_limit = 0.5 (the default):
+    after the first gas step (CFL above 8) the gas step is cut, every later gas CFL stays near
+    the limit, and the run that blew up at a fixed gas step reaches its end. The particle step
+    itself is unchanged."""
+    case = Case.load("demo-2d", ["time.particle_substeps=160", "analysis.enabled=false"])
+    sim = Simulation(case)
+    sim.run(steps=160 * 30, progress=False)
+    cfl = sim.coupling_diagnostics["gas_cfl"]
+    gas_steps = np.diff(np.concatenate([[0], sim.coupling_diagnostics["step"]]))
+    assert sim.step >= 160 * 30 and sim.time_step == case.time.time_step
+    assert gas_steps[0] == 160 and cfl[0] > 1.0  # the case's gas step, too fast
+    assert gas_steps[1:].max() < 160 and np.all(cfl[1:] < 1.2 * 0.5), cfl.max()
+    # each cut scales the substeps by limit / CFL of the gas step before
+    assert gas_steps[1] == int(160 * 0.5 / cfl[0])
+
+
+def test_a_restart_continues_the_cut_gas_step_bit_for_bit(tmp_path):
+    """The cut gas step and its recovery count are in the checkpoint: a run stopped halfway and
+    restarted ends where the uninterrupted one ends, bit for bit."""
+    settings = ["time.particle_substeps=160", "analysis.enabled=false"]
+    whole = Simulation(Case.load("demo-2d", settings), run_dir=tmp_path / "whole")
+    whole.run(end_time=0.06, progress=False)
+    half = Simulation(Case.load("demo-2d", settings), run_dir=tmp_path / "half")
+    half.run(end_time=0.03, progress=False)
+    assert 1 < half.coupling.substeps < 160  # stopped while the gas step is cut
+    half.close()
+    again = Simulation.restart(tmp_path / "half")
+    assert again.coupling.substeps == half.coupling.substeps
+    again.run(end_time=0.06, progress=False)
+    assert again.step == whole.step
+    order_a, order_b = np.argsort(again.particles.id), np.argsort(whole.particles.id)
+    np.testing.assert_array_equal(np.asarray(again.particles.position)[order_a],
+                                  np.asarray(whole.particles.position)[order_b])
+    np.testing.assert_array_equal(np.asarray(again.coupling.gas.pressure), np.asarray(whole.coupling.gas.pressure))

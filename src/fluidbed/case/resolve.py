@@ -183,6 +183,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
 
     _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
     _require(time["particle_substeps"] >= 1, "time.particle_substeps", time["particle_substeps"], "must be >= 1")
+    _require(0.0 <= time["gas_cfl_limit"] < 1.0, "time.gas_cfl_limit", time["gas_cfl_limit"],
+             "must be in [0, 1): the gas step is stable below a CFL of about 1 (0 keeps it fixed)")
     _require(gas["drag_law"] in ("beetstra", "wen_yu", "gidaspow"), "gas.drag_law", gas["drag_law"],
              "must be 'beetstra', 'wen_yu' or 'gidaspow'")
     _require(gas["drag_reynolds"] in ("interstitial", "superficial"), "gas.drag_reynolds", gas["drag_reynolds"],

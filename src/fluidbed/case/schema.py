@@ -66,6 +66,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity_scale": Key("float", 1.0, "largest particle speed expected [m/s], sets the default time step"),
         "collision_time_ratio": Key("float", 5.0, "tau_col / dt used to derive the stiffness (Eq. 21: dt <= tau_col / 5)"),
         "particle_substeps": Key("int", 5, "particle steps per gas step (the gas step is particle_substeps * time_step)"),
+        "gas_cfl_limit": Key("float", 0.5, "largest gas CFL |u_g| dt_gas / dx: above it the run takes fewer particle "
+                             "steps per gas step, and gives them back once the gas is slower; 0 keeps the gas step fixed"),
         "integrator": Key("str", "rk2", "'rk2' (the paper's 2nd-order Runge-Kutta, midpoint) or 'verlet' (velocity Verlet)"),
     },
     "physics": {

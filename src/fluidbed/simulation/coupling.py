@@ -24,6 +24,7 @@ from ..gas import GasSolver
 from ..io.ranked_file import Share
 from ..parallel.fields import block_from, gather_block
 from ..parallel.ranks import Ranks
+from .gas_step import GasStepControl
 
 
 class TwoWayCoupling:
@@ -34,8 +35,8 @@ class TwoWayCoupling:
         self.cells = tuple(case.cells)
         self.length = tuple(case.box_length)
         self.periodic = tuple(case.periodic)
-        self.substeps = t.particle_substeps
-        self.gas_time_step = t.particle_substeps * t.time_step
+        self.time_step = t.time_step
+        self.gas_step_control = GasStepControl(t.particle_substeps, t.gas_cfl_limit)
         lo = tuple("periodic" if p else k for p, k in zip(self.periodic, ("inflow", "slip_wall", "slip_wall")))
         hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", "slip_wall", "slip_wall")))
         self.gas = GasSolver(cells=self.cells, length=self.length, boundary_lo=lo, boundary_hi=hi,
@@ -50,13 +51,32 @@ class TwoWayCoupling:
         self.two_way = g.coupling == "two_way"
         dem.enable_fluid()
         # the step itself runs in C++ (cpp/solver/coupled_step.hpp)
-        self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, self.substeps, g.drag_law,
+        self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, t.particle_substeps, g.drag_law,
                                        g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
                                        self.two_way, self.floor)
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
         self.gas.volume_fraction_next[...] = eps
         self.gas.refresh()
+
+    @property
+    def substeps(self) -> int:
+        """Particle steps per gas step now (time.particle_substeps, or fewer while the gas CFL
+        is held below time.gas_cfl_limit: gas_step.py)."""
+        return self._step.substeps
+
+    @property
+    def gas_time_step(self) -> float:
+        return self.substeps * self.time_step
+
+    def adapt_gas_step(self, cfl: float) -> int | None:
+        """After a gas step of this CFL: the new particle steps per gas step, or None."""
+        before = self.substeps
+        after = self.gas_step_control.after_gas_step(cfl, before)
+        if after == before:
+            return None
+        self._step.substeps = after
+        return after
 
     def particle_volumes(self) -> np.ndarray:
         return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
@@ -153,7 +173,7 @@ class TwoWayCoupling:
         first = gas.block_first_cell
         out = {"gas_volume_fraction": gather_block(self.ranks, first, gas.volume_fraction, self.cells),
                "gas_pressure": gather_block(self.ranks, first, gas.pressure, self.cells),
-               "gas_time": gas.time, "gas_step_count": gas.step_count}
+               "gas_time": gas.time, "gas_step_count": gas.step_count, **self._step_scalars()}
         for c in range(3):
             out[f"gas_superficial_velocity_{c}"] = gather_block(self.ranks, first, gas.superficial_velocity[c],
                                                                 self._face_shape(c))
@@ -169,7 +189,10 @@ class TwoWayCoupling:
         for c in range(3):
             blocks[f"gas_superficial_velocity_{c}"] = Share(np.asarray(gas.superficial_velocity[c]), first,
                                                             self._face_shape(c))
-        return blocks, {"gas_time": gas.time, "gas_step_count": gas.step_count}
+        return blocks, {"gas_time": gas.time, "gas_step_count": gas.step_count, **self._step_scalars()}
+
+    def _step_scalars(self) -> dict:
+        return {"gas_substeps": self.substeps, "gas_calm_steps": self.gas_step_control.calm}
 
     def _face_shape(self, c: int) -> tuple:
         shape = list(self.cells)
@@ -185,6 +208,9 @@ class TwoWayCoupling:
         def mine(key, like):
             return block_from(state[key], first, like.shape)
 
+        # the gas step as the checkpoint left it (older checkpoints: the case's)
+        self._step.substeps = int(state.get("gas_substeps", self.gas_step_control.nominal))
+        self.gas_step_control.calm = int(state.get("gas_calm_steps", 0))
         gas.volume_fraction[...] = mine("gas_volume_fraction", gas.volume_fraction)
         gas.volume_fraction_next[...] = gas.volume_fraction
         gas.pressure[...] = mine("gas_pressure", gas.pressure)

@@ -495,26 +495,35 @@ class Simulation:
     # time loop -----------------------------------------------------------------------------
     @property
     def step_unit(self) -> int:
-        """Particle steps per call of the core: 1, or particle_substeps with a gas phase."""
+        """Particle steps per call of the core now: 1, or the particle steps per gas step with a
+        gas phase (time.particle_substeps, fewer while the gas CFL is held: gas_step.py)."""
         return self.coupling.substeps if self.coupling is not None else 1
 
-    def _round_up(self, steps: int) -> int:
-        unit = self.step_unit
+    def _round_up(self, steps: int, unit: int | None = None) -> int:
+        unit = self.step_unit if unit is None else unit
         return -(-steps // unit) * unit
+
+    @property
+    def _event_unit(self) -> int:
+        """The case's gas step in particle steps: targets and output intervals are whole ones,
+        whatever the gas step now, so that they do not depend on its history."""
+        return self.case.time.particle_substeps if self.coupling is not None else 1
 
     def _target_step(self, end_time, steps) -> int:
         check_run_target(end_time, steps)
         if steps is not None:
-            rounded = self._round_up(int(steps))
+            rounded = self._round_up(int(steps), self._event_unit)
             if rounded != steps:
                 log.info("running %d particle steps instead of %d: a gas step takes %d particle steps",
-                         rounded, steps, self.step_unit)
+                         rounded, steps, self._event_unit)
             return self.step + rounded
         end_time = self.case.time.end_time if end_time is None else end_time
-        return max(self.step, self._round_up(math.ceil(end_time / self.time_step - 1e-9)))
+        return max(self.step, self._round_up(math.ceil(end_time / self.time_step - 1e-9), self._event_unit))
 
     def _interval_steps(self, seconds: float) -> int | None:
-        return self._round_up(max(1, round(seconds / self.time_step))) if seconds > 0 else None
+        """An output interval in particle steps, in whole gas steps of the case's size (a gas
+        step cut to hold the CFL ends at the first gas step at or after it)."""
+        return self._round_up(max(1, round(seconds / self.time_step)), self._event_unit) if seconds > 0 else None
 
     def _periods(self) -> list[int]:
         out = self.case.output
@@ -546,13 +555,26 @@ class Simulation:
             self._collect(self._core.step_diagnostics())
             self._check_health(self._core.health)
             return
-        for _ in range(steps // self.coupling.substeps):
+        done = 0
+        while done < steps:  # whole gas steps: the last may end beyond `steps`
             t0 = wallclock.perf_counter()
+            done += self.coupling.substeps
             self.coupling.step()
             self._advance_seconds = getattr(self, "_advance_seconds", 0.0) + wallclock.perf_counter() - t0
             self._collect(self._core.step_diagnostics())
             self._check_health(self.coupling.health)
             self._collect_coupling()
+            self._adapt_gas_step()
+
+    def _adapt_gas_step(self) -> None:
+        """Hold the gas CFL of the next gas step below time.gas_cfl_limit (gas_step.py)."""
+        cfl = self._coupling_rows["gas_cfl"][-1]
+        before = self.coupling.substeps
+        after = self.coupling.adapt_gas_step(cfl)
+        if after is not None and self.ranks.root:
+            why = (f"gas CFL {cfl:.3g} above time.gas_cfl_limit = {self.case.time.gas_cfl_limit:g}" if after < before
+                   else "the gas slower again")
+            log.info("t = %.6g s: %s: %d particle steps per gas step (were %d)", self.time, why, after, before)
 
     def _check_health(self, health: tuple) -> None:
         """Stop with one line that names what went wrong (cpp/core/health.hpp); the outputs
@@ -619,9 +641,10 @@ class Simulation:
             return k and self.step // k > previous // k
 
         out = self.case.output
-        if due(self._interval_steps(out.snapshot_interval)) and self.step != target:
+        # the end's own snapshot and checkpoint are the finish's (a cut gas step may end beyond it)
+        if due(self._interval_steps(out.snapshot_interval)) and self.step < target:
             self.write_snapshot()
-        checkpoint = due(self._interval_steps(out.checkpoint_interval)) and self.step != target
+        checkpoint = due(self._interval_steps(out.checkpoint_interval)) and self.step < target
         if checkpoint:
             self.write_checkpoint(analysis=False)
         for hook in self.hooks:
