@@ -78,3 +78,18 @@ def test_a_restart_continues_the_cut_gas_step_bit_for_bit(tmp_path):
     np.testing.assert_array_equal(np.asarray(again.particles.position)[order_a],
                                   np.asarray(whole.particles.position)[order_b])
     np.testing.assert_array_equal(np.asarray(again.coupling.gas.pressure), np.asarray(whole.coupling.gas.pressure))
+
+
+def test_a_restart_takes_the_gas_step_settings_it_is_given(tmp_path):
+    """Restarted with fewer substeps or without the control, the run takes them (the
+    checkpoint's cut value never overrides them)."""
+    settings = ["time.particle_substeps=160", "analysis.enabled=false"]
+    half = Simulation(Case.load("demo-2d", settings), run_dir=tmp_path / "half")
+    half.run(end_time=0.03, progress=False)
+    cut = half.coupling.substeps
+    assert 3 < cut < 160
+    half.close()
+    fixed = Simulation.restart(tmp_path / "half", overrides=["time.gas_cfl_limit=0"])
+    assert fixed.coupling.substeps == 160
+    fewer = Simulation.restart(tmp_path / "half", overrides=["time.particle_substeps=3"])
+    assert fewer.coupling.substeps == 3

@@ -255,6 +255,20 @@ class ResidenceTimeHook(_AnalysisHook):
             whole._previous = (t0, *(None if f is None else view.gather_field(f) for f in (u0, e0)))
         return whole if view.root else None
 
+    def without_fields(self):
+        """(this hook without the whole-grid fields kept for time interpolation, those fields
+        or None): a restart on several ranks hands each rank its block of them instead of the
+        whole grid."""
+        if self._previous is None or self._previous[1] is None and self._previous[2] is None:
+            return self, None
+        light = copy.copy(self)
+        light._previous = (self._previous[0], None, None)
+        return light, self._previous[1:]
+
+    def with_fields(self, velocity, volume_fraction) -> None:
+        """Put back the fields kept for time interpolation (this rank's blocks)."""
+        self._previous = (self._previous[0], velocity, volume_fraction)
+
     def localized(self, sim):
         share = super().localized(sim)
         if self.cloud is None:

@@ -28,7 +28,9 @@ from .machine import machine_record
 
 
 def workload_case(name: str, substeps: int, integrator: str = "rk2", overrides=()) -> Case:
-    common = [f"time.particle_substeps={substeps}", "analysis.enabled=false", f"time.integrator='{integrator}'"]
+    # the gas step fixed: a workload of whole gas steps of `substeps` particle steps each
+    common = [f"time.particle_substeps={substeps}", "time.gas_cfl_limit=0", "analysis.enabled=false",
+              f"time.integrator='{integrator}'"]
     if name == "R3":
         return Case.load("R3", [*common, *overrides])
     if name == "3D-slab":

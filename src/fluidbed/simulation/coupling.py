@@ -208,9 +208,13 @@ class TwoWayCoupling:
         def mine(key, like):
             return block_from(state[key], first, like.shape)
 
-        # the gas step as the checkpoint left it (older checkpoints: the case's)
-        self._step.substeps = int(state.get("gas_substeps", self.gas_step_control.nominal))
-        self.gas_step_control.calm = int(state.get("gas_calm_steps", 0))
+        # the gas step as the checkpoint left it (older checkpoints: the case's), within what the
+        # restart's case allows: never above its particle_substeps, and fixed at them without
+        # the CFL control
+        control = self.gas_step_control
+        restored = min(int(state.get("gas_substeps", control.nominal)), control.nominal)
+        self._step.substeps = restored if control.limit > 0 else control.nominal
+        control.calm = int(state.get("gas_calm_steps", 0)) if control.limit > 0 else 0
         gas.volume_fraction[...] = mine("gas_volume_fraction", gas.volume_fraction)
         gas.volume_fraction_next[...] = gas.volume_fraction
         gas.pressure[...] = mine("gas_pressure", gas.pressure)

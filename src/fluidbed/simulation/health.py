@@ -102,7 +102,7 @@ def likely_cause(sim) -> str:
     if recent > GAS_CFL_FAILURE:
         causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
                       f"coupling.csv; the gas step is stable below about 1), and the particles' speeds follow "
-                      f"from the gas: lower time.particle_substeps (now {sim.coupling.substeps}) or time.time_step")
+                      f"from the gas: lower time.particle_substeps (now {sim.case.time.particle_substeps}) or time.time_step")
     ratio = case.collision_time / sim.time_step
     if ratio < case.time.collision_time_ratio:
         causes.append(f"the time step is tau_col / {ratio:.3g}, the paper asks for tau_col / 5 (Eq. 21): "

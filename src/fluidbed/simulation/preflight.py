@@ -121,22 +121,28 @@ def node_estimate(case: Case, particle_count: int, ranks: int, shares=None, deco
     return {key: sum(load[key] for load in heaviest) for key in loads[0]}
 
 
+def rank_widening(case: Case, decomposition, rank: int) -> float:
+    """The rank's block with its ghost window (the neighbour list's reach beyond each cut face),
+    over the block: the rows its store holds per own particle."""
+    p = case.particles
+    reach = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    widened = 1.0
+    for d, (first, end) in enumerate(decomposition.cell_range(rank)):
+        if decomposition.blocks[d] > 1:
+            widened *= 1.0 + 2.0 * reach / ((end - first) * case.box_length[d] / case.cells[d])
+    return widened
+
+
 def rank_estimate(case: Case, own_particles: int, decomposition, rank: int) -> dict[str, int]:
     """One rank's bytes: its particles with the ghosts within the neighbour list's reach of its
     cut faces, its block of the gas grid (one ghost layer, and the mollifier's margins beyond
     the cuts for the coupling's fields), and the bins over its block and ghost window."""
-    p = case.particles
-    reach = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
-    ranges = decomposition.cell_range(rank)
-    widened = 1.0  # the block and its ghost window, over the block
+    widened = rank_widening(case, decomposition, rank)
     cells, margined = [], []
-    for d, (first, end) in enumerate(ranges):
+    for d, (first, end) in enumerate(decomposition.cell_range(rank)):
         n = end - first
-        cut = decomposition.blocks[d] > 1
-        if cut:
-            widened *= 1.0 + 2.0 * reach / (n * case.box_length[d] / case.cells[d])
         cells.append(n)
-        margined.append(n + 2 * MOLLIFIER_MARGIN_CELLS if cut else n)
+        margined.append(n + 2 * MOLLIFIER_MARGIN_CELLS if decomposition.blocks[d] > 1 else n)
     bytes_ = estimate_bytes(case, math.ceil(own_particles * widened))
     block_fraction = math.prod(cells) / math.prod(case.cells)
     if case.gas.enabled:
@@ -161,7 +167,10 @@ def preflight(case: Case, particle_count: int, ranks: int = 1, shares=None, deco
                         f"{parts['particles'] / GIB:.3g} GiB, gas cells: {parts['domain.cells'] / GIB:.3g} GiB, "
                         f"neighbour bins: {parts['domain.length'] / GIB:.3g} GiB), more than the "
                         f"{available / GIB:.3g} GiB available ({installed / GIB:.3g} GiB installed)")
-    largest = max(shares) * 1.1 if shares is not None and ranks > 1 else particle_count / ranks * RANK_SHARE_MARGIN
+    if shares is not None and decomposition is not None and ranks > 1:
+        largest = max(shares[r] * rank_widening(case, decomposition, r) for r in range(ranks))
+    else:
+        largest = particle_count / ranks * RANK_SHARE_MARGIN
     if largest > MAX_INDEX:
         raise CaseError("particles", particle_count, f"at most {MAX_INDEX:,} particles per rank (32-bit indices in the core)")
     bins = bin_count(case)

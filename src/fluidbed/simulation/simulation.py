@@ -26,6 +26,7 @@ from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_snapshot_ranks, write_xdmf
 from ..parallel import Ranks, check_supported, decomposition_for, near_block, world
 from ..parallel.reductions import ranks_bed_height
+from ..parallel.fields import block_from
 from .coupling import TwoWayCoupling
 from .health import failure_message
 from .initial import initial_particles
@@ -455,14 +456,38 @@ class Simulation:
             return None
         loaded = (load_hooks(state_path(self.run_dir, self.step), self._analysis_settings())
                   if self.ranks.root else None)
-        hooks, why = self.ranks.comm.bcast(loaded, root=0) if self.ranks.several else loaded
+        fields = {}
+        if self.ranks.several:  # every rank the hooks, but only its blocks of the kept fields
+            if self.ranks.root and loaded[0] is not None:
+                light = [getattr(hook, "without_fields", lambda: (hook, None))() for hook in loaded[0]]
+                loaded = ([hook for hook, _ in light], loaded[1])
+                fields = {i: kept for i, (_, kept) in enumerate(light) if kept is not None}
+            loaded = self.ranks.comm.bcast(loaded, root=0)
+            fields = self._scatter_blocks(fields)
+        hooks, why = loaded
         if hooks is None:
             if self.ranks.root:
                 log.warning("on-the-fly analyses start afresh at step %d: %s", self.step, why)
             return None
         if self.ranks.root:
             log.info("on-the-fly analyses resumed as they were at step %d", self.step)
-        return [hook.localized(self) for hook in hooks]
+        hooks = [hook.localized(self) for hook in hooks]
+        for i, blocks in fields.items():
+            hooks[i].with_fields(*blocks)
+        return hooks
+
+    def _scatter_blocks(self, whole: dict) -> dict:
+        """Rank 0's whole-grid fields (key -> tuple of arrays or None) as each rank's blocks."""
+        parts = None
+        if self.ranks.root:
+            def block(array, rank):
+                if array is None:
+                    return None
+                ranges = self.decomposition.cell_range(rank)
+                return block_from(array, [f for f, _ in ranges], [e - f for f, e in ranges])
+            parts = [{k: tuple(block(a, r) for a in arrays) for k, arrays in whole.items()}
+                     for r in range(self.ranks.size)]
+        return self.ranks.comm.scatter(parts, root=0)
 
     def _save_analysis(self) -> None:
         """The analyses' state beside this step's checkpoint, as the hooks are now (after
@@ -670,7 +695,10 @@ class Simulation:
         self.stopped = None
         try:
             while self.step < target:
-                chunk = self._round_up(min(self._next_event(target) - self.step, self._chunk))
+                # whole gas steps until at least `chunk` particle steps: the chunk (chosen by the
+                # clock) never reaches past the next event, so events fall at the first gas step
+                # that ends at or after them, however the run is chunked
+                chunk = min(self._next_event(target) - self.step, self._chunk)
                 previous = self.step
                 t0 = wallclock.perf_counter()
                 self._advance(chunk)
