@@ -120,11 +120,11 @@ class BedHeightHook(_AnalysisHook):
             g = grid_of(sim)
             self.series = BedHeightSeries(fraction=self.fraction,
                                           bottom=0.0 if g is None else float(g.lo[0]))
-        from ..parallel.reductions import quantile_inverted_cdf
+        from ..parallel.reductions import ranks_bed_height
 
         ranks = _ranks(sim)
         heights = np.asarray(sim.particles.position)[:, 0] - self.series.bottom
-        height = quantile_inverted_cdf(ranks, heights, self.fraction)  # every rank's particles
+        height = ranks_bed_height(ranks, heights, self.fraction)  # every rank's particles
         if ranks.root:
             self.series.add_height(sim.time, height)
 

@@ -194,7 +194,7 @@ class TracerCloud:
     def _record(self, view, crossings: list) -> None:
         """The crossings of every rank written into the record (on rank 0)."""
         found = {k: np.concatenate([c[k] for c in crossings]) for k in ("row", "level", "arrival", "path")}
-        found = view.rows_on_root(found)
+        found = view.ranks.gather_rows(found, by="row")
         if found is None:
             return
         row, level = found["row"].astype(np.intp), found["level"].astype(np.intp)
@@ -209,12 +209,11 @@ class TracerCloud:
     def gathered(self, view) -> "TracerCloud | None":
         """The whole cloud on rank 0 as one process holds it (live tracers in emission order),
         for a checkpoint; None elsewhere. Collective."""
-        live = view.rows_on_root(self.live)
+        live = view.ranks.gather_rows(self.live, by="row")  # one process holds them in row order
         if live is None:
             return None
         whole = copy.copy(self)
-        order = np.argsort(live["row"], kind="stable")
-        whole.live = {k: v[order] for k, v in live.items()}
+        whole.live = dict(live)
         return whole
 
     def localized(self, view) -> "TracerCloud":

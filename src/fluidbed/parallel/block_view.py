@@ -3,7 +3,8 @@ steps it takes, so that each analysis is written once for one process and for ma
 - the rank's block of a cell field with one ghost layer (the halo exchange of the gas solver's
   decomposition, cpp/core/block_halo.hpp), and trilinear interpolation in it (§3.2) at the
   rank's own particles, tracers and bubble centres;
-- the rank owning a point (the block holding it), and moving rows to their owners;
+- the rank owning a point (the block holding it), and moving rows to their owners (rows are
+  gathered onto rank 0 by Ranks.gather_rows);
 - sums onto rank 0, maxima and order statistics over every rank;
 - a field gathered whole onto rank 0 (bubble labelling).
 
@@ -18,7 +19,7 @@ import numpy as np
 
 from .. import _core
 from ..analysis.grid import corner_sum
-from .fields import gather_block
+from .fields import block_from, gather_block
 from .ranks import Ranks
 from .reductions import quantile_inverted_cdf
 
@@ -135,7 +136,7 @@ class BlockView:
 
     def block_of(self, whole: np.ndarray) -> np.ndarray:
         """This rank's block of a whole-grid field (scalar or vector)."""
-        return np.ascontiguousarray(whole[tuple(slice(f, f + n) for f, n in zip(self.first_cell, self.cells))])
+        return block_from(whole, self.first_cell, self.cells)
 
     def bottom_layer(self, block: np.ndarray) -> np.ndarray | None:
         """The whole grid's bottom layer of cells (x index 0) of a field, on rank 0 (None
@@ -172,15 +173,6 @@ class BlockView:
                    for r in range(self.ranks.size)]
         arrived = self.ranks.comm.alltoall(parcels)
         parts = [{k: v[mine] for k, v in rows.items()}] + [p for p in arrived if p is not None]
-        return {k: np.concatenate([p[k] for p in parts]) for k in rows}
-
-    def rows_on_root(self, rows: dict) -> dict | None:
-        """Every rank's rows joined on rank 0, in rank order (None elsewhere)."""
-        if not self.several:
-            return rows
-        parts = self.ranks.comm.gather(rows, root=0)
-        if not self.root:
-            return None
         return {k: np.concatenate([p[k] for p in parts]) for k in rows}
 
     # reductions -----------------------------------------------------------------------------

@@ -138,8 +138,9 @@ class TwoWayCoupling:
         bottom, top = self.ranks.total(np.array([bottom, top]))
         return float(bottom / row - top / row - head)
 
-    def gas_kinetic_energy(self) -> float:
-        u = self.gas.cell_velocity()
+    def gas_kinetic_energy(self, cell_velocity: np.ndarray | None = None) -> float:
+        """(all ranks); cell_velocity: the gas's cell-centred velocity when the caller has it."""
+        u = self.gas.cell_velocity() if cell_velocity is None else cell_velocity
         eps = self.gas.volume_fraction
         return self.ranks.total(float(0.5 * self.case.gas.density * np.sum(eps[..., None] * u**2) * self.cell_volume))
 

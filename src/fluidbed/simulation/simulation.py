@@ -26,7 +26,7 @@ from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_snapshot_ranks, write_xdmf
 from ..parallel import Ranks, check_supported, decomposition_for, near_block, world
 from ..parallel.reductions import ranks_bed_height
-from ..parallel.fields import block_from
+from ..parallel.fields import block_of
 from .coupling import TwoWayCoupling
 from .health import failure_message
 from .initial import initial_particles
@@ -480,13 +480,8 @@ class Simulation:
         """Rank 0's whole-grid fields (key -> tuple of arrays or None) as each rank's blocks."""
         parts = None
         if self.ranks.root:
-            def block(array, rank):
-                if array is None:
-                    return None
-                ranges = self.decomposition.cell_range(rank)
-                return block_from(array, [f for f, _ in ranges], [e - f for f, e in ranges])
-            parts = [{k: tuple(block(a, r) for a in arrays) for k, arrays in whole.items()}
-                     for r in range(self.ranks.size)]
+            parts = [{k: tuple(None if a is None else block_of(a, self.decomposition, r) for a in arrays)
+                      for k, arrays in whole.items()} for r in range(self.ranks.size)]
         return self.ranks.comm.scatter(parts, root=0)
 
     def _save_analysis(self) -> None:
@@ -638,18 +633,19 @@ class Simulation:
         height = ranks_bed_height(self.ranks, np.asarray(self.particles.position)[:, 0])
         volume = self.ranks.total(float(np.sum(4.0 / 3.0 * np.pi * np.asarray(self.particles.radius) ** 3)))
         area = case.box_length[1] * case.box_length[2]
+        velocity = c.gas.cell_velocity()  # one copy for the gas energy and the gas CFL
         return {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
                "bed_weight": (case.particles.density - case.gas.density) * case.physics.gravity * volume / area,
                "bed_height": height, "bed_volume_fraction": c.bed_volume_fraction(height),
-               "gas_kinetic_energy": c.gas_kinetic_energy(), "particle_kinetic_energy": self.kinetic_energy(),
+               "gas_kinetic_energy": c.gas_kinetic_energy(velocity), "particle_kinetic_energy": self.kinetic_energy(),
                "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
-               "floor_hits": c.floor_hits, "gas_cfl": self._gas_cfl()}
+               "floor_hits": c.floor_hits, "gas_cfl": self._gas_cfl(velocity)}
 
-    def _gas_cfl(self) -> float:
+    def _gas_cfl(self, velocity: np.ndarray) -> float:
         """max over cells and directions of |u_g| dt_gas / dx of the interstitial gas velocity
-        (all ranks). The gas step loses stability as it nears 1; the run warns once above
-        GAS_CFL_WARNING, with what to change."""
-        speed = np.abs(self.coupling.gas.cell_velocity().reshape(-1, 3))
+        (cell-centred, this rank's block; the maximum over all ranks). The gas step loses
+        stability as it nears 1; the run warns once above GAS_CFL_WARNING, with what to change."""
+        speed = np.abs(velocity.reshape(-1, 3))
         fastest = speed.max(axis=0) if len(speed) else np.zeros(3)
         local = float(np.max(fastest * self.time_step * self.coupling.substeps / np.asarray(self.grid.spacing)))
         cfl = self.ranks.maximum(local)
@@ -658,7 +654,7 @@ class Simulation:
             if self.ranks.root:
                 log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
                             "(R3 at 5 substeps blew up at 0.97); lower time.particle_substeps (now %d) or time.time_step",
-                            cfl, self.time, GAS_CFL_WARNING, self.coupling.substeps)
+                            cfl, self.time, GAS_CFL_WARNING, self.case.time.particle_substeps)
         return cfl
 
     def _events(self, previous: int, target: int) -> None:
