@@ -53,7 +53,7 @@ ParticleStore store_from(Vectors position, Vectors velocity, Scalars radius,
 
 template <class T>
 nb::ndarray<nb::numpy, T> vector_view(DemSolver& self, std::vector<T>& data) {
-  const auto n = static_cast<std::size_t>(self.particles().count);
+  const auto n = data.empty() ? std::size_t(0) : static_cast<std::size_t>(self.particles().count);
   return nb::ndarray<nb::numpy, T>(data.data(), {n, 3}, nb::find(&self),
                                    {1, static_cast<std::int64_t>(n)});
 }
@@ -108,7 +108,8 @@ void bind_particles(nb::module_& m) {
              double restitution, double force_range, double time_step, double skin,
              const std::string& integrator, std::int64_t sort_interval, Vectors position,
              Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio,
-             const Decomposition* decomposition, int fortran_comm) {
+             const Decomposition* decomposition, int fortran_comm, double friction, double wall_friction,
+             double tangential_stiffness, double tangential_restitution) {
             if (!(restitution > 0.0 && restitution < 1.0))
               throw std::invalid_argument("restitution must lie in (0, 1)");
             DemSettings s;
@@ -121,6 +122,10 @@ void bind_particles(nb::module_& m) {
             s.integrator = integrator_from(integrator);
             s.sort_interval = sort_interval;
             s.max_overlap_ratio = max_overlap_ratio;
+            if (!(tangential_restitution > 0.0 && tangential_restitution <= 1.0))
+              throw std::invalid_argument("tangential_restitution must lie in (0, 1]");
+            s.tangential = TangentialSpring{tangential_stiffness, SpringDashpot::damping_factor_for(tangential_restitution),
+                                            friction, wall_friction};
             new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id),
                                  exchange_for(decomposition, fortran_comm, s.box));
           },
@@ -129,7 +134,11 @@ void bind_particles(nb::module_& m) {
           nb::arg("time_step"), nb::arg("skin"), nb::arg("integrator"), nb::arg("sort_interval"),
           nb::arg("position"), nb::arg("velocity"), nb::arg("radius"), nb::arg("inverse_mass"),
           nb::arg("id"), nb::arg("max_overlap_ratio") = HUGE_VAL, nb::arg("decomposition") = nb::none(),
-          nb::arg("comm") = 0,
+          nb::arg("comm") = 0, nb::arg("friction") = 0.0, nb::arg("wall_friction") = 0.0,
+          nb::arg("tangential_stiffness") = 0.0, nb::arg("tangential_restitution") = 1.0,
+          "Friction > 0 (particle pairs) or wall_friction > 0 turns on tangential springs of stiffness "
+          "tangential_stiffness with the Coulomb limit, and rotation; tangential_restitution sets their "
+          "dashpot as restitution sets the normal one (1: none). "
           "With a decomposition (and comm, an mpi4py communicator's py2f()), the particles given are "
           "this rank's own (particle_owners) and the solver exchanges them with the other ranks.")
       .def("advance", &DemSolver::advance, nb::arg("steps"),
@@ -180,6 +189,43 @@ void bind_particles(nb::module_& m) {
       .def_prop_ro("position", [](DemSolver& s) { return vector_view(s, s.particles().position); })
       .def_prop_ro("velocity", [](DemSolver& s) { return vector_view(s, s.particles().velocity); })
       .def_prop_ro("force", [](DemSolver& s) { return vector_view(s, s.particles().force); })
+      .def_prop_ro("frictional", &DemSolver::frictional)
+      .def_prop_ro("angular_velocity", [](DemSolver& s) { return vector_view(s, s.particles().angular_velocity); },
+                   "(n, 3) angular velocities [rad/s] (empty without friction).")
+      .def_prop_ro("torque", [](DemSolver& s) { return vector_view(s, s.particles().torque); },
+                   "(n, 3) contact torque of the last evaluation [N m] (empty without friction).")
+      .def_prop_ro("wall_shear", [](DemSolver& s) {
+        auto& data = s.particles().wall_shear;
+        const auto n = static_cast<std::size_t>(s.particles().count);
+        return nb::ndarray<nb::numpy, double>(data.data(), {data.empty() ? 0 : n, data.empty() ? 0 : std::size_t(wall_springs)},
+                                              nb::find(&s), {1, static_cast<std::int64_t>(n)});
+      }, "(n, 18) tangential springs against the walls [m]: x, y, z of side 2 d (low end of direction d) "
+         "and 2 d + 1 (high end), in that order (empty without friction).")
+      .def("pair_springs", [](DemSolver& s) {
+        const std::vector<PairSpring> springs = s.pair_springs();
+        const std::size_t m = springs.size();
+        auto* ids = new std::int64_t[2 * m];
+        auto* xi = new double[3 * m];
+        for (std::size_t k = 0; k < m; ++k) {
+          ids[2 * k] = springs[k].low_id;
+          ids[2 * k + 1] = springs[k].high_id;
+          for (int d = 0; d < 3; ++d) xi[3 * k + d] = springs[k].xi[d];
+        }
+        nb::capsule own_ids(ids, [](void* p) noexcept { delete[] static_cast<std::int64_t*>(p); });
+        nb::capsule own_xi(xi, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+        return nb::make_tuple(nb::ndarray<nb::numpy, std::int64_t>(ids, {m, 2}, own_ids),
+                              nb::ndarray<nb::numpy, double>(xi, {m, 3}, own_xi));
+      }, "(ids (m, 2), xi (m, 3)): the tangential springs of the pairs in contact, by (lower id, higher id), "
+         "xi as seen from the lower id [m].")
+      .def("load_pair_springs", [](DemSolver& s, nb::ndarray<const std::int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu> ids,
+                                   Vectors xi) {
+        if (ids.shape(0) != xi.shape(0) || (ids.shape(0) > 0 && (ids.shape(1) != 2 || xi.shape(1) != 3)))
+          throw std::invalid_argument("pair springs must be ids (m, 2) and xi (m, 3)");
+        std::vector<PairSpring> springs(ids.shape(0));
+        for (std::size_t k = 0; k < springs.size(); ++k)
+          springs[k] = {ids(k, 0), ids(k, 1), {xi(k, 0), xi(k, 1), xi(k, 2)}};
+        s.load_pair_springs(std::move(springs));
+      }, nb::arg("ids"), nb::arg("xi"), "A checkpoint's pair springs, taken up at the next refresh().")
       .def_prop_ro("radius", [](DemSolver& s) { return scalar_view(s, s.particles().radius); })
       .def_prop_ro("inverse_mass",
                    [](DemSolver& s) { return scalar_view(s, s.particles().inverse_mass); })

@@ -17,6 +17,14 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   if (settings_.integrator == Integrator::velocity_verlet) particles_.release_position_stage();
   if (settings_.time_step <= 0.0) throw std::invalid_argument("time_step must be positive");
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
+  const TangentialSpring& t = settings_.tangential;
+  if (!(t.friction >= 0.0 && t.wall_friction >= 0.0)) throw std::invalid_argument("friction coefficients must be >= 0");
+  if (frictional()) {
+    if (!(t.stiffness > 0.0)) throw std::invalid_argument("tangential stiffness must be positive with friction");
+    if (!(t.damping_factor >= 0.0)) throw std::invalid_argument("tangential damping must be >= 0");
+    if (exchange_->ranks() > 1) throw std::invalid_argument("frictional contacts run on one rank only (for now)");
+    particles_.enable_rotation();
+  }
   if (!(settings_.max_overlap_ratio > 0.0)) throw std::invalid_argument("max_overlap_ratio must be positive");
   // Several ranks reassemble their stores at every scheduled build, so that is when canonical
   // order is restored; one rank with a longer interval would sum in another order.
@@ -172,6 +180,7 @@ void DemSolver::set_list_frame(const double* velocity) {
 // arrays the sort may leave as they are at this point of the step.
 void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
+  if (frictional()) history_.remember(particles_.id.data(), particles_.count);  // ids of the list's order
   if (allow_sort) exchange_->redistribute(particles_, skip);
   ParticleView p = particles_.view();
   bins_.assign(p.position, p.stride, p.count);
@@ -188,6 +197,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
   }
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads(), p.ghost);
+  if (frictional()) history_.adopt(neighbors_, particles_.id.data(), p.count);
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
@@ -201,6 +211,7 @@ void DemSolver::ensure_lists(double lookahead, const std::vector<double>* frame_
 }
 
 void DemSolver::compute_forces() {
+  if (frictional()) return compute_frictional_forces();
   ParticleView p = particles_.view();
   const PairView c{p.position, p.velocity, p.stride, p.radius, p.inverse_mass, common_radius()};
   const index_t s = p.stride;
@@ -208,6 +219,28 @@ void DemSolver::compute_forces() {
                                             cross_value_, true, [=](index_t i0, int n, const ForceBatch& fb, dem_detail::StepReduction&) {
                                               fb.store(p.force, s, i0, n);
                                             });
+}
+
+// The forces and torques of the current state, leaving every spring as it is.
+void DemSolver::compute_frictional_forces() {
+  const ParticleView p = particles_.view();
+  const BoxView box = block_.view();
+  const SpringDashpot law = settings_.contact;
+  const TangentialSpring tangential = settings_.tangential;
+  double* shear = history_.shear.data();
+  const ShearPass read_only;
+  const SpringArrays springs{shear, shear, shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const RotatingView now{p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
+  evaluate_pairs(now, history_, law, tangential, box, read_only, springs, p.count);
+  const ContactHistory& h = history_;
+  for_each(p.count, [=, &h](index_t i) {
+    double f[3], torque[3], overlap = 0.0;
+    gather_contacts(now, i, h, law, tangential, box, read_only, springs, f, torque, overlap);
+    for (int d = 0; d < 3; ++d) {
+      p.force[d * p.stride + i] = f[d];
+      p.torque[d * p.stride + i] = torque[d];
+    }
+  });
 }
 
 void DemSolver::reduce_across_ranks(dem_detail::StepReduction& r) const {
@@ -260,7 +293,7 @@ double DemSolver::kinetic_energy() const {
 
 std::size_t DemSolver::memory_bytes() const {
   return particles_.memory_bytes() + bins_.memory_bytes() + neighbors_.memory_bytes() +
-         cross_value_.capacity() * sizeof(double);
+         cross_value_.capacity() * sizeof(double) + history_.memory_bytes();
 }
 
 }  // namespace fluidbed

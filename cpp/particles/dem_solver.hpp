@@ -10,11 +10,13 @@
 #include "core/box.hpp"
 #include "core/health.hpp"
 #include "particles/cell_bins.hpp"
+#include "particles/contact_history.hpp"
 #include "particles/contact_law.hpp"
 #include "particles/neighbor_list.hpp"
 #include "particles/particle_block.hpp"
 #include "particles/particle_exchange.hpp"
 #include "particles/particle_store.hpp"
+#include "particles/tangential_law.hpp"
 
 namespace fluidbed {
 
@@ -25,6 +27,9 @@ struct DemSettings {
   std::array<double, 3> gravity{-9.81, 0.0, 0.0};  // [m/s^2], the paper's x is vertical
   // e = 0.9 as the case schema; the case derives k and lambda from the particles and the step
   SpringDashpot contact{1.0, SpringDashpot::damping_factor_for(0.9), 0.0};
+  // Friction (zero by default: the paper's frictionless spheres, which do not rotate). With a
+  // coefficient above zero the particles rotate and the frictional kernels run.
+  TangentialSpring tangential;
   double time_step = 1e-5;      // Δt_p [s]
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;
@@ -118,6 +123,11 @@ class DemSolver {
   std::size_t memory_bytes() const;
   std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }  // listed pairs (half list)
   const NeighborList& neighbor_list() const { return neighbors_; }
+  bool frictional() const { return settings_.tangential.active(); }
+  // The pairs' tangential springs now (a checkpoint's), and a checkpoint's taken up at the
+  // next list build (refresh()).
+  std::vector<PairSpring> pair_springs() const { return history_.springs(particles_.id.data(), particles_.count); }
+  void load_pair_springs(std::vector<PairSpring> springs) { history_.load(std::move(springs)); }
 
  private:
   void build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip);
@@ -128,7 +138,12 @@ class DemSolver {
   void step_rk2(const External& external, bool first_of_advance, bool last_of_advance);
   template <class External>
   void step_verlet(const External& external, bool drifted, bool drift_next);
+  template <class External>
+  void step_frictional_rk2(const External& external);
+  template <class External>
+  void step_frictional_verlet(const External& external);
   void compute_forces();
+  void compute_frictional_forces();
   // The radius the contact kernels may assume for every particle (PairView), or 0.
   double common_radius() const {
     return uniformity_.mass && uniformity_.diameter ? 0.5 * uniformity_.diameter_value : 0.0;
@@ -157,8 +172,10 @@ class DemSolver {
   Uniformity uniformity_;
   double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2} - frame|^2 of a drift done in the last sweep
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
+  ContactHistory history_;           // frictional contacts: the pairs' tangential springs
 };
 
 }  // namespace fluidbed
 
 #include "particles/dem_steps.hpp"
+#include "particles/frictional_steps.hpp"

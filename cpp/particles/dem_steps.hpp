@@ -265,7 +265,11 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
   for (std::int64_t n = 0; n < steps && health_.ok(); ++n) {
     ++step;
     time = static_cast<double>(step) * settings_.time_step;
-    if (settings_.integrator == Integrator::rk2_midpoint)
+    if (frictional() && settings_.integrator == Integrator::rk2_midpoint)
+      step_frictional_rk2(external);
+    else if (frictional())
+      step_frictional_verlet(external);
+    else if (settings_.integrator == Integrator::rk2_midpoint)
       step_rk2(external, n == 0, n + 1 == steps);
     else
       step_verlet(external, n > 0, n + 1 < steps);

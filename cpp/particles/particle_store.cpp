@@ -13,6 +13,14 @@ void ParticleStore::resize(index_t n) {
   inverse_mass.assign(static_cast<std::size_t>(n), 0.0);
   id.assign(static_cast<std::size_t>(n), 0);
   if (keyed) order_key.assign(static_cast<std::size_t>(n), 0);
+  if (rotation_enabled) enable_rotation();
+}
+
+void ParticleStore::enable_rotation() {
+  rotation_enabled = true;
+  const auto n = static_cast<std::size_t>(count);
+  for (auto* v : {&angular_velocity, &angular_velocity_stage, &torque}) v->assign(3 * n, 0.0);
+  for (auto* v : {&wall_shear, &wall_shear_stage}) v->assign(wall_springs * n, 0.0);
 }
 
 void ParticleStore::enable_fluid() {
@@ -33,9 +41,11 @@ void ParticleStore::release_position_stage() {
 }
 
 ParticleView ParticleStore::view() {
+  auto or_null = [](std::vector<double>& v) { return v.empty() ? nullptr : v.data(); };
   return {count,          count,          position.data(),       velocity.data(), force.data(),
           position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data(),
-          ghost.empty() ? nullptr : ghost.data()};
+          ghost.empty() ? nullptr : ghost.data(), or_null(angular_velocity), or_null(angular_velocity_stage),
+          or_null(torque), or_null(wall_shear), or_null(wall_shear_stage)};
 }
 
 index_t ParticleStore::owned_count() const {
@@ -82,6 +92,16 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
     const std::vector<std::uint8_t> old = ghost;
     for (index_t r = 0; r < count; ++r) ghost[static_cast<std::size_t>(r)] = old[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])];
   }
+  if (has_rotation()) {
+    std::vector<double> wide(static_cast<std::size_t>(wall_springs * count));  // the wall springs' scratch
+    permute_rows(angular_velocity, order, count, 3, scratch);
+    permute_rows(wall_shear, order, count, wall_springs, wide.data());
+    if (!skip.force_dead_or_zero) permute_rows(torque, order, count, 3, scratch);
+    if (!skip.stages_dead) {
+      permute_rows(angular_velocity_stage, order, count, 3, scratch);
+      permute_rows(wall_shear_stage, order, count, wall_springs, wide.data());
+    }
+  }
   if (has_fluid()) {
     for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
     for (auto* v : {&fluid.volume_fraction, &fluid.drag_coefficient, &fluid.drag_coefficient_now})
@@ -92,7 +112,8 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
 std::size_t ParticleStore::memory_bytes() const {
   std::size_t bytes = 0;
   for (const auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage, &radius,
-                        &inverse_mass})
+                        &inverse_mass, &angular_velocity, &angular_velocity_stage, &torque, &wall_shear,
+                        &wall_shear_stage})
     bytes += v->capacity() * sizeof(double);
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
                         &fluid.drag_coefficient, &fluid.drag_coefficient_now})

@@ -21,6 +21,13 @@ struct ParticleView {
   const double* radius;
   const double* inverse_mass;
   const std::uint8_t* ghost;  // 1 for a ghost row (particle_exchange.hpp); null on one rank
+  // With rotation (frictional contacts), else null: angular velocity [rad/s], its integrator
+  // stage, torque [N m], and each wall side's tangential spring (wall_springs components).
+  double* angular_velocity = nullptr;
+  double* angular_velocity_stage = nullptr;
+  double* torque = nullptr;
+  double* wall_shear = nullptr;
+  double* wall_shear_stage = nullptr;
   FLUIDBED_INLINE bool owned(index_t i) const { return ghost == nullptr || ghost[i] == 0; }
 };
 
@@ -45,6 +52,11 @@ struct PermuteSkip {
   bool inverse_mass_uniform = false;
 };
 
+// The tangential springs of a particle against the walls: 3 components for each of the six
+// sides (side 2 d + 0 at the low end of direction d, 2 d + 1 at the high end).
+inline constexpr int wall_sides = 6;
+inline constexpr int wall_springs = 3 * wall_sides;
+
 struct ParticleStore {
   index_t count = 0;
   std::vector<double> position, velocity, force, position_stage, velocity_stage;
@@ -54,14 +66,21 @@ struct ParticleStore {
   // Several ranks: each particle's place in the common storage order (ascending key; set at
   // every sort from the bin and the id, or from a checkpoint's row), empty on one rank.
   std::vector<std::int64_t> order_key;
+  // Rotation (with frictional contacts only): component-major like velocity; wall_shear has
+  // wall_springs components.
+  std::vector<double> angular_velocity, angular_velocity_stage, torque, wall_shear, wall_shear_stage;
   FluidSamples fluid;
   // Which optional arrays exist (a store of no particles has them empty either way).
   bool position_stage_kept = true;
   bool fluid_enabled = false;
   bool keyed = false;  // order_key is kept (several ranks)
+  bool rotation_enabled = false;
 
   void resize(index_t n);
   void enable_fluid();
+  // Angular velocity, torque and wall springs, zero (frictional contacts).
+  void enable_rotation();
+  bool has_rotation() const { return rotation_enabled; }
   // Velocity Verlet needs no stage positions: 24 bytes per particle less.
   void release_position_stage();
   bool has_fluid() const { return fluid_enabled; }

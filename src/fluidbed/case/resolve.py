@@ -140,6 +140,22 @@ def box_length(sections: dict) -> list[float]:
     return list(dom["length"]) + ([dom["thickness"]] if dom["dimension"] == 2 else [])
 
 
+def _resolve_friction(part: dict) -> None:
+    """The tangential contact law's coefficients (Cundall-Strack), from the normal law's where
+    not given."""
+    _require(part["friction"] >= 0.0, "particles.friction", part["friction"], "must be >= 0 (0: frictionless)")
+    if part["wall_friction"] is None:
+        part["wall_friction"] = part["friction"]
+    _require(part["wall_friction"] >= 0.0, "particles.wall_friction", part["wall_friction"], "must be >= 0 (0: frictionless)")
+    if part["tangential_stiffness"] is None:
+        part["tangential_stiffness"] = 2.0 / 7.0 * part["stiffness"]
+    _require(part["tangential_stiffness"] > 0.0, "particles.tangential_stiffness", part["tangential_stiffness"], "must be > 0")
+    if part["tangential_restitution"] is None:
+        part["tangential_restitution"] = part["restitution"]
+    _require(0.0 < part["tangential_restitution"] <= 1.0, "particles.tangential_restitution",
+             part["tangential_restitution"], "must lie in (0, 1] (1: no tangential dashpot)")
+
+
 def grid_cells(sections: dict) -> list[int]:
     dom = sections["domain"]
     return list(dom["cells"]) + ([1] if dom["dimension"] == 2 else [])
@@ -205,6 +221,7 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
     else:
         _check_collision_resolution(sections, step_derived)
+    _resolve_friction(part)
     if gas["inlet_velocity"] is None:
         umf = minimum_fluidization_velocity(d, part["density"], gas["density"], gas["viscosity"], sections["physics"]["gravity"])
         gas["inlet_velocity"] = gas["inlet_velocity_factor"] * umf

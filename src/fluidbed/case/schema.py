@@ -50,6 +50,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "restitution": Key("float", 0.9, "normal restitution coefficient e, 0 < e < 1 (not given in the paper)"),
         "force_range": Key("float", None, "force range lambda of Eq. 14 [m]; default 0.05 d_p (not given in the paper)"),
         "stiffness": Key("float", None, "spring stiffness k [N/m]; default from time_step <= tau_col / collision_time_ratio (Eq. 21)"),
+        "friction": Key("float", 0.0, "Coulomb sliding friction mu of particle-particle contacts (0: the paper's frictionless, non-rotating spheres; above 0 the particles rotate)"),
+        "wall_friction": Key("float", None, "sliding friction mu of particle-wall contacts; default particles.friction"),
+        "tangential_stiffness": Key("float", None, "tangential spring stiffness k_t of Cundall-Strack contacts [N/m]; default 2/7 k (the tangential and normal oscillations then share one period)"),
+        "tangential_restitution": Key("float", None, "restitution of the tangential oscillation, 0 < e_t <= 1, setting the tangential dashpot as e sets the normal one (1: none); default particles.restitution"),
     },
     "particles.initial": {
         "kind": Key("str", "lattice", "'lattice' (simple cubic from the bottom) or 'file' (explicit particles)"),

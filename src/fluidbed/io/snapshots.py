@@ -19,6 +19,8 @@ def snapshot_name(step: int) -> str:
 
 
 PARTICLE_ARRAYS = ("position", "velocity", "diameter", "id")
+# Written when the run has them: the spin of frictional particles [rad/s], (n, 3).
+OPTIONAL_PARTICLE_ARRAYS = ("angular_velocity",)
 
 
 def _paraview_layout(value: np.ndarray) -> np.ndarray:
@@ -42,7 +44,7 @@ def write_snapshot(path: Path, *, time: float, step: int, case_toml: str, partic
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as f:
             _write_header(f, time, step, case_toml, grid)
-            for name in PARTICLE_ARRAYS:
+            for name in (*PARTICLE_ARRAYS, *(n for n in OPTIONAL_PARTICLE_ARRAYS if n in particles)):
                 f.create_dataset(f"particles/{name}", data=np.ascontiguousarray(particles[name]))
             for name, value in (fields or {}).items():
                 f.create_dataset(f"fields/{name}", data=np.ascontiguousarray(value))
@@ -56,6 +58,7 @@ def write_snapshot_ranks(ranks, path: Path, *, time: float, step: int, case_toml
     cells, from first_cell) in a part of its own, one index of whole arrays. Returns the
     particle count (collective)."""
     shares = {f"particles/{name}": Share(particles[name]) for name in PARTICLE_ARRAYS}
+    shares.update({f"particles/{name}": Share(particles[name]) for name in OPTIONAL_PARTICLE_ARRAYS if name in particles})
     cells = tuple(int(c) for c in grid["cells"])
     for name, block in fields.items():
         vector = (3,) if block.ndim == 4 else ()
@@ -108,7 +111,7 @@ def _xdmf_gas_grid(name: str, grid: dict, field_names: list[str]) -> str:
             f"        </Geometry>\n{attrs}      </Grid>\n")
 
 
-def _xdmf_grid(name: str, time: float, n: int) -> str:
+def _xdmf_grid(name: str, time: float, n: int, vectors=()) -> str:
     def attr(label: str, dataset: str, kind: str, dims: str) -> str:
         return (f'        <Attribute Name="{label}" AttributeType="{kind}" Center="Node">\n'
                 f'          <DataItem Dimensions="{dims}" NumberType="Float" Precision="8" Format="HDF">'
@@ -120,22 +123,25 @@ def _xdmf_grid(name: str, time: float, n: int) -> str:
             f'          <DataItem Dimensions="{n} 3" NumberType="Float" Precision="8" Format="HDF">'
             f"snapshots/{name}:/particles/position</DataItem>\n        </Geometry>\n"
             + attr("velocity", "velocity", "Vector", f"{n} 3")
+            + "".join(attr(v, v, "Vector", f"{n} 3") for v in vectors)
             + attr("diameter", "diameter", "Scalar", f"{n}")
             + "      </Grid>\n")
 
 
-def _xdmf_step(name: str, time: float, n: int, grid: dict | None, field_names) -> str:
+def _xdmf_step(name: str, time: float, n: int, grid: dict | None, field_names, vectors=()) -> str:
     if not field_names:
-        return _xdmf_grid(name, time, n)
-    particles = _xdmf_grid(name, time, n).replace(f'        <Time Value="{time:.12g}"/>\n', "")
+        return _xdmf_grid(name, time, n, vectors)
+    particles = _xdmf_grid(name, time, n, vectors).replace(f'        <Time Value="{time:.12g}"/>\n', "")
     return (f'      <Grid Name="step" GridType="Collection" CollectionType="Spatial">\n'
             f'        <Time Value="{time:.12g}"/>\n{particles}{_xdmf_gas_grid(name, grid, field_names)}      </Grid>\n')
 
 
-def write_xdmf(run_dir: Path, entries: list[tuple]) -> None:
+def write_xdmf(run_dir: Path, entries: list[tuple], particle_vectors=()) -> None:
     """Rewrite snapshots.xdmf from (file name, time, particle count[, grid, field names]) per
-    snapshot: particles as points and, when present, the gas fields on the grid."""
-    grids = "".join(_xdmf_step(*e) if len(e) > 3 else _xdmf_grid(*e) for e in entries)
+    snapshot: particles as points (with the OPTIONAL_PARTICLE_ARRAYS named in particle_vectors)
+    and, when present, the gas fields on the grid."""
+    grids = "".join(_xdmf_step(*e, particle_vectors) if len(e) > 3 else _xdmf_grid(*e, particle_vectors)
+                    for e in entries)
     text = ('<?xml version="1.0" ?>\n<Xdmf Version="3.0">\n  <Domain>\n'
             '    <Grid Name="particles over time" GridType="Collection" CollectionType="Temporal">\n'
             f"{grids}    </Grid>\n  </Domain>\n</Xdmf>\n")

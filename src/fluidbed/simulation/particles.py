@@ -46,6 +46,12 @@ class ParticleArrays:
         return self._rows(self._core.force)
 
     @property
+    def angular_velocity(self) -> np.ndarray:
+        """(n, 3) angular velocities [rad/s]; (0, 3) when the particles do not rotate
+        (frictionless contacts)."""
+        return self._rows(self._core.angular_velocity) if self._core.frictional else self._core.angular_velocity
+
+    @property
     def radius(self) -> np.ndarray:
         return self._rows(self._core.radius)
 

@@ -70,7 +70,9 @@ def _make_core(case: Case, init: dict, decomposition=None, comm: int = 0):
         position=np.ascontiguousarray(init["position"]), velocity=np.ascontiguousarray(init["velocity"]),
         radius=np.ascontiguousarray(radius), inverse_mass=np.ascontiguousarray(1.0 / mass),
         id=np.arange(count, dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64),
-        max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm)
+        max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm,
+        friction=p.friction, wall_friction=p.wall_friction, tangential_stiffness=p.tangential_stiffness,
+        tangential_restitution=p.tangential_restitution)
 
 
 def _owned_by(case: Case, decomposition, rank: int):
@@ -81,6 +83,9 @@ def _owned_by(case: Case, decomposition, rank: int):
         return owner == rank
     return keep
 
+
+# A frictional run's checkpoint also holds these per-particle arrays (storage order).
+FRICTION_ARRAYS = ("angular_velocity", "torque", "wall_shear")
 
 # The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
 GAS_CFL_WARNING = 0.7
@@ -274,8 +279,11 @@ class Simulation:
         """A function per snapshot array that makes it when called (several ranks write one at
         a time, so that the copies never exist all at once)."""
         P = self.particles
-        return {"position": self.wrapped_position, "velocity": lambda: np.array(P.velocity),
+        made = {"position": self.wrapped_position, "velocity": lambda: np.array(P.velocity),
                 "diameter": lambda: P.diameter, "id": lambda: np.array(P.id)}
+        if self._core.frictional:
+            made["angular_velocity"] = lambda: np.array(P.angular_velocity)
+        return made
 
     def wrapped_position(self) -> np.ndarray:
         """A copy of the particle centres folded into the box. The core wraps positions only
@@ -311,7 +319,7 @@ class Simulation:
             return None
         entry = (name, self.time, count, self.grid_info(), sorted(fields))
         self._snapshots = [e for e in self._snapshots if e[0] != name] + [entry]
-        write_xdmf(self.run_dir, self._snapshots)
+        write_xdmf(self.run_dir, self._snapshots, ("angular_velocity",) if self._core.frictional else ())
         return self.run_dir / "snapshots" / name
 
     def state(self) -> dict | None:
@@ -325,6 +333,7 @@ class Simulation:
             del state[ORDER_KEY]
         else:
             state = {name: np.array(getattr(self._core, name)) for name in CHECKPOINT_ARRAYS}
+            state.update(self._friction_state())
         state.update(self._scalars())
         if gas is not None:
             state.update(gas)
@@ -339,6 +348,31 @@ class Simulation:
             return lambda: np.asarray(getattr(self._core, name))[own]
         made = {name: rows(name) for name in (*CHECKPOINT_ARRAYS, ORDER_KEY)}
         return made if lazy else {name: make() for name, make in made.items()}
+
+    def _friction_state(self) -> dict:
+        """Frictional runs (one process): the spins, the last torques (velocity Verlet's next
+        half kick), and the tangential springs of the walls (per particle) and of the pairs in
+        contact (by the pair's ids)."""
+        core = self._core
+        if not core.frictional:
+            return {}
+        pair_ids, pair_shear = core.pair_springs()
+        return {name: np.array(getattr(core, name)) for name in FRICTION_ARRAYS} | {
+            "pair_spring_ids": pair_ids, "pair_springs": pair_shear}
+
+    def _load_friction_state(self, state: dict) -> None:
+        core = self._core
+        if not core.frictional:
+            return
+        missing = [k for k in (*FRICTION_ARRAYS, "pair_spring_ids", "pair_springs") if k not in state]
+        if missing:  # a frictionless run continued with friction
+            log.warning("the checkpoint holds no spins or tangential springs (a frictionless run): "
+                        "the particles start without spin and every contact unstretched")
+            return
+        for name in FRICTION_ARRAYS:
+            getattr(core, name)[...] = state[name]
+        core.load_pair_springs(np.ascontiguousarray(state["pair_spring_ids"], dtype=np.int64).reshape(-1, 2),
+                               np.ascontiguousarray(state["pair_springs"], dtype=float).reshape(-1, 3))
 
     def _scalars(self) -> dict:
         core = self._core
@@ -381,6 +415,7 @@ class Simulation:
                 raise ValueError("checkpoint particle count differs from the case")
             for name in names:
                 getattr(core, name)[...] = state[name]
+            self._load_friction_state(state)
         core.step = int(state["step"])
         core.time = float(state["time"])
         core.displacement_bound = float(state["displacement_bound"])

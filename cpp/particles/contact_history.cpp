@@ -1,0 +1,90 @@
+#include "particles/contact_history.hpp"
+
+#include <algorithm>
+
+namespace fluidbed {
+
+namespace {
+
+bool key_less(const PairSpring& a, const PairSpring& b) {
+  return a.low_id != b.low_id ? a.low_id < b.low_id : a.high_id < b.high_id;
+}
+
+// The spring of entry m (row id a, partner id b) as seen from the lower id.
+PairSpring keyed(std::int64_t a, std::int64_t b, const double* xi) {
+  const double sign = a < b ? 1.0 : -1.0;
+  return {std::min(a, b), std::max(a, b), {sign * xi[0], sign * xi[1], sign * xi[2]}};
+}
+
+}  // namespace
+
+std::vector<PairSpring> ContactHistory::springs(const std::int64_t* id, index_t count) const {
+  std::vector<PairSpring> out;
+  if (row_start.size() != static_cast<std::size_t>(count) + 1) return out;
+  for (index_t i = 0; i < count; ++i)
+    for (std::int32_t m = row_start[i]; m < row_start[i + 1]; ++m) {
+      const double* xi = &shear[3 * static_cast<std::size_t>(m)];
+      if (!touching[m] || (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0)) continue;
+      out.push_back(keyed(id[i], id[partner[m]], xi));
+    }
+  std::sort(out.begin(), out.end(), key_less);
+  return out;
+}
+
+void ContactHistory::remember(const std::int64_t* id, index_t count) {
+  if (loaded_) return;
+  remembered_ = springs(id, count);
+}
+
+void ContactHistory::load(std::vector<PairSpring> loaded) {
+  std::sort(loaded.begin(), loaded.end(), key_less);
+  remembered_ = std::move(loaded);
+  loaded_ = true;
+}
+
+void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, index_t count) {
+  row_start = list.row_start;
+  list.gather_entries(partner, image);
+  const std::size_t entries = partner.size();
+  incoming_start.assign(static_cast<std::size_t>(count) + 1, 0);
+  for (std::int32_t j : partner) ++incoming_start[static_cast<std::size_t>(j) + 1];
+  for (index_t j = 0; j < count; ++j) incoming_start[j + 1] += incoming_start[j];
+  incoming_entry.resize(entries);
+  std::vector<std::int32_t> fill(incoming_start.begin(), incoming_start.end() - 1);
+  for (std::size_t m = 0; m < entries; ++m) incoming_entry[static_cast<std::size_t>(fill[partner[m]]++)] = static_cast<std::int32_t>(m);
+  shear.assign(3 * entries, 0.0);
+  shear_stage.assign(3 * entries, 0.0);
+  contribution.assign(6 * entries, 0.0);
+  touching.assign(entries, 0);
+  if (!remembered_.empty()) {
+    const PairSpring* first = remembered_.data();
+    const PairSpring* last = first + remembered_.size();
+    const std::int32_t* rows = row_start.data();
+    const std::int32_t* partners = partner.data();
+    double* xi = shear.data();
+    std::uint8_t* in_contact = touching.data();
+    for_each(count, [=](index_t i) {
+      for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
+        const std::int64_t a = id[i], b = id[partners[m]];
+        const PairSpring key{std::min(a, b), std::max(a, b), {}};
+        const PairSpring* found = std::lower_bound(first, last, key, key_less);
+        if (found == last || found->low_id != key.low_id || found->high_id != key.high_id) continue;
+        const double sign = a < b ? 1.0 : -1.0;
+        for (int d = 0; d < 3; ++d) xi[3 * m + d] = sign * found->xi[d];
+        in_contact[m] = 1;
+      }
+    });
+  }
+  remembered_.clear();
+  loaded_ = false;
+}
+
+std::size_t ContactHistory::memory_bytes() const {
+  return (row_start.capacity() + partner.capacity() + incoming_start.capacity() + incoming_entry.capacity()) *
+             sizeof(std::int32_t) +
+         image.capacity() + touching.capacity() +
+         (shear.capacity() + shear_stage.capacity() + contribution.capacity()) * sizeof(double) +
+         remembered_.capacity() * sizeof(PairSpring);
+}
+
+}  // namespace fluidbed

@@ -1,0 +1,54 @@
+// The tangential springs of particle pairs (design §6, per-contact history), kept per entry of
+// the half neighbour list and carried across list builds, re-sorts and restarts by the two
+// particles' ids, never by storage position.
+//
+// A spring is stored as seen from the pair's lower id: xi is the displacement of that
+// particle's contact point relative to the other's. An entry whose row holds the higher id
+// reads it with the opposite sign.
+//
+// For the frictional sweep the entries are also laid out flat (partner and image per entry)
+// with the transpose of the list (the entries naming each particle as partner, ascending), so
+// that every particle gathers its force and torque from its entries in a fixed order: no
+// atomics, the same sums for any thread count.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "particles/neighbor_list.hpp"
+
+namespace fluidbed {
+
+struct PairSpring {
+  std::int64_t low_id, high_id;
+  double xi[3];  // as seen from low_id
+};
+
+struct ContactHistory {
+  // Per entry of the current list (entry m of row i: row_start[i] <= m < row_start[i + 1]).
+  std::vector<std::int32_t> row_start;
+  std::vector<std::int32_t> partner;
+  std::vector<std::uint8_t> image;
+  std::vector<std::int32_t> incoming_start;  // count + 1: entries naming particle j as partner
+  std::vector<std::int32_t> incoming_entry;  // their entry indices, ascending
+  std::vector<double> shear;        // 3 per entry (x, y, z of entry m at 3 m): the springs at the step's start
+  std::vector<double> shear_stage;  // 3 per entry: the midpoint stage's springs
+  std::vector<double> contribution; // 6 per entry: force on the row's particle, then n x F_t
+  std::vector<std::uint8_t> touching;  // 1 where the last evaluation found the pair in contact
+
+  // Before a list build: the springs of the pairs in contact, keyed by id (ids in the storage
+  // order the current list refers to). Skipped once after load(), whose springs it would drop.
+  void remember(const std::int64_t* id, index_t count);
+  // After a list build: the flat entries, the transpose, and each entry's remembered spring.
+  void adopt(const NeighborList& list, const std::int64_t* id, index_t count);
+  // The springs in contact now, sorted by (low_id, high_id) (a checkpoint's).
+  std::vector<PairSpring> springs(const std::int64_t* id, index_t count) const;
+  // A checkpoint's springs, taken up at the next adopt().
+  void load(std::vector<PairSpring> springs);
+  std::size_t memory_bytes() const;
+
+ private:
+  std::vector<PairSpring> remembered_;  // sorted by (low_id, high_id)
+  bool loaded_ = false;
+};
+
+}  // namespace fluidbed

@@ -1,0 +1,156 @@
+// The step kernels of DemSolver with frictional contacts and rotation (frictional_contacts.hpp):
+// the same two integrators as dem_steps.hpp, over the two gather passes, with the angular
+// velocity advanced beside the velocity (I = 2/5 m r^2) and each tangential spring beside the
+// positions (d xi / dt = v_t):
+//   midpoint: xi_{1/2} = xi_n + dt/2 v_t(n), xi_{n+1} = xi_n + dt v_t(1/2), the forces of each
+//             stage from that stage's springs;
+//   Verlet:   xi_{n+1} = xi_n + dt v_t(x_{n+1}, u_{n+1/2}, w_{n+1/2}), the force from xi_{n+1}
+//             (the half-step velocities, as for the dashpot).
+// Each evaluation turns the spring into the current tangent plane and limits it to Coulomb's
+// bound first.
+#pragma once
+#include <cmath>
+
+#include "particles/frictional_contacts.hpp"
+
+namespace fluidbed {
+
+namespace dem_detail {
+
+// The end-of-step bookkeeping of a rotating particle: the kinetic energy counts the spin,
+// (m v^2 + I w^2) / m = v^2 + 2/5 r^2 w^2 per unit mass.
+FLUIDBED_INLINE void finish_rotating(index_t i, const ParticleView& p, const Uniformity& same, StepReduction& acc) {
+  const index_t s = p.stride;
+  const double v2 = norm2(p.velocity, s, i);
+  const double spin = 0.4 * p.radius[i] * p.radius[i] * norm2(p.angular_velocity, s, i);
+  acc.kinetic += same.mass ? v2 + spin : (v2 + spin) / p.inverse_mass[i];
+  acc.speed2 = max_of(acc.speed2, v2);
+  if (!same.diameter) acc.speed2_per_diameter2 = max_of(acc.speed2_per_diameter2, v2 / (4.0 * p.radius[i] * p.radius[i]));
+}
+
+}  // namespace dem_detail
+
+template <class External>
+void DemSolver::step_frictional_rk2(const External& given) {
+  const double dt = settings_.time_step;
+  PermuteSkip dead;
+  dead.stages_dead = dead.force_dead_or_zero = true;
+  ensure_lists(0.5 * dt * lookahead_speed_, &particles_.velocity, dead);
+  const External external = rebound(given, particles_);
+  const ParticleView p = particles_.view();
+  const index_t s = p.stride;
+  const BoxView box = block_.view();
+  const SpringDashpot law = settings_.contact;
+  const TangentialSpring tangential = settings_.tangential;
+  const auto g = settings_.gravity;
+  const auto frame = schedule_.frame_velocity;
+  const Uniformity same = uniformity_;
+  const ContactHistory& h = history_;
+  double* shear = history_.shear.data();
+  double* stage = history_.shear_stage.data();
+  using Reduction = dem_detail::StepReduction;
+
+  ShearPass first;
+  first.store_limited = first.advance = first.advance_from_limited = true;
+  first.advance_dt = 0.5 * dt;
+  const SpringArrays first_springs{shear, shear, shear, stage, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear_stage};
+  const RotatingView now{p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
+  const ContactReduction pairs = evaluate_pairs(now, history_, law, tangential, box, first, first_springs, p.count);
+  const ContactReduction walls = for_each_reduce<ContactReduction>(p.count, [=, &h](index_t i, ContactReduction& acc) {
+    double f[3], torque[3];
+    gather_contacts(now, i, h, law, tangential, box, first, first_springs, f, torque, acc.overlap);
+    add_external_force(external, i, p.velocity, s, f, false);
+    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+    for (int d = 0; d < 3; ++d) {
+      const index_t k = d * s + i;
+      p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
+      p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
+      p.angular_velocity_stage[k] = p.angular_velocity[k] + 0.5 * dt * torque[d] * inverse_i;
+    }
+  });
+
+  ShearPass second;
+  second.advance = true;
+  second.advance_dt = dt;
+  const SpringArrays second_springs{stage, stage, shear, shear,
+                                    p.wall_shear_stage, p.wall_shear_stage, p.wall_shear, p.wall_shear};
+  const RotatingView half{p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  evaluate_pairs(half, history_, law, tangential, box, second, second_springs, p.count);
+  Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
+    double f[3], torque[3], unused = 0.0;
+    gather_contacts(half, i, h, law, tangential, box, second, second_springs, f, torque, unused);
+    add_external_force(external, i, p.velocity_stage, s, f, true);
+    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+    for (int d = 0; d < 3; ++d) {
+      const index_t k = d * s + i;
+      p.force[k] = f[d];
+      p.torque[k] = torque[d];
+      p.position[k] += dt * p.velocity_stage[k];
+      p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
+      p.angular_velocity[k] += dt * torque[d] * inverse_i;
+    }
+    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+    acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
+    dem_detail::finish_rotating(i, p, same, acc);
+  });
+  r.overlap = max_of(pairs.overlap, walls.overlap);  // at the step's start, as the frictionless step
+  schedule_.displacement_bound += dt * std::sqrt(r.travel_speed2);
+  finish_step(r);
+}
+
+template <class External>
+void DemSolver::step_frictional_verlet(const External& given) {
+  const double dt = settings_.time_step;
+  ParticleView p = particles_.view();
+  const auto g = settings_.gravity;
+  const auto frame = schedule_.frame_velocity;
+  using Reduction = dem_detail::StepReduction;
+  const double travel2 = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
+    const index_t s = p.stride;
+    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+    for (int d = 0; d < 3; ++d) {
+      const index_t k = d * s + i;
+      p.velocity_stage[k] = dem_detail::half_kick(p.velocity[k], dem_detail::acceleration_of(p.force[k], p.inverse_mass[i], g[d]), dt);
+      p.angular_velocity_stage[k] = dem_detail::half_kick(p.angular_velocity[k], p.torque[k] * inverse_i, dt);
+      p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+    }
+    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+  }).travel_speed2;
+  schedule_.displacement_bound += dt * std::sqrt(travel2);
+  PermuteSkip dead;
+  dead.velocity_dead = dead.force_dead_or_zero = true;
+  ensure_lists(0.0, &particles_.velocity_stage, dead);
+  const External external = rebound(given, particles_);
+  p = particles_.view();
+  const index_t s = p.stride;
+  const BoxView box = block_.view();
+  const SpringDashpot law = settings_.contact;
+  const TangentialSpring tangential = settings_.tangential;
+  const Uniformity same = uniformity_;
+  const ContactHistory& h = history_;
+  double* shear = history_.shear.data();
+  ShearPass pass;
+  pass.pre_dt = dt;
+  pass.store_limited = true;
+  const SpringArrays springs{shear, shear, shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const RotatingView kicked{p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  const ContactReduction pairs = evaluate_pairs(kicked, history_, law, tangential, box, pass, springs, p.count);
+  Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
+    double f[3], torque[3];
+    gather_contacts(kicked, i, h, law, tangential, box, pass, springs, f, torque, acc.overlap);
+    add_external_force(external, i, p.velocity_stage, s, f, true);
+    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+    for (int d = 0; d < 3; ++d) {
+      const index_t k = d * s + i;
+      p.force[k] = f[d];
+      p.torque[k] = torque[d];
+      p.velocity[k] = dem_detail::half_kick(p.velocity_stage[k], dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]), dt);
+      p.angular_velocity[k] = dem_detail::half_kick(p.angular_velocity_stage[k], torque[d] * inverse_i, dt);
+    }
+    dem_detail::finish_rotating(i, p, same, acc);
+  });
+  r.overlap = max_of(r.overlap, pairs.overlap);
+  finish_step(r);
+}
+
+}  // namespace fluidbed
