@@ -90,11 +90,27 @@ void DemSolver::refresh() {
     particles_.permute(by_key);
     exchange_->permuted(by_key);
   }
+  if (frictional()) mark_wall_contacts();
   build_lists(false, nullptr, {});
   schedule_.displacement_bound = bound;
   exchange_->refresh(particles_, {&particles_.position, &particles_.velocity, &particles_.velocity_stage});
   if (particles_.has_position_stage()) exchange_->refresh(particles_, {&particles_.position_stage});
   refresh_start_of_step();
+}
+
+// After the wall springs were overwritten (a restart): a wall is touched where its spring is
+// stretched, which is all the kernels need to know (a touched wall with an unstretched spring
+// releases nothing).
+void DemSolver::mark_wall_contacts() {
+  ParticleView p = particles_.view();
+  for_each(p.count, [=](index_t i) {
+    std::uint8_t bits = 0;
+    for (int side = 0; side < wall_sides; ++side)
+      for (int d = 0; d < 3; ++d)
+        if (p.wall_shear[(3 * side + d) * p.stride + i] != 0.0 || p.wall_shear_stage[(3 * side + d) * p.stride + i] != 0.0)
+          bits = static_cast<std::uint8_t>(bits | (1u << side));
+    p.wall_contacts[i] = bits;
+  });
 }
 
 void DemSolver::load_particles(ParticleStore particles) {
@@ -229,8 +245,9 @@ void DemSolver::compute_frictional_forces() {
   const TangentialSpring tangential = settings_.tangential;
   double* shear = history_.shear.data();
   const ShearPass read_only;
-  const SpringArrays springs{shear, shear, shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
-  const RotatingView now{p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
+  const SpringArrays springs{shear, history_.shear_stage.data(), p.wall_shear, p.wall_shear_stage, shear, shear,
+                             shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
   evaluate_pairs(now, history_, law, tangential, box, read_only, springs, p.count);
   const ContactHistory& h = history_;
   for_each(p.count, [=, &h](index_t i) {

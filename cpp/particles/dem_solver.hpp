@@ -144,6 +144,7 @@ class DemSolver {
   void step_frictional_verlet(const External& external);
   void compute_forces();
   void compute_frictional_forces();
+  void mark_wall_contacts();
   // The radius the contact kernels may assume for every particle (PairView), or 0.
   double common_radius() const {
     return uniformity_.mass && uniformity_.diameter ? 0.5 * uniformity_.diameter_value : 0.0;

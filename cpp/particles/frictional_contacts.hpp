@@ -20,6 +20,7 @@ namespace fluidbed {
 
 // One state of the particles that contacts are evaluated at (the step's start or a stage).
 struct RotatingView {
+  std::uint8_t* wall_contacts;  // bit 2 d + side: the particle touched that wall at the last evaluation
   const double* position;
   const double* velocity;
   const double* angular_velocity;
@@ -29,8 +30,13 @@ struct RotatingView {
 };
 
 // The springs a pass reads and writes: pairs per entry (3 m + d), walls per particle and side
-// ((3 side + d) stride + i).
+// ((3 side + d) stride + i); pair_spring/pair_stage and wall_spring/wall_stage are the two
+// arrays of each kind, which a contact that ends clears.
 struct SpringArrays {
+  double* pair_spring;
+  double* pair_stage;
+  double* wall_spring;
+  double* wall_stage;
   double* pair_force_from;
   double* pair_limited_out;
   double* pair_advance_from;
@@ -92,11 +98,12 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[image[m]][d];
       const double range = p.radius[i] + p.radius[j] + law.force_range;
       const double d2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-      touching[m] = d2 < range * range && d2 > 0.0;
-      if (!touching[m]) {
-        release_contact(pass, pair_slot(springs.pair_limited_out, m), pair_slot(springs.pair_advance_out, m));
+      if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
+        if (touching[m]) release_contact(pair_slot(springs.pair_spring, m), pair_slot(springs.pair_stage, m));
+        touching[m] = 0;
         continue;
       }
+      touching[m] = 1;
       const double dist = std::sqrt(d2);
       const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
       // The contact point divides the centre line in the ratio of the radii: lever arms
@@ -135,14 +142,19 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
   const double range = r + law.force_range;
   for (int side = 0; side < wall_sides; ++side) {
     const int d = side / 2;
+    if (!box.wall[d]) continue;  // periodic: no wall, its springs stay zero
     const double outward = side % 2 == 0 ? 1.0 : -1.0;  // the wall's normal, towards the particle
     const double gap = side % 2 == 0 ? p.position[d * s + i] - box.lo[d] : box.hi[d] - p.position[d * s + i];
-    const ShearSlot limited = wall_slot(springs.wall_limited_out, side, i, s);
-    const ShearSlot advance_out = wall_slot(springs.wall_advance_out, side, i, s);
-    if (!box.wall[d] || gap >= range) {
-      release_contact(pass, limited, advance_out);
+    const std::uint8_t bit = static_cast<std::uint8_t>(1u << side);
+    if (gap >= range) {
+      if (p.wall_contacts[i] & bit)
+        release_contact(wall_slot(springs.wall_spring, side, i, s), wall_slot(springs.wall_stage, side, i, s));
+      p.wall_contacts[i] &= static_cast<std::uint8_t>(~bit);
       continue;
     }
+    p.wall_contacts[i] |= bit;
+    const ShearSlot limited = wall_slot(springs.wall_limited_out, side, i, s);
+    const ShearSlot advance_out = wall_slot(springs.wall_advance_out, side, i, s);
     double n[3] = {0.0, 0.0, 0.0};
     n[d] = outward;
     // the contact point lies on the wall: lever arm = the gap

@@ -53,8 +53,9 @@ void DemSolver::step_frictional_rk2(const External& given) {
   ShearPass first;
   first.store_limited = first.advance = first.advance_from_limited = true;
   first.advance_dt = 0.5 * dt;
-  const SpringArrays first_springs{shear, shear, shear, stage, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear_stage};
-  const RotatingView now{p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
+  const SpringArrays first_springs{shear, stage, p.wall_shear, p.wall_shear_stage, shear, shear, shear, stage,
+                                   p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear_stage};
+  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
   const ContactReduction pairs = evaluate_pairs(now, history_, law, tangential, box, first, first_springs, p.count);
   const ContactReduction walls = for_each_reduce<ContactReduction>(p.count, [=, &h](index_t i, ContactReduction& acc) {
     double f[3], torque[3];
@@ -72,9 +73,9 @@ void DemSolver::step_frictional_rk2(const External& given) {
   ShearPass second;
   second.advance = true;
   second.advance_dt = dt;
-  const SpringArrays second_springs{stage, stage, shear, shear,
+  const SpringArrays second_springs{shear, stage, p.wall_shear, p.wall_shear_stage, stage, stage, shear, shear,
                                     p.wall_shear_stage, p.wall_shear_stage, p.wall_shear, p.wall_shear};
-  const RotatingView half{p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
   evaluate_pairs(half, history_, law, tangential, box, second, second_springs, p.count);
   Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
     double f[3], torque[3], unused = 0.0;
@@ -132,8 +133,9 @@ void DemSolver::step_frictional_verlet(const External& given) {
   ShearPass pass;
   pass.pre_dt = dt;
   pass.store_limited = true;
-  const SpringArrays springs{shear, shear, shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
-  const RotatingView kicked{p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  const SpringArrays springs{shear, history_.shear_stage.data(), p.wall_shear, p.wall_shear_stage, shear, shear,
+                             shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
   const ContactReduction pairs = evaluate_pairs(kicked, history_, law, tangential, box, pass, springs, p.count);
   Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
     double f[3], torque[3];

@@ -21,6 +21,7 @@ void ParticleStore::enable_rotation() {
   const auto n = static_cast<std::size_t>(count);
   for (auto* v : {&angular_velocity, &angular_velocity_stage, &torque}) v->assign(3 * n, 0.0);
   for (auto* v : {&wall_shear, &wall_shear_stage}) v->assign(wall_springs * n, 0.0);
+  wall_contacts.assign(n, 0);
 }
 
 void ParticleStore::enable_fluid() {
@@ -45,7 +46,8 @@ ParticleView ParticleStore::view() {
   return {count,          count,          position.data(),       velocity.data(), force.data(),
           position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data(),
           ghost.empty() ? nullptr : ghost.data(), or_null(angular_velocity), or_null(angular_velocity_stage),
-          or_null(torque), or_null(wall_shear), or_null(wall_shear_stage)};
+          or_null(torque), or_null(wall_shear), or_null(wall_shear_stage),
+          wall_contacts.empty() ? nullptr : wall_contacts.data()};
 }
 
 index_t ParticleStore::owned_count() const {
@@ -96,6 +98,8 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
     std::vector<double> wide(static_cast<std::size_t>(wall_springs * count));  // the wall springs' scratch
     permute_rows(angular_velocity, order, count, 3, scratch);
     permute_rows(wall_shear, order, count, wall_springs, wide.data());
+    const std::vector<std::uint8_t> touched = wall_contacts;
+    for (index_t r = 0; r < count; ++r) wall_contacts[static_cast<std::size_t>(r)] = touched[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])];
     if (!skip.force_dead_or_zero) permute_rows(torque, order, count, 3, scratch);
     if (!skip.stages_dead) {
       permute_rows(angular_velocity_stage, order, count, 3, scratch);
@@ -118,7 +122,8 @@ std::size_t ParticleStore::memory_bytes() const {
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
                         &fluid.drag_coefficient, &fluid.drag_coefficient_now})
     bytes += v->capacity() * sizeof(double);
-  return bytes + (id.capacity() + order_key.capacity()) * sizeof(std::int64_t) + ghost.capacity();
+  return bytes + (id.capacity() + order_key.capacity()) * sizeof(std::int64_t) + ghost.capacity() +
+         wall_contacts.capacity();
 }
 
 }  // namespace fluidbed

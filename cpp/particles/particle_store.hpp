@@ -28,6 +28,7 @@ struct ParticleView {
   double* torque = nullptr;
   double* wall_shear = nullptr;
   double* wall_shear_stage = nullptr;
+  std::uint8_t* wall_contacts = nullptr;  // bit 2 d + side: touching that wall at the last evaluation
   FLUIDBED_INLINE bool owned(index_t i) const { return ghost == nullptr || ghost[i] == 0; }
 };
 
@@ -69,6 +70,7 @@ struct ParticleStore {
   // Rotation (with frictional contacts only): component-major like velocity; wall_shear has
   // wall_springs components.
   std::vector<double> angular_velocity, angular_velocity_stage, torque, wall_shear, wall_shear_stage;
+  std::vector<std::uint8_t> wall_contacts;  // which walls each particle touched at the last evaluation
   FluidSamples fluid;
   // Which optional arrays exist (a store of no particles has them empty either way).
   bool position_stage_kept = true;

@@ -112,11 +112,12 @@ FLUIDBED_INLINE void tangential_contact(const ShearPass& pass, ShearSlot force_f
   advance_out.store(base);
 }
 
-// A contact that ended: its springs are released (a new contact starts unstretched).
-FLUIDBED_INLINE void release_contact(const ShearPass& pass, ShearSlot limited_out, ShearSlot advance_out) {
+// A contact that ended: both of its springs (the step's and the stage's) are released, so that
+// a contact not touching holds none and a new one starts unstretched.
+FLUIDBED_INLINE void release_contact(ShearSlot spring, ShearSlot stage_spring) {
   const double zero[3] = {0.0, 0.0, 0.0};
-  if (pass.store_limited) limited_out.store(zero);
-  if (pass.advance) advance_out.store(zero);
+  spring.store(zero);
+  stage_spring.store(zero);
 }
 
 }  // namespace fluidbed
