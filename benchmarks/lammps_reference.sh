@@ -2,7 +2,8 @@
 # Run the reference DEM workload of an established code (LAMMPS, Debian package `lammps`) on
 # this machine, for side-by-side ratios with `fluidbed bench dem`. Usage:
 #   benchmarks/lammps_reference.sh PATH/TO/dem-settle.lammps [repeats] [workloads] [ranks]
-# (defaults: 3 repeats, workloads "layer 3d", ranks "1 2").
+# (defaults: 3 repeats, workloads "layer 3d", ranks "1 2"; LAMMPS_SKIN=0.4 sets the skin in d_p,
+# default 0.2, and LAMMPS_STEPS the timed steps, default 2000).
 # Prints one JSON object per run: particle-steps per second (particles x timed steps / the second
 # "Loop time"), and what was simulated, to set beside fluidbed's record: the neighbour-list
 # builds of the timed run, and the kinetic energy and overlaps at its last step (the input's
@@ -17,7 +18,7 @@ run() {  # label ranks nx ny nz nrun procs
   local label=$1 ranks=$2 nx=$3 ny=$4 nz=$5 nrun=$6 procs=$7
   for r in $(seq "$repeats"); do
     local cmd=(lmp -nocite -var nx "$nx" -var ny "$ny" -var nz "$nz" -var nwarm 200 -var nrun "$nrun"
-               -var skinf 0.2 -var procs "$procs" -in "$input" -log none)
+               -var skinf "${LAMMPS_SKIN:-0.2}" -var procs "$procs" -in "$input" -log none)
     if [ "$ranks" -gt 1 ]; then cmd=(mpirun --allow-run-as-root -np "$ranks" "${cmd[@]}"); fi
     "${cmd[@]}" | awk -v label="$label" -v ranks="$ranks" -v cpu="$cpu" '
       $1 ~ /^[0-9]+$/ && NF == 8 { ke = $3; pov = $5; wov = $6 }
@@ -30,8 +31,8 @@ run() {  # label ranks nx ny nz nrun procs
 for w in $workloads; do
   for ranks in $rank_counts; do
     case $w in
-      layer) OMP_NUM_THREADS=1 run layer "$ranks" 653 1 326 2000 "* 1 1" ;;
-      3d) OMP_NUM_THREADS=1 run 3d "$ranks" 100 100 100 2000 "* * 1" ;;
+      layer) OMP_NUM_THREADS=1 run layer "$ranks" 653 1 326 "${LAMMPS_STEPS:-2000}" "* 1 1" ;;
+      3d) OMP_NUM_THREADS=1 run 3d "$ranks" 100 100 100 "${LAMMPS_STEPS:-2000}" "* * 1" ;;
     esac
   done
 done

@@ -109,7 +109,8 @@ void bind_particles(nb::module_& m) {
              const std::string& integrator, std::int64_t sort_interval, Vectors position,
              Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio,
              const Decomposition* decomposition, int fortran_comm, double friction, double wall_friction,
-             double tangential_stiffness, double tangential_restitution) {
+             double tangential_stiffness, double tangential_restitution, double rolling_friction,
+             double wall_rolling_friction, double rolling_damping) {
             if (!(restitution > 0.0 && restitution < 1.0))
               throw std::invalid_argument("restitution must lie in (0, 1)");
             DemSettings s;
@@ -126,6 +127,7 @@ void bind_particles(nb::module_& m) {
               throw std::invalid_argument("tangential_restitution must lie in (0, 1]");
             s.tangential = TangentialSpring{tangential_stiffness, SpringDashpot::damping_factor_for(tangential_restitution),
                                             friction, wall_friction};
+            s.rolling = RollingSpring{rolling_friction, wall_rolling_friction, rolling_damping};
             new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id),
                                  exchange_for(decomposition, fortran_comm, s.box));
           },
@@ -136,9 +138,12 @@ void bind_particles(nb::module_& m) {
           nb::arg("id"), nb::arg("max_overlap_ratio") = HUGE_VAL, nb::arg("decomposition") = nb::none(),
           nb::arg("comm") = 0, nb::arg("friction") = 0.0, nb::arg("wall_friction") = 0.0,
           nb::arg("tangential_stiffness") = 0.0, nb::arg("tangential_restitution") = 1.0,
+          nb::arg("rolling_friction") = 0.0, nb::arg("wall_rolling_friction") = 0.0, nb::arg("rolling_damping") = 0.3,
           "Friction > 0 (particle pairs) or wall_friction > 0 turns on tangential springs of stiffness "
           "tangential_stiffness with the Coulomb limit, and rotation; tangential_restitution sets their "
-          "dashpot as restitution sets the normal one (1: none). "
+          "dashpot as restitution sets the normal one (1: none); rolling_friction > 0 (pairs) or "
+          "wall_rolling_friction > 0 adds rolling resistance (elastic-plastic spring-dashpot, damping ratio "
+          "rolling_damping). "
           "With a decomposition (and comm, an mpi4py communicator's py2f()), the particles given are "
           "this rank's own (particle_owners) and the solver exchanges them with the other ranks.")
       .def("advance", &DemSolver::advance, nb::arg("steps"),
@@ -194,6 +199,13 @@ void bind_particles(nb::module_& m) {
                    "(n, 3) angular velocities [rad/s] (empty without friction).")
       .def_prop_ro("torque", [](DemSolver& s) { return vector_view(s, s.particles().torque); },
                    "(n, 3) contact torque of the last evaluation [N m] (empty without friction).")
+      .def_prop_ro("wall_roll", [](DemSolver& s) {
+        auto& data = s.particles().wall_roll;
+        const auto n = static_cast<std::size_t>(s.particles().count);
+        return nb::ndarray<nb::numpy, double>(data.data(), {data.empty() ? 0 : n, data.empty() ? 0 : std::size_t(wall_springs)},
+                                              nb::find(&s), {1, static_cast<std::int64_t>(n)});
+      }, "(n, 18) rolling springs against the walls [rad], laid out as wall_shear (empty without rolling resistance).")
+      .def_prop_ro("rolling", [](DemSolver& s) { return s.settings().rolling.active(); })
       .def_prop_ro("wall_shear", [](DemSolver& s) {
         auto& data = s.particles().wall_shear;
         const auto n = static_cast<std::size_t>(s.particles().count);
@@ -206,26 +218,30 @@ void bind_particles(nb::module_& m) {
         const std::size_t m = springs.size();
         auto* ids = new std::int64_t[2 * m];
         auto* xi = new double[3 * m];
+        auto* roll = new double[3 * m];
         for (std::size_t k = 0; k < m; ++k) {
           ids[2 * k] = springs[k].low_id;
           ids[2 * k + 1] = springs[k].high_id;
-          for (int d = 0; d < 3; ++d) xi[3 * k + d] = springs[k].xi[d];
+          for (int d = 0; d < 3; ++d) xi[3 * k + d] = springs[k].xi[d], roll[3 * k + d] = springs[k].roll[d];
         }
         nb::capsule own_ids(ids, [](void* p) noexcept { delete[] static_cast<std::int64_t*>(p); });
         nb::capsule own_xi(xi, [](void* p) noexcept { delete[] static_cast<double*>(p); });
+        nb::capsule own_roll(roll, [](void* p) noexcept { delete[] static_cast<double*>(p); });
         return nb::make_tuple(nb::ndarray<nb::numpy, std::int64_t>(ids, {m, 2}, own_ids),
-                              nb::ndarray<nb::numpy, double>(xi, {m, 3}, own_xi));
-      }, "(ids (m, 2), xi (m, 3)): the tangential springs of the pairs in contact, by (lower id, higher id), "
-         "xi as seen from the lower id [m].")
+                              nb::ndarray<nb::numpy, double>(xi, {m, 3}, own_xi),
+                              nb::ndarray<nb::numpy, double>(roll, {m, 3}, own_roll));
+      }, "(ids (m, 2), xi (m, 3), roll (m, 3)): the tangential [m] and rolling [rad] springs of the pairs in "
+         "contact, by (lower id, higher id), as seen from the lower id.")
       .def("load_pair_springs", [](DemSolver& s, nb::ndarray<const std::int64_t, nb::ndim<2>, nb::c_contig, nb::device::cpu> ids,
-                                   Vectors xi) {
-        if (ids.shape(0) != xi.shape(0) || (ids.shape(0) > 0 && (ids.shape(1) != 2 || xi.shape(1) != 3)))
-          throw std::invalid_argument("pair springs must be ids (m, 2) and xi (m, 3)");
+                                   Vectors xi, Vectors roll) {
+        if (ids.shape(0) != xi.shape(0) || ids.shape(0) != roll.shape(0) ||
+            (ids.shape(0) > 0 && (ids.shape(1) != 2 || xi.shape(1) != 3 || roll.shape(1) != 3)))
+          throw std::invalid_argument("pair springs must be ids (m, 2), xi (m, 3) and roll (m, 3)");
         std::vector<PairSpring> springs(ids.shape(0));
         for (std::size_t k = 0; k < springs.size(); ++k)
-          springs[k] = {ids(k, 0), ids(k, 1), {xi(k, 0), xi(k, 1), xi(k, 2)}};
+          springs[k] = {ids(k, 0), ids(k, 1), {xi(k, 0), xi(k, 1), xi(k, 2)}, {roll(k, 0), roll(k, 1), roll(k, 2)}};
         s.load_pair_springs(std::move(springs));
-      }, nb::arg("ids"), nb::arg("xi"), "A checkpoint's pair springs, taken up at the next refresh().")
+      }, nb::arg("ids"), nb::arg("xi"), nb::arg("roll"), "A checkpoint's pair springs, taken up at the next refresh().")
       .def_prop_ro("radius", [](DemSolver& s) { return scalar_view(s, s.particles().radius); })
       .def_prop_ro("inverse_mass",
                    [](DemSolver& s) { return scalar_view(s, s.particles().inverse_mass); })

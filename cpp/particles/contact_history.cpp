@@ -10,11 +10,16 @@ bool key_less(const PairSpring& a, const PairSpring& b) {
   return a.low_id != b.low_id ? a.low_id < b.low_id : a.high_id < b.high_id;
 }
 
-// The spring of entry m (row id a, partner id b) as seen from the lower id.
-PairSpring keyed(std::int64_t a, std::int64_t b, const double* xi) {
+// The springs of entry m (row id a, partner id b) as seen from the lower id.
+PairSpring keyed(std::int64_t a, std::int64_t b, const double* xi, const double* roll) {
   const double sign = a < b ? 1.0 : -1.0;
-  return {std::min(a, b), std::max(a, b), {sign * xi[0], sign * xi[1], sign * xi[2]}};
+  PairSpring out{std::min(a, b), std::max(a, b), {sign * xi[0], sign * xi[1], sign * xi[2]}, {0.0, 0.0, 0.0}};
+  if (roll != nullptr)
+    for (int d = 0; d < 3; ++d) out.roll[d] = sign * roll[d];
+  return out;
 }
+
+bool stretched(const double* v) { return v != nullptr && (v[0] != 0.0 || v[1] != 0.0 || v[2] != 0.0); }
 
 }  // namespace
 
@@ -24,8 +29,9 @@ std::vector<PairSpring> ContactHistory::springs(const std::int64_t* id, index_t 
   for (index_t i = 0; i < count; ++i)
     for (std::int32_t m = row_start[i]; m < row_start[i + 1]; ++m) {
       const double* xi = &shear[3 * static_cast<std::size_t>(m)];
-      if (!touching[m] || (xi[0] == 0.0 && xi[1] == 0.0 && xi[2] == 0.0)) continue;
-      out.push_back(keyed(id[i], id[partner[m]], xi));
+      const double* turned = roll.empty() ? nullptr : &roll[3 * static_cast<std::size_t>(m)];
+      if (!touching[m] || !(stretched(xi) || stretched(turned))) continue;
+      out.push_back(keyed(id[i], id[partner[m]], xi, turned));
     }
   std::sort(out.begin(), out.end(), key_less);
   return out;
@@ -42,7 +48,7 @@ void ContactHistory::load(std::vector<PairSpring> loaded) {
   loaded_ = true;
 }
 
-void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, index_t count) {
+void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, index_t count, bool rolling) {
   row_start = list.row_start;
   list.gather_entries(partner, image);
   const std::size_t entries = partner.size();
@@ -54,7 +60,11 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
   for (std::size_t m = 0; m < entries; ++m) incoming_entry[static_cast<std::size_t>(fill[partner[m]]++)] = static_cast<std::int32_t>(m);
   shear.assign(3 * entries, 0.0);
   shear_stage.assign(3 * entries, 0.0);
-  contribution.assign(6 * entries, 0.0);
+  if (rolling) {
+    roll.assign(3 * entries, 0.0);
+    roll_stage.assign(3 * entries, 0.0);
+  }
+  contribution.assign(contribution_width * entries, 0.0);
   touching.assign(entries, 0);
   if (!remembered_.empty()) {
     const PairSpring* first = remembered_.data();
@@ -62,6 +72,7 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
     const std::int32_t* rows = row_start.data();
     const std::int32_t* partners = partner.data();
     double* xi = shear.data();
+    double* turned = rolling ? roll.data() : nullptr;
     std::uint8_t* in_contact = touching.data();
     for_each(count, [=](index_t i) {
       for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
@@ -71,6 +82,8 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
         if (found == last || found->low_id != key.low_id || found->high_id != key.high_id) continue;
         const double sign = a < b ? 1.0 : -1.0;
         for (int d = 0; d < 3; ++d) xi[3 * m + d] = sign * found->xi[d];
+        if (turned != nullptr)
+          for (int d = 0; d < 3; ++d) turned[3 * m + d] = sign * found->roll[d];
         in_contact[m] = 1;
       }
     });
@@ -83,7 +96,8 @@ std::size_t ContactHistory::memory_bytes() const {
   return (row_start.capacity() + partner.capacity() + incoming_start.capacity() + incoming_entry.capacity()) *
              sizeof(std::int32_t) +
          image.capacity() + touching.capacity() +
-         (shear.capacity() + shear_stage.capacity() + contribution.capacity()) * sizeof(double) +
+         (shear.capacity() + shear_stage.capacity() + roll.capacity() + roll_stage.capacity() + contribution.capacity()) *
+             sizeof(double) +
          remembered_.capacity() * sizeof(PairSpring);
 }
 

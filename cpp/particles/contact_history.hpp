@@ -18,9 +18,14 @@
 
 namespace fluidbed {
 
+// An entry's contribution (frictional_contacts.hpp): force on the row's particle (3), n x F_t
+// scaled to the lever (3: torque -r w on each partner), rolling torque on the row's particle (3).
+inline constexpr int contribution_width = 9;
+
 struct PairSpring {
   std::int64_t low_id, high_id;
-  double xi[3];  // as seen from low_id
+  double xi[3];    // tangential, as seen from low_id
+  double roll[3];  // rolling rotation w_low - w_high integrated (zero without rolling resistance)
 };
 
 struct ContactHistory {
@@ -32,14 +37,16 @@ struct ContactHistory {
   std::vector<std::int32_t> incoming_entry;  // their entry indices, ascending
   std::vector<double> shear;        // 3 per entry (x, y, z of entry m at 3 m): the springs at the step's start
   std::vector<double> shear_stage;  // 3 per entry: the midpoint stage's springs
-  std::vector<double> contribution; // 6 per entry: force on the row's particle, then n x F_t
+  std::vector<double> roll;         // 3 per entry: the rolling springs (with rolling resistance only)
+  std::vector<double> roll_stage;
+  std::vector<double> contribution; // contribution_width per entry (frictional_contacts.hpp)
   std::vector<std::uint8_t> touching;  // 1 where the last evaluation found the pair in contact
 
   // Before a list build: the springs of the pairs in contact, keyed by id (ids in the storage
   // order the current list refers to). Skipped once after load(), whose springs it would drop.
   void remember(const std::int64_t* id, index_t count);
   // After a list build: the flat entries, the transpose, and each entry's remembered spring.
-  void adopt(const NeighborList& list, const std::int64_t* id, index_t count);
+  void adopt(const NeighborList& list, const std::int64_t* id, index_t count, bool rolling);
   // The springs in contact now, sorted by (low_id, high_id) (a checkpoint's).
   std::vector<PairSpring> springs(const std::int64_t* id, index_t count) const;
   // A checkpoint's springs, taken up at the next adopt().

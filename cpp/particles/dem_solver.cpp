@@ -24,6 +24,12 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
     if (!(t.damping_factor >= 0.0)) throw std::invalid_argument("tangential damping must be >= 0");
     if (exchange_->ranks() > 1) throw std::invalid_argument("frictional contacts run on one rank only (for now)");
     particles_.enable_rotation();
+    const RollingSpring& r = settings_.rolling;
+    if (!(r.friction >= 0.0 && r.wall_friction >= 0.0 && r.damping_ratio >= 0.0))
+      throw std::invalid_argument("rolling friction and damping must be >= 0");
+    if (r.active()) particles_.enable_rolling();
+  } else if (settings_.rolling.active()) {
+    throw std::invalid_argument("rolling resistance needs sliding friction (friction or wall_friction > 0)");
   }
   if (!(settings_.max_overlap_ratio > 0.0)) throw std::invalid_argument("max_overlap_ratio must be positive");
   // Several ranks reassemble their stores at every scheduled build, so that is when canonical
@@ -107,8 +113,8 @@ void DemSolver::mark_wall_contacts() {
     std::uint8_t bits = 0;
     for (int side = 0; side < wall_sides; ++side)
       for (int d = 0; d < 3; ++d)
-        if (p.wall_shear[(3 * side + d) * p.stride + i] != 0.0 || p.wall_shear_stage[(3 * side + d) * p.stride + i] != 0.0)
-          bits = static_cast<std::uint8_t>(bits | (1u << side));
+        for (const double* springs : {p.wall_shear, p.wall_shear_stage, p.wall_roll, p.wall_roll_stage})
+          if (springs != nullptr && springs[(3 * side + d) * p.stride + i] != 0.0) bits = static_cast<std::uint8_t>(bits | (1u << side));
     p.wall_contacts[i] = bits;
   });
 }
@@ -213,7 +219,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
   }
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads(), p.ghost);
-  if (frictional()) history_.adopt(neighbors_, particles_.id.data(), p.count);
+  if (frictional()) history_.adopt(neighbors_, particles_.id.data(), p.count, settings_.rolling.active());
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
@@ -241,18 +247,15 @@ void DemSolver::compute_forces() {
 void DemSolver::compute_frictional_forces() {
   const ParticleView p = particles_.view();
   const BoxView box = block_.view();
-  const SpringDashpot law = settings_.contact;
-  const TangentialSpring tangential = settings_.tangential;
-  double* shear = history_.shear.data();
-  const ShearPass read_only;
-  const SpringArrays springs{shear, history_.shear_stage.data(), p.wall_shear, p.wall_shear_stage, shear, shear,
-                             shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const FrictionalLaws laws = frictional_laws();
+  const SpringSet shear = shear_springs(), roll = rolling_springs();
+  const ShearPass read_only = ShearPass::read_only();
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
-  evaluate_pairs(now, history_, law, tangential, box, read_only, springs, p.count);
+  evaluate_pairs(now, history_, laws, box, read_only, shear, roll, p.count);
   const ContactHistory& h = history_;
   for_each(p.count, [=, &h](index_t i) {
     double f[3], torque[3], overlap = 0.0;
-    gather_contacts(now, i, h, law, tangential, box, read_only, springs, f, torque, overlap);
+    gather_contacts(now, i, h, laws, box, read_only, shear, roll, f, torque, overlap);
     for (int d = 0; d < 3; ++d) {
       p.force[d * p.stride + i] = f[d];
       p.torque[d * p.stride + i] = torque[d];

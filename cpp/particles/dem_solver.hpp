@@ -12,6 +12,7 @@
 #include "particles/cell_bins.hpp"
 #include "particles/contact_history.hpp"
 #include "particles/contact_law.hpp"
+#include "particles/frictional_contacts.hpp"
 #include "particles/neighbor_list.hpp"
 #include "particles/particle_block.hpp"
 #include "particles/particle_exchange.hpp"
@@ -30,6 +31,7 @@ struct DemSettings {
   // Friction (zero by default: the paper's frictionless spheres, which do not rotate). With a
   // coefficient above zero the particles rotate and the frictional kernels run.
   TangentialSpring tangential;
+  RollingSpring rolling;  // rolling resistance (with friction only)
   double time_step = 1e-5;      // Δt_p [s]
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;
@@ -144,6 +146,14 @@ class DemSolver {
   void step_frictional_verlet(const External& external);
   void compute_forces();
   void compute_frictional_forces();
+  FrictionalLaws frictional_laws() const { return {settings_.contact, settings_.tangential, settings_.rolling, settings_.rolling.active()}; }
+  SpringSet shear_springs() {
+    return {history_.shear.data(), history_.shear_stage.data(), particles_.wall_shear.data(), particles_.wall_shear_stage.data()};
+  }
+  // (with rolling resistance; null arrays without it, which the kernels then never touch)
+  SpringSet rolling_springs() {
+    return {history_.roll.data(), history_.roll_stage.data(), particles_.wall_roll.data(), particles_.wall_roll_stage.data()};
+  }
   void mark_wall_contacts();
   // The radius the contact kernels may assume for every particle (PairView), or 0.
   double common_radius() const {

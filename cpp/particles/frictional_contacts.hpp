@@ -1,11 +1,12 @@
 // Frictional contacts with rotation: the normal spring-dashpot (Eqs. 14-15) plus the
-// Cundall-Strack tangential spring (tangential_law.hpp), for particle pairs and for the walls.
+// Cundall-Strack tangential spring and, when asked for, the rolling spring (tangential_law.hpp),
+// for particle pairs and for the walls.
 //
 // Two passes over plain views, both gathers: every listed pair is evaluated once into its
-// entry (force on the row's particle and n x F_t, its spring advanced), then every particle
-// sums its entries, those naming it as partner first (ascending), then its own row (ascending),
-// the order of the frictionless sweep, and adds its walls. Nothing is scattered, so the sums
-// are the same for any thread count and a GPU build can take the bodies as they are.
+// entry (force on the row's particle, n x F_t, rolling torque; its springs advanced), then every
+// particle sums its entries, those naming it as partner first (ascending), then its own row
+// (ascending), the order of the frictionless sweep, and adds its walls. Nothing is scattered, so
+// the sums are the same for any thread count and a GPU build can take the bodies as they are.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -29,22 +30,27 @@ struct RotatingView {
   index_t stride;
 };
 
-// The springs a pass reads and writes: pairs per entry (3 m + d), walls per particle and side
-// ((3 side + d) stride + i); pair_spring/pair_stage and wall_spring/wall_stage are the two
-// arrays of each kind, which a contact that ends clears.
-struct SpringArrays {
-  double* pair_spring;
-  double* pair_stage;
-  double* wall_spring;
-  double* wall_stage;
-  double* pair_force_from;
-  double* pair_limited_out;
-  double* pair_advance_from;
-  double* pair_advance_out;
-  double* wall_force_from;
-  double* wall_limited_out;
-  double* wall_advance_from;
-  double* wall_advance_out;
+// One kind of spring (tangential or rolling): the step's and the stage's, of the pairs (per
+// entry, x y z of entry m at 3 m) and of the walls (per particle and side, (3 side + d) stride + i).
+struct SpringSet {
+  double* pair = nullptr;
+  double* pair_stage = nullptr;
+  double* wall = nullptr;
+  double* wall_stage = nullptr;
+  FLUIDBED_INLINE SpringSlots of_pair(std::int32_t m) const {
+    return {{pair + 3 * static_cast<index_t>(m), 1}, {pair_stage + 3 * static_cast<index_t>(m), 1}};
+  }
+  FLUIDBED_INLINE SpringSlots of_wall(int side, index_t i, index_t s) const {
+    return {{wall + 3 * side * s + i, s}, {wall_stage + 3 * side * s + i, s}};
+  }
+};
+
+// The contact laws as the kernels take them.
+struct FrictionalLaws {
+  SpringDashpot normal;
+  TangentialSpring tangential;
+  RollingSpring rolling;
+  bool rolls;  // rolling.active(): the rolling springs exist
 };
 
 struct ContactReduction {
@@ -60,30 +66,23 @@ FLUIDBED_INLINE void cross(const double a[3], const double b[3], double c[3]) {
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
-FLUIDBED_INLINE ShearSlot pair_slot(double* springs, std::int32_t m) { return {springs + 3 * static_cast<index_t>(m), 1}; }
-FLUIDBED_INLINE ShearSlot wall_slot(double* springs, int side, index_t i, index_t s) {
-  return {springs + 3 * side * s + i, s};
-}
-
-// Normal and tangential force on a at a contact of unit normal n (from the partner to a),
-// normal force magnitude fn, and contact-point relative velocity v; c = F_n n + F_t, w = n x F_t
-// (a pair's entry then keeps w l_a / r_a, the same for both partners: torque = -r w on each).
-FLUIDBED_INLINE void contact_forces(const ShearPass& pass, ShearSlot from, ShearSlot limited, ShearSlot advance_from,
-                                    ShearSlot advance_out, const double n[3], const double v[3], double fn, double mu,
-                                    double k_t, double eta_t, double c[3], double w[3]) {
-  double vt[3], ft[3];
-  tangential_part(v, n, vt);
-  tangential_contact(pass, from, limited, advance_from, advance_out, n, vt, fn, mu, k_t, eta_t, ft);
-  for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
-  cross(n, ft, w);
+// The rolling torque on a: the spring on the part of w_rel in the tangent plane.
+FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& slots, const double n[3],
+                                    const double relative_spin[3], double fn, double mu_r, double effective_radius,
+                                    double rolling_inertia, const FrictionalLaws& laws, double torque[3]) {
+  double w[3];
+  tangential_part(relative_spin, n, w);
+  const double k_r = laws.rolling.stiffness(mu_r, effective_radius, laws.normal.stiffness);
+  tangential_contact<true>(pass, slots, n, w, mu_r * effective_radius * std::fabs(fn), k_r,
+                           laws.rolling.damping(rolling_inertia, k_r), torque);
 }
 
 }  // namespace frictional_detail
 
 // Pass 1: every listed pair into its entry of `history` (contribution, touching, springs).
-inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& history, const SpringDashpot& law,
-                                       const TangentialSpring& tangential, const BoxView& box, const ShearPass& pass,
-                                       const SpringArrays& springs, index_t count) {
+inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& history, const FrictionalLaws& laws,
+                                       const BoxView& box, const ShearPass& pass, const SpringSet& shear,
+                                       const SpringSet& roll, index_t count) {
   const std::int32_t* rows = history.row_start.data();
   const std::int32_t* partner = history.partner.data();
   const std::uint8_t* image = history.image.data();
@@ -96,10 +95,13 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       const std::int32_t j = partner[m];
       double dx[3];
       for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[image[m]][d];
-      const double range = p.radius[i] + p.radius[j] + law.force_range;
+      const double range = p.radius[i] + p.radius[j] + laws.normal.force_range;
       const double d2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
       if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
-        if (touching[m]) release_contact(pair_slot(springs.pair_spring, m), pair_slot(springs.pair_stage, m));
+        if (touching[m]) {
+          release_contact(shear.of_pair(m));
+          if (laws.rolls) release_contact(roll.of_pair(m));
+        }
         touching[m] = 0;
         continue;
       }
@@ -119,27 +121,38 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
       const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
       const double reduced_mass = 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-      const double fn = law.normal_force(range - dist, vn, reduced_mass);
-      contact_forces(pass, pair_slot(springs.pair_force_from, m), pair_slot(springs.pair_limited_out, m),
-                     pair_slot(springs.pair_advance_from, m), pair_slot(springs.pair_advance_out, m), n, v, fn,
-                     tangential.friction, tangential.stiffness, tangential.damping(reduced_mass),
-                     contribution + 6 * static_cast<index_t>(m), contribution + 6 * static_cast<index_t>(m) + 3);
-      for (int d = 3; d < 6; ++d) contribution[6 * static_cast<index_t>(m) + d] *= arm_per_radius;
+      const double fn = laws.normal.normal_force(range - dist, vn, reduced_mass);
+      double vt[3], ft[3];
+      tangential_part(v, n, vt);
+      tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn), laws.tangential.stiffness,
+                         laws.tangential.damping(reduced_mass), ft);
+      double* c = contribution + contribution_width * static_cast<index_t>(m);
+      for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
+      cross(n, ft, c + 3);
+      for (int d = 3; d < 6; ++d) c[d] *= arm_per_radius;
+      if (laws.rolls) {
+        double relative_spin[3];
+        for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
+        const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+        const double inertia_i = 1.4 * p.radius[i] * p.radius[i] / p.inverse_mass[i];
+        const double inertia_j = 1.4 * p.radius[j] * p.radius[j] / p.inverse_mass[j];
+        rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, laws.rolling.friction, effective_radius,
+                       inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
+      }
       acc.overlap = max_of(acc.overlap, (range - dist) / (p.radius[i] + p.radius[j]));
     }
   });
 }
 
-// The walls' normal and tangential forces on particle i, added to f and torque.
-FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, const SpringDashpot& law,
-                                          const TangentialSpring& tangential, const BoxView& box,
-                                          const ShearPass& pass, const SpringArrays& springs, double f[3],
-                                          double torque[3], double& overlap) {
+// The walls' normal, tangential and rolling forces on particle i, added to f and torque.
+FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, const FrictionalLaws& laws,
+                                          const BoxView& box, const ShearPass& pass, const SpringSet& shear,
+                                          const SpringSet& roll, double f[3], double torque[3], double& overlap) {
   using namespace frictional_detail;
   const index_t s = p.stride;
   const double r = p.radius[i];
   const double mass = 1.0 / p.inverse_mass[i];
-  const double range = r + law.force_range;
+  const double range = r + laws.normal.force_range;
   for (int side = 0; side < wall_sides; ++side) {
     const int d = side / 2;
     if (!box.wall[d]) continue;  // periodic: no wall, its springs stay zero
@@ -147,32 +160,40 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     const double gap = side % 2 == 0 ? p.position[d * s + i] - box.lo[d] : box.hi[d] - p.position[d * s + i];
     const std::uint8_t bit = static_cast<std::uint8_t>(1u << side);
     if (gap >= range) {
-      if (p.wall_contacts[i] & bit)
-        release_contact(wall_slot(springs.wall_spring, side, i, s), wall_slot(springs.wall_stage, side, i, s));
+      if (p.wall_contacts[i] & bit) {
+        release_contact(shear.of_wall(side, i, s));
+        if (laws.rolls) release_contact(roll.of_wall(side, i, s));
+      }
       p.wall_contacts[i] &= static_cast<std::uint8_t>(~bit);
       continue;
     }
     p.wall_contacts[i] |= bit;
-    const ShearSlot limited = wall_slot(springs.wall_limited_out, side, i, s);
-    const ShearSlot advance_out = wall_slot(springs.wall_advance_out, side, i, s);
     double n[3] = {0.0, 0.0, 0.0};
     n[d] = outward;
     // the contact point lies on the wall: lever arm = the gap
-    double v[3], spin[3], spin_x_n[3];
+    double v[3], spin[3], spin_x_n[3], w[3];
     for (int c = 0; c < 3; ++c) {
+      w[c] = p.angular_velocity[c * s + i];
       v[c] = p.velocity[c * s + i];
-      spin[c] = gap * p.angular_velocity[c * s + i];
+      spin[c] = gap * w[c];
     }
     cross(spin, n, spin_x_n);
     for (int c = 0; c < 3; ++c) v[c] -= spin_x_n[c];
-    const double fn = law.normal_force(range - gap, v[d] * outward, mass);
-    double c[3], w[3];
-    contact_forces(pass, wall_slot(springs.wall_force_from, side, i, s), limited,
-                   wall_slot(springs.wall_advance_from, side, i, s), advance_out, n, v, fn, tangential.wall_friction,
-                   tangential.stiffness, tangential.damping(mass), c, w);
+    const double fn = laws.normal.normal_force(range - gap, v[d] * outward, mass);
+    double vt[3], ft[3], n_x_ft[3];
+    tangential_part(v, n, vt);
+    tangential_contact(pass, shear.of_wall(side, i, s), n, vt, laws.tangential.wall_friction * std::fabs(fn),
+                       laws.tangential.stiffness, laws.tangential.damping(mass), ft);
+    cross(n, ft, n_x_ft);
     for (int k = 0; k < 3; ++k) {
-      f[k] += c[k];
-      torque[k] -= gap * w[k];  // (-gap n) x F_t
+      f[k] += fn * n[k] + ft[k];
+      torque[k] -= gap * n_x_ft[k];  // (-gap n) x F_t
+    }
+    if (laws.rolls) {
+      double rolling[3];
+      rolling_torque(pass, roll.of_wall(side, i, s), n, w, fn, laws.rolling.wall_friction, r, 1.4 * r * r * mass, laws,
+                     rolling);
+      for (int k = 0; k < 3; ++k) torque[k] += rolling[k];
     }
     overlap = max_of(overlap, (range - gap) / (2.0 * r));
   }
@@ -180,31 +201,38 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
 
 // Pass 2 for particle i: the sum of its entries and its walls, into f and torque.
 FLUIDBED_INLINE void gather_contacts(const RotatingView& p, index_t i, const ContactHistory& history,
-                                     const SpringDashpot& law, const TangentialSpring& tangential,
-                                     const BoxView& box, const ShearPass& pass, const SpringArrays& springs,
-                                     double f[3], double torque[3], double& overlap) {
+                                     const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass,
+                                     const SpringSet& shear, const SpringSet& roll, double f[3], double torque[3],
+                                     double& overlap) {
   const std::int32_t* incoming = history.incoming_entry.data();
   const double* contribution = history.contribution.data();
   const std::uint8_t* touching = history.touching.data();
-  double w[3] = {0.0, 0.0, 0.0};
+  constexpr index_t width = contribution_width;
+  double w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
   for (int d = 0; d < 3; ++d) f[d] = 0.0;
   for (std::int32_t q = history.incoming_start[i]; q < history.incoming_start[i + 1]; ++q) {
     const std::int32_t m = incoming[q];
     if (!touching[m]) continue;
+    const double* c = contribution + width * m;
     for (int d = 0; d < 3; ++d) {
-      f[d] -= contribution[6 * m + d];
-      w[d] += contribution[6 * m + 3 + d];
+      f[d] -= c[d];
+      w[d] += c[3 + d];
     }
+    if (laws.rolls)
+      for (int d = 0; d < 3; ++d) rolling[d] -= c[6 + d];
   }
   for (std::int32_t m = history.row_start[i]; m < history.row_start[i + 1]; ++m) {
     if (!touching[m]) continue;
+    const double* c = contribution + width * m;
     for (int d = 0; d < 3; ++d) {
-      f[d] += contribution[6 * m + d];
-      w[d] += contribution[6 * m + 3 + d];
+      f[d] += c[d];
+      w[d] += c[3 + d];
     }
+    if (laws.rolls)
+      for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
   }
-  for (int d = 0; d < 3; ++d) torque[d] = -p.radius[i] * w[d];  // both partners: -r (n x F_t)
-  add_frictional_walls(p, i, law, tangential, box, pass, springs, f, torque, overlap);
+  for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - p.radius[i] * w[d];  // both partners: -r (n x F_t) l / r
+  add_frictional_walls(p, i, laws, box, pass, shear, roll, f, torque, overlap);
 }
 
 // The moment of inertia's inverse of a solid sphere, 1 / (2/5 m r^2).

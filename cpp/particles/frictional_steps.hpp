@@ -40,26 +40,20 @@ void DemSolver::step_frictional_rk2(const External& given) {
   const ParticleView p = particles_.view();
   const index_t s = p.stride;
   const BoxView box = block_.view();
-  const SpringDashpot law = settings_.contact;
-  const TangentialSpring tangential = settings_.tangential;
+  const FrictionalLaws laws = frictional_laws();
   const auto g = settings_.gravity;
   const auto frame = schedule_.frame_velocity;
   const Uniformity same = uniformity_;
   const ContactHistory& h = history_;
-  double* shear = history_.shear.data();
-  double* stage = history_.shear_stage.data();
+  const SpringSet shear = shear_springs(), roll = rolling_springs();
   using Reduction = dem_detail::StepReduction;
 
-  ShearPass first;
-  first.store_limited = first.advance = first.advance_from_limited = true;
-  first.advance_dt = 0.5 * dt;
-  const SpringArrays first_springs{shear, stage, p.wall_shear, p.wall_shear_stage, shear, shear, shear, stage,
-                                   p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear_stage};
+  const ShearPass first = ShearPass::midpoint_first(dt);
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
-  const ContactReduction pairs = evaluate_pairs(now, history_, law, tangential, box, first, first_springs, p.count);
+  const ContactReduction pairs = evaluate_pairs(now, history_, laws, box, first, shear, roll, p.count);
   const ContactReduction walls = for_each_reduce<ContactReduction>(p.count, [=, &h](index_t i, ContactReduction& acc) {
     double f[3], torque[3];
-    gather_contacts(now, i, h, law, tangential, box, first, first_springs, f, torque, acc.overlap);
+    gather_contacts(now, i, h, laws, box, first, shear, roll, f, torque, acc.overlap);
     add_external_force(external, i, p.velocity, s, f, false);
     const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
     for (int d = 0; d < 3; ++d) {
@@ -70,16 +64,12 @@ void DemSolver::step_frictional_rk2(const External& given) {
     }
   });
 
-  ShearPass second;
-  second.advance = true;
-  second.advance_dt = dt;
-  const SpringArrays second_springs{shear, stage, p.wall_shear, p.wall_shear_stage, stage, stage, shear, shear,
-                                    p.wall_shear_stage, p.wall_shear_stage, p.wall_shear, p.wall_shear};
+  const ShearPass second = ShearPass::midpoint_second(dt);
   const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
-  evaluate_pairs(half, history_, law, tangential, box, second, second_springs, p.count);
+  evaluate_pairs(half, history_, laws, box, second, shear, roll, p.count);
   Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
     double f[3], torque[3], unused = 0.0;
-    gather_contacts(half, i, h, law, tangential, box, second, second_springs, f, torque, unused);
+    gather_contacts(half, i, h, laws, box, second, shear, roll, f, torque, unused);
     add_external_force(external, i, p.velocity_stage, s, f, true);
     const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
     for (int d = 0; d < 3; ++d) {
@@ -125,21 +115,16 @@ void DemSolver::step_frictional_verlet(const External& given) {
   p = particles_.view();
   const index_t s = p.stride;
   const BoxView box = block_.view();
-  const SpringDashpot law = settings_.contact;
-  const TangentialSpring tangential = settings_.tangential;
+  const FrictionalLaws laws = frictional_laws();
   const Uniformity same = uniformity_;
   const ContactHistory& h = history_;
-  double* shear = history_.shear.data();
-  ShearPass pass;
-  pass.pre_dt = dt;
-  pass.store_limited = true;
-  const SpringArrays springs{shear, history_.shear_stage.data(), p.wall_shear, p.wall_shear_stage, shear, shear,
-                             shear, shear, p.wall_shear, p.wall_shear, p.wall_shear, p.wall_shear};
+  const SpringSet shear = shear_springs(), roll = rolling_springs();
+  const ShearPass pass = ShearPass::verlet(dt);
   const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
-  const ContactReduction pairs = evaluate_pairs(kicked, history_, law, tangential, box, pass, springs, p.count);
+  const ContactReduction pairs = evaluate_pairs(kicked, history_, laws, box, pass, shear, roll, p.count);
   Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
     double f[3], torque[3];
-    gather_contacts(kicked, i, h, law, tangential, box, pass, springs, f, torque, acc.overlap);
+    gather_contacts(kicked, i, h, laws, box, pass, shear, roll, f, torque, acc.overlap);
     add_external_force(external, i, p.velocity_stage, s, f, true);
     const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
     for (int d = 0; d < 3; ++d) {

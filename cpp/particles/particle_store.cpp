@@ -14,6 +14,12 @@ void ParticleStore::resize(index_t n) {
   id.assign(static_cast<std::size_t>(n), 0);
   if (keyed) order_key.assign(static_cast<std::size_t>(n), 0);
   if (rotation_enabled) enable_rotation();
+  if (rolling_enabled) enable_rolling();
+}
+
+void ParticleStore::enable_rolling() {
+  rolling_enabled = true;
+  for (auto* v : {&wall_roll, &wall_roll_stage}) v->assign(wall_springs * static_cast<std::size_t>(count), 0.0);
 }
 
 void ParticleStore::enable_rotation() {
@@ -47,7 +53,7 @@ ParticleView ParticleStore::view() {
           position_stage.data(), velocity_stage.data(), radius.data(), inverse_mass.data(),
           ghost.empty() ? nullptr : ghost.data(), or_null(angular_velocity), or_null(angular_velocity_stage),
           or_null(torque), or_null(wall_shear), or_null(wall_shear_stage),
-          wall_contacts.empty() ? nullptr : wall_contacts.data()};
+          wall_contacts.empty() ? nullptr : wall_contacts.data(), or_null(wall_roll), or_null(wall_roll_stage)};
 }
 
 index_t ParticleStore::owned_count() const {
@@ -98,12 +104,14 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
     std::vector<double> wide(static_cast<std::size_t>(wall_springs * count));  // the wall springs' scratch
     permute_rows(angular_velocity, order, count, 3, scratch);
     permute_rows(wall_shear, order, count, wall_springs, wide.data());
+    permute_rows(wall_roll, order, count, wall_springs, wide.data());  // empty without rolling resistance
     const std::vector<std::uint8_t> touched = wall_contacts;
     for (index_t r = 0; r < count; ++r) wall_contacts[static_cast<std::size_t>(r)] = touched[static_cast<std::size_t>(order[static_cast<std::size_t>(r)])];
     if (!skip.force_dead_or_zero) permute_rows(torque, order, count, 3, scratch);
     if (!skip.stages_dead) {
       permute_rows(angular_velocity_stage, order, count, 3, scratch);
       permute_rows(wall_shear_stage, order, count, wall_springs, wide.data());
+      permute_rows(wall_roll_stage, order, count, wall_springs, wide.data());
     }
   }
   if (has_fluid()) {
@@ -117,7 +125,7 @@ std::size_t ParticleStore::memory_bytes() const {
   std::size_t bytes = 0;
   for (const auto* v : {&position, &velocity, &force, &position_stage, &velocity_stage, &radius,
                         &inverse_mass, &angular_velocity, &angular_velocity_stage, &torque, &wall_shear,
-                        &wall_shear_stage})
+                        &wall_shear_stage, &wall_roll, &wall_roll_stage})
     bytes += v->capacity() * sizeof(double);
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
                         &fluid.drag_coefficient, &fluid.drag_coefficient_now})

@@ -29,6 +29,8 @@ struct ParticleView {
   double* wall_shear = nullptr;
   double* wall_shear_stage = nullptr;
   std::uint8_t* wall_contacts = nullptr;  // bit 2 d + side: touching that wall at the last evaluation
+  double* wall_roll = nullptr;            // with rolling resistance: each wall side's rolling spring
+  double* wall_roll_stage = nullptr;
   FLUIDBED_INLINE bool owned(index_t i) const { return ghost == nullptr || ghost[i] == 0; }
 };
 
@@ -71,18 +73,22 @@ struct ParticleStore {
   // wall_springs components.
   std::vector<double> angular_velocity, angular_velocity_stage, torque, wall_shear, wall_shear_stage;
   std::vector<std::uint8_t> wall_contacts;  // which walls each particle touched at the last evaluation
+  std::vector<double> wall_roll, wall_roll_stage;  // rolling resistance: wall_springs components
   FluidSamples fluid;
   // Which optional arrays exist (a store of no particles has them empty either way).
   bool position_stage_kept = true;
   bool fluid_enabled = false;
   bool keyed = false;  // order_key is kept (several ranks)
   bool rotation_enabled = false;
+  bool rolling_enabled = false;
 
   void resize(index_t n);
   void enable_fluid();
   // Angular velocity, torque and wall springs, zero (frictional contacts).
   void enable_rotation();
   bool has_rotation() const { return rotation_enabled; }
+  // The walls' rolling springs too (rolling resistance).
+  void enable_rolling();
   // Velocity Verlet needs no stage positions: 24 bytes per particle less.
   void release_position_stage();
   bool has_fluid() const { return fluid_enabled; }

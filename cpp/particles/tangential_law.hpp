@@ -56,14 +56,13 @@ FLUIDBED_INLINE void tangential_part(const double v[3], const double n[3], doubl
   for (int d = 0; d < 3; ++d) vt[d] = v[d] - vn * n[d];
 }
 
-// F_t = -k_t xi - eta_t vt, limited to mu |F_n| (sliding): the spring is then set back to the
+// F_t = -k_t xi - eta_t vt, limited to `limit` = mu |F_n| (sliding): the spring is then set back to the
 // stretch that the limited force implies, xi = -(F_t + eta_t vt) / k_t, so that it holds no
 // more than friction allows when the slip stops. xi is in the tangent plane on entry.
-FLUIDBED_INLINE void coulomb_force(double xi[3], const double vt[3], double normal_force, double mu, double k_t,
-                                   double eta_t, double ft[3]) {
+FLUIDBED_INLINE void coulomb_force(double xi[3], const double vt[3], double limit, double k_t, double eta_t,
+                                   double ft[3]) {
   for (int d = 0; d < 3; ++d) ft[d] = -k_t * xi[d] - eta_t * vt[d];
   const double f2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
-  const double limit = mu * std::fabs(normal_force);
   if (f2 <= limit * limit) return;
   const double scale = limit / std::sqrt(f2);
   for (int d = 0; d < 3; ++d) {
@@ -72,52 +71,122 @@ FLUIDBED_INLINE void coulomb_force(double xi[3], const double vt[3], double norm
   }
 }
 
-// How one evaluation uses and advances the springs (one pass of an integrator's stage):
-//   the force comes from force_from (turned into the plane), advanced first by pre_dt vt;
-//   the limited stretch is stored to limited_out when given;
-//   advance_out = advance_from + advance_dt vt when given (advance_from: the limited stretch
-//   itself when null).
-// Verlet: force_from = the springs, pre_dt = dt, limited_out = the springs.
-// Midpoint stage 1: force from the springs, limited_out = the springs, advance_out = the
-// stage springs, advance_dt = dt/2; stage 2: force from the stage springs, advance_from =
-// advance_out = the springs, advance_dt = dt.
+// Rolling resistance: the elastic-plastic spring-dashpot of Ai, Chen, Rotter & Ooi (2011, their
+// model C), on the relative rolling rotation theta (d theta / dt = the part of w_a - w_b in the
+// tangent plane): M_r = -k_r theta - C_r w_r, the spring's part limited to mu_r R* |F_n| (and the
+// dashpot off at the limit), with k_r = 2.25 mu_r^2 R*^2 k and C_r = damping_ratio 2 sqrt(I_r k_r).
+// Chosen over a constant directional torque because its spring holds a resting contact still
+// (a constant torque flips sign with every small rotation, and chatters in a bed at rest).
+struct RollingSpring {
+  double friction = 0.0;       // mu_r of particle-particle contacts (R* = r_a r_b / (r_a + r_b))
+  double wall_friction = 0.0;  // mu_r of particle-wall contacts (R* = r)
+  double damping_ratio = 0.3;  // Ai et al.'s eta_r
+  static constexpr double stiffness_factor = 2.25;
+
+  bool active() const { return friction > 0.0 || wall_friction > 0.0; }
+  double stiffness(double mu_r, double effective_radius, double normal_stiffness) const {
+    return stiffness_factor * mu_r * mu_r * effective_radius * effective_radius * normal_stiffness;
+  }
+  // I_r = (1 / (I_a + m_a r_a^2) + 1 / (I_b + m_b r_b^2))^-1, with I + m r^2 = 7/5 m r^2 for a solid sphere.
+  double damping(double rolling_inertia, double k_r) const { return damping_ratio * 2.0 * std::sqrt(rolling_inertia * k_r); }
+};
+
+// How one evaluation uses and advances the springs (one pass of an integrator's stage). Each
+// kind of spring has two arrays: the step's springs and the midpoint stage's.
+//   the force comes from the springs (the stage's with force_from_stage), turned into the plane
+//   and advanced first by pre_dt v_t;
+//   the limited stretch is stored back into the springs when store_limited;
+//   with advance, the springs (or the limited stretch itself) plus advance_dt v_t go into the
+//   springs, or the stage's with advance_into_stage.
 struct ShearPass {
   double pre_dt = 0.0;
   double advance_dt = 0.0;
   bool store_limited = false;
   bool advance = false;
   bool advance_from_limited = false;
+  bool force_from_stage = false;
+  bool advance_into_stage = false;
+
+  static ShearPass read_only() { return {}; }
+  // xi_{n+1} = xi_n + dt v_t(x_{n+1}, u_{n+1/2}); the force from it
+  static ShearPass verlet(double dt) {
+    ShearPass p;
+    p.pre_dt = dt;
+    p.store_limited = true;
+    return p;
+  }
+  // force from xi_n (limited in place); xi_{1/2} = xi_n + dt/2 v_t(n) into the stage's
+  static ShearPass midpoint_first(double dt) {
+    ShearPass p;
+    p.store_limited = p.advance = p.advance_from_limited = p.advance_into_stage = true;
+    p.advance_dt = 0.5 * dt;
+    return p;
+  }
+  // force from xi_{1/2}; xi_{n+1} = xi_n + dt v_t(1/2)
+  static ShearPass midpoint_second(double dt) {
+    ShearPass p;
+    p.advance = p.force_from_stage = true;
+    p.advance_dt = dt;
+    return p;
+  }
 };
 
-// One contact's tangential force (on a) for a pass, reading and writing its springs.
-FLUIDBED_INLINE void tangential_contact(const ShearPass& pass, ShearSlot force_from, ShearSlot limited_out,
-                                        ShearSlot advance_from, ShearSlot advance_out, const double n[3],
-                                        const double vt[3], double normal_force, double mu, double k_t, double eta_t,
-                                        double ft[3]) {
+// The rolling law of Ai et al. (model C): the spring's torque alone is limited to `limit`; at
+// the limit (full mobilisation) the spring holds just that and the dashpot is off, below it the
+// dashpot adds -C_r w. (Limiting the sum, as Coulomb's law does, would let a strongly damped
+// spring store more than the limit and give it back when the motion stops.)
+FLUIDBED_INLINE void plastic_spring_torque(double theta[3], const double w[3], double limit, double k_r, double c_r,
+                                           double torque[3]) {
+  for (int d = 0; d < 3; ++d) torque[d] = -k_r * theta[d];
+  const double t2 = torque[0] * torque[0] + torque[1] * torque[1] + torque[2] * torque[2];
+  if (t2 > limit * limit) {
+    const double scale = limit / std::sqrt(t2);
+    for (int d = 0; d < 3; ++d) {
+      torque[d] *= scale;
+      theta[d] = -torque[d] / k_r;
+    }
+    return;
+  }
+  for (int d = 0; d < 3; ++d) torque[d] -= c_r * w[d];
+}
+
+// One contact's springs: the step's and the stage's slots.
+struct SpringSlots {
+  ShearSlot spring, stage;
+};
+
+// One contact's tangential force (on a) for a pass, reading and writing its springs;
+// `limit` = mu |F_n|. Plastic: the rolling law instead (plastic_spring_torque).
+template <bool Plastic = false>
+FLUIDBED_INLINE void tangential_contact(const ShearPass& pass, const SpringSlots& slots, const double n[3],
+                                        const double vt[3], double limit, double k_t, double eta_t, double ft[3]) {
   double xi[3];
-  force_from.load(xi);
+  (pass.force_from_stage ? slots.stage : slots.spring).load(xi);
   rotate_into_plane(xi, n);
   for (int d = 0; d < 3; ++d) xi[d] += pass.pre_dt * vt[d];
-  coulomb_force(xi, vt, normal_force, mu, k_t, eta_t, ft);
-  if (pass.store_limited) limited_out.store(xi);
+  if constexpr (Plastic)
+    plastic_spring_torque(xi, vt, limit, k_t, eta_t, ft);
+  else
+    coulomb_force(xi, vt, limit, k_t, eta_t, ft);
+  if (pass.store_limited) slots.spring.store(xi);
   if (!pass.advance) return;
   double base[3];
   if (pass.advance_from_limited) {
     for (int d = 0; d < 3; ++d) base[d] = xi[d];
   } else {
-    advance_from.load(base);
+    slots.spring.load(base);
     rotate_into_plane(base, n);
   }
   for (int d = 0; d < 3; ++d) base[d] += pass.advance_dt * vt[d];
-  advance_out.store(base);
+  (pass.advance_into_stage ? slots.stage : slots.spring).store(base);
 }
 
 // A contact that ended: both of its springs (the step's and the stage's) are released, so that
 // a contact not touching holds none and a new one starts unstretched.
-FLUIDBED_INLINE void release_contact(ShearSlot spring, ShearSlot stage_spring) {
+FLUIDBED_INLINE void release_contact(const SpringSlots& slots) {
   const double zero[3] = {0.0, 0.0, 0.0};
-  spring.store(zero);
-  stage_spring.store(zero);
+  slots.spring.store(zero);
+  slots.stage.store(zero);
 }
 
 }  // namespace fluidbed

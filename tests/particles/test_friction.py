@@ -30,7 +30,7 @@ def core_ids(n, ids=None):
 
 def solver(position, velocity, *, k, dt, integrator="rk2", friction=MU, wall_friction=MU, gravity=G,
            periodic=(False, True, True), length=(0.01, 0.01, 0.01), force_range=0.0, skin=0.1 * D,
-           sort_interval=1, ids=None, spin=None, tangential_restitution=E):
+           sort_interval=1, ids=None, spin=None, tangential_restitution=E, rolling=0.0):
     position = np.ascontiguousarray(position, dtype=float)
     n = len(position)
     core = _core.DemSolver(
@@ -40,7 +40,7 @@ def solver(position, velocity, *, k, dt, integrator="rk2", friction=MU, wall_fri
         radius=np.full(n, R), inverse_mass=np.full(n, 1.0 / MASS),
         id=core_ids(n, ids),
         friction=friction, wall_friction=wall_friction, tangential_stiffness=2.0 / 7.0 * k,
-        tangential_restitution=tangential_restitution)
+        tangential_restitution=tangential_restitution, rolling_friction=rolling, wall_rolling_friction=rolling)
     if spin is not None:  # by id: the solver has sorted its rows
         given = {int(i): row for row, i in enumerate(core_ids(n, ids))}
         core.angular_velocity[...] = np.asarray(spin, dtype=float)[[given[int(i)] for i in core.id]]
@@ -77,6 +77,33 @@ def test_sliding_sphere_decelerates_at_mu_g_and_rolls_at_five_sevenths(integrato
     assert abs(slip[-1]) < 0.01 * v0
 
 
+# --- rolling resistance ------------------------------------------------------------------------
+# A sphere rolling without slip on the floor at v0 meets the limited rolling torque mu_r r m g:
+# with the rolling constraint (m + I / r^2) dv/dt = -mu_r m g, so it decelerates at 5/7 mu_r g and
+# stops after 7 v0^2 / (10 mu_r g). The rolling spring then holds it still.
+
+@pytest.mark.parametrize("integrator", ["rk2", "verlet"])
+def test_rolling_resistance_stops_a_sphere_over_the_predicted_distance(integrator):
+    k = 100.0
+    dt = math.pi / omega_n(k) / 50
+    v0, mu_r = 0.1, 0.05
+    resting = R - MASS * G / k
+    core = solver([[resting, 0.005, 0.005]], [[0.0, v0, 0.0]], k=k, dt=dt, integrator=integrator, friction=0.5,
+                  wall_friction=0.5, length=(0.01, 0.05, 0.01), rolling=mu_r, spin=[[0.0, 0.0, v0 / resting]])
+    stop_time = v0 / (5 / 7 * mu_r * G)
+    travelled, stopped_at = 0.0, None
+    while core.time < 1.3 * stop_time:
+        y = core.position[0, 1]
+        core.advance(20)
+        travelled += (core.position[0, 1] - y + 0.025) % 0.05 - 0.025  # across the periodic side
+        if stopped_at is None and core.velocity[0, 1] < 1e-3 * v0:
+            stopped_at = (core.time, travelled)
+    assert stopped_at is not None
+    assert stopped_at[1] == pytest.approx(7 * v0**2 / (10 * mu_r * G), rel=0.02)
+    assert stopped_at[0] == pytest.approx(stop_time, rel=0.02)
+    assert abs(core.velocity[0, 1]) < 1e-3 * v0 and abs(travelled - stopped_at[1]) < 1e-3 * stopped_at[1]
+
+
 # --- oblique impacts on a wall -----------------------------------------------------------------
 # Without gravity, at normal speed vn and tangential speed vt (no spin). With k_t = 2/7 k and the
 # tangential dashpot of e_t = e, the contact point's tangential motion is the normal motion scaled
@@ -111,7 +138,7 @@ def test_oblique_impact_on_a_wall(integrator, ratio):
 
 # --- a colliding cluster ----------------------------------------------------------------------
 
-def cluster(integrator, n_side=5, seed=3):
+def cluster(integrator, n_side=5, seed=3, rolling=0.0):
     """n_side^3 particles on a loose lattice in the middle of a large box, with random spins and
     velocities towards the centre: many frictional collisions, none reaching a boundary."""
     rng = np.random.default_rng(seed)
@@ -126,7 +153,7 @@ def cluster(integrator, n_side=5, seed=3):
     dt = math.pi / omega_n(k, 0.5 * MASS) / 50
     core = solver(position, velocity, k=k, dt=dt, integrator=integrator, gravity=0.0, friction=0.5,
                   wall_friction=0.5, periodic=(True, True, True), length=(0.1, 0.1, 0.1),
-                  force_range=0.05 * D, spin=spin)
+                  force_range=0.05 * D, spin=spin, rolling=rolling)
     return core, k
 
 
@@ -142,9 +169,10 @@ def momenta(core):
     return linear, angular, scale_l, scale_a
 
 
-def mechanical_energy(core, k, force_range):
+def mechanical_energy(core, k, force_range, rolling=0.0):
     """Kinetic (translation and spin) plus the springs' energy: normal 1/2 k delta^2 of every
-    pair within the force range, tangential 1/2 k_t |xi|^2 of every pair spring."""
+    pair within the force range, tangential 1/2 k_t |xi|^2 of every pair spring, rolling
+    1/2 k_r |theta|^2 with k_r = 2.25 mu_r^2 R*^2 k (R* = r/2 for equal spheres)."""
     m = 1.0 / core.inverse_mass
     kinetic = 0.5 * (m * (core.velocity**2).sum(axis=1)).sum() + \
         0.5 * (0.4 * m * core.radius**2 * (core.angular_velocity**2).sum(axis=1)).sum()
@@ -152,8 +180,9 @@ def mechanical_energy(core, k, force_range):
     gap = np.linalg.norm(x[:, None, :] - x[None, :, :], axis=2)
     delta = 2 * R + force_range - gap[np.triu_indices(len(x), 1)]
     normal = 0.5 * k * (delta[delta > 0] ** 2).sum()
-    _, xi = core.pair_springs()
-    return kinetic + normal + 0.5 * (2 / 7 * k) * (xi**2).sum()
+    _, xi, theta = core.pair_springs()
+    k_r = 2.25 * rolling**2 * (0.5 * R) ** 2 * k
+    return kinetic + normal + 0.5 * (2 / 7 * k) * (xi**2).sum() + 0.5 * k_r * (theta**2).sum()
 
 
 # Velocity Verlet conserves angular momentum to round-off: a drift leaves x x v unchanged, and a
@@ -161,18 +190,19 @@ def mechanical_energy(core, k, force_range):
 # levers of the tangential force sum to the centre distance). The midpoint rule evaluates the
 # forces at the midpoint but applies them to x_n x v: its orbital momentum moves at O(dt^2) of
 # the torques' scale (1e-10 of the total here), far below what a missing spin or lever shows.
+@pytest.mark.parametrize("rolling", [0.0, 0.1])
 @pytest.mark.parametrize("integrator, angular_tolerance", [("rk2", 1e-8), ("verlet", 1e-13)])
-def test_a_frictional_cluster_conserves_momentum_and_loses_energy(integrator, angular_tolerance):
-    core, k = cluster(integrator)
+def test_a_frictional_cluster_conserves_momentum_and_loses_energy(integrator, angular_tolerance, rolling):
+    core, k = cluster(integrator, rolling=rolling)
     linear0, angular0, scale_l, scale_a = momenta(core)
-    energy = [mechanical_energy(core, k, 0.05 * D)]
+    energy = [mechanical_energy(core, k, 0.05 * D, rolling)]
     spun_down = 0
     for _ in range(40):
         core.advance(25)
         linear, angular, _, _ = momenta(core)
         assert np.abs(linear - linear0).max() < 1e-13 * scale_l
         assert np.abs(angular - angular0).max() < angular_tolerance * scale_a
-        energy.append(mechanical_energy(core, k, 0.05 * D))
+        energy.append(mechanical_energy(core, k, 0.05 * D, rolling))
         spun_down += len(core.pair_springs()[0])
     energy = np.array(energy)
     assert spun_down > 100  # frictional contacts were active along the way
@@ -241,6 +271,12 @@ def test_a_frictional_restart_mid_contact_is_bit_for_bit(tmp_path, integrator):
     assert np.abs(whole.particles.angular_velocity).max() > 0.0
     whole.close()
     second.close()
+
+
+def test_rolling_resistance_needs_sliding_friction():
+    from fluidbed.case import CaseError
+    with pytest.raises(CaseError, match="particles.rolling_friction.*0.1.*needs particles.friction > 0"):
+        Case.load("demo-2d", ["particles.rolling_friction=0.1"])
 
 
 def test_friction_cannot_be_negative():

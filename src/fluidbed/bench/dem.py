@@ -5,6 +5,9 @@ periodic sideways, d_p = 2.1e-4 m, rho_p = 3300 kg/m^3, e = 0.9, no friction, dt
 k from tau_col = 5 dt (k = 3.2 N/m):
   layer  the R3 layer: 652 x 326 sites, one particle thick (212,552 particles)
   3d     100 x 100 x 100 sites (1,000,000 particles)
+With --friction MU both take Cundall-Strack tangential springs and rotation, as the peer's
+frictional workload (../shared/bench/dem-settle-friction.lammps): Coulomb MU for pairs and the
+wall, k_t = 2/7 k, and a tangential dashpot half the normal one.
 Each measurement: warm-up steps, then timed steps; the median over repeats is reported.
 Under `mpirun -np N fluidbed bench dem` the bed is decomposed (lateral cuts) and the time is the
 slowest rank's; exchange_seconds is the slowest rank's time in migration, ghosts and refreshes.
@@ -34,12 +37,31 @@ def _stiffness() -> float:
     return 4.0 * reduced_mass / (5.0 * DT) ** 2
 
 
-def workload_case(name: str, integrator: str) -> Case:
-    common = {"particles": {"diameter": D, "density": RHO, "restitution": 0.9, "stiffness": _stiffness()},
+def _restitution_for_damping_factor(factor: float) -> float:
+    """e with -2 ln e / sqrt(pi^2 + ln^2 e) = factor (Eq. 15's damping factor)."""
+    log_e = -factor * math.pi / math.sqrt(4.0 - factor * factor)
+    return math.exp(log_e)
+
+
+def _friction_keys(friction: float) -> dict:
+    """The peer's frictional contact: eta_t = 1/2 eta_n at the same effective mass. fluidbed's
+    eta_t = f_t sqrt(2/7 m_ab * 2/7 k) = 2/7 f_t sqrt(m_ab k), so f_t = 7/4 of the normal factor."""
+    if friction == 0.0:
+        return {}
+    log_e = math.log(0.9)
+    normal_factor = -2.0 * log_e / math.sqrt(math.pi**2 + log_e**2)
+    return {"friction": friction, "wall_friction": friction, "tangential_stiffness": 2.0 / 7.0 * _stiffness(),
+            "tangential_restitution": _restitution_for_damping_factor(1.75 * normal_factor)}
+
+
+def workload_case(name: str, integrator: str, friction: float = 0.0) -> Case:
+    common = {"particles": {"diameter": D, "density": RHO, "restitution": 0.9, "stiffness": _stiffness(),
+                            **_friction_keys(friction)},
               "time": {"time_step": DT, "integrator": integrator, "end_time": 0.0}}
     if name == "layer":
         return Case.load("R3").with_overrides([f"time.time_step={DT}", f"particles.stiffness={_stiffness()}",
-                                               f"time.integrator='{integrator}'", "gas.enabled=false"])
+                                               f"time.integrator='{integrator}'", "gas.enabled=false"]
+                                              + [f"particles.{k}={v}" for k, v in _friction_keys(friction).items()])
     s = D * (math.pi / 2.4) ** (1 / 3)
     side = 100 * s
     height = 100 * s + 1e-12
@@ -50,13 +72,13 @@ def workload_case(name: str, integrator: str) -> Case:
                            "time": common["time"]})
 
 
-def measure(name: str, integrator: str, threads: int, warmup: int, steps: int) -> dict:
+def measure(name: str, integrator: str, threads: int, warmup: int, steps: int, friction: float = 0.0) -> dict:
     """One timed run; under `mpirun -np N` every rank takes its block's particles and the time
     is the slowest rank's."""
     from ..simulation import Simulation
 
     _core.set_threads(threads)
-    sim = Simulation(workload_case(name, integrator))
+    sim = Simulation(workload_case(name, integrator, friction))
     ranks, core = sim.ranks, sim._core
     core.advance(warmup)
     builds = core.list_builds
@@ -77,7 +99,7 @@ def measure(name: str, integrator: str, threads: int, warmup: int, steps: int) -
         exchange = ranks.comm.allreduce(after["seconds"] - before["seconds"], op=MPI.MAX)
     else:
         exchange = 0.0
-    return {"workload": name, "integrator": integrator, "ranks": ranks.size, "threads": threads, "particles": n,
+    return {"workload": name, "integrator": integrator, "friction": friction, "ranks": ranks.size, "threads": threads, "particles": n,
             "steps": steps, "seconds": seconds, "particle_steps_per_second": n * steps / seconds,
             "exchange_seconds": exchange, "exchange_share": exchange / seconds,
             "ghosts_per_build": from_all(after["ghosts"] - before["ghosts"]) / max(1, core.list_builds - builds),
@@ -101,6 +123,8 @@ def main(argv=None) -> int:
     parser.add_argument("--warmup", type=int, default=200)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--friction", type=float, default=0.0,
+                        help="Coulomb friction of pairs and wall, with rotation (0: the paper's frictionless spheres)")
     parser.add_argument("--json", type=Path, help="write the results to this JSON file")
     args = parser.parse_args(argv)
 
@@ -112,7 +136,8 @@ def main(argv=None) -> int:
     for name in args.workloads:
         for integrator in args.integrators:
             for threads in args.threads:
-                runs = [measure(name, integrator, threads, args.warmup, args.steps) for _ in range(args.repeats)]
+                runs = [measure(name, integrator, threads, args.warmup, args.steps, args.friction)
+                        for _ in range(args.repeats)]
                 rates = [r["particle_steps_per_second"] for r in runs]
                 best = dict(runs[0], particle_steps_per_second=statistics.median(rates), all_rates=rates)
                 results.append(best)

@@ -150,6 +150,17 @@ def _resolve_friction(part: dict) -> None:
     if part["tangential_stiffness"] is None:
         part["tangential_stiffness"] = 2.0 / 7.0 * part["stiffness"]
     _require(part["tangential_stiffness"] > 0.0, "particles.tangential_stiffness", part["tangential_stiffness"], "must be > 0")
+    _require(part["rolling_friction"] >= 0.0, "particles.rolling_friction", part["rolling_friction"], "must be >= 0 (0: none)")
+    if part["wall_rolling_friction"] is None:
+        part["wall_rolling_friction"] = part["rolling_friction"]
+    _require(part["wall_rolling_friction"] >= 0.0, "particles.wall_rolling_friction", part["wall_rolling_friction"],
+             "must be >= 0 (0: none)")
+    _require(part["rolling_damping"] >= 0.0, "particles.rolling_damping", part["rolling_damping"], "must be >= 0")
+    rolls = part["rolling_friction"] > 0.0 or part["wall_rolling_friction"] > 0.0
+    slides = part["friction"] > 0.0 or part["wall_friction"] > 0.0
+    _require(slides or not rolls, "particles.rolling_friction",
+             part["rolling_friction"] if part["rolling_friction"] > 0.0 else part["wall_rolling_friction"],
+             "needs particles.friction > 0 (or wall_friction > 0): without sliding friction nothing makes the particles roll")
     if part["tangential_restitution"] is None:
         part["tangential_restitution"] = part["restitution"]
     _require(0.0 < part["tangential_restitution"] <= 1.0, "particles.tangential_restitution",

@@ -53,6 +53,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "friction": Key("float", 0.0, "Coulomb sliding friction mu of particle-particle contacts (0: the paper's frictionless, non-rotating spheres; above 0 the particles rotate)"),
         "wall_friction": Key("float", None, "sliding friction mu of particle-wall contacts; default particles.friction"),
         "tangential_stiffness": Key("float", None, "tangential spring stiffness k_t of Cundall-Strack contacts [N/m]; default 2/7 k (the tangential and normal oscillations then share one period)"),
+        "rolling_friction": Key("float", 0.0, "rolling resistance mu_r of particle-particle contacts (elastic-plastic spring-dashpot, Ai et al. 2011; the torque is limited to mu_r R* |F_n|, R* = r_a r_b / (r_a + r_b)); needs friction > 0"),
+        "wall_rolling_friction": Key("float", None, "rolling resistance mu_r of particle-wall contacts (R* = r); default particles.rolling_friction"),
+        "rolling_damping": Key("float", 0.3, "damping ratio eta_r of the rolling dashpot, C_r = eta_r 2 sqrt(I_r k_r) (Ai et al. 2011)"),
         "tangential_restitution": Key("float", None, "restitution of the tangential oscillation, 0 < e_t <= 1, setting the tangential dashpot as e sets the normal one (1: none); default particles.restitution"),
     },
     "particles.initial": {

@@ -72,7 +72,8 @@ def _make_core(case: Case, init: dict, decomposition=None, comm: int = 0):
         id=np.arange(count, dtype=np.int64) if ids is None else np.ascontiguousarray(ids, dtype=np.int64),
         max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm,
         friction=p.friction, wall_friction=p.wall_friction, tangential_stiffness=p.tangential_stiffness,
-        tangential_restitution=p.tangential_restitution)
+        tangential_restitution=p.tangential_restitution, rolling_friction=p.rolling_friction,
+        wall_rolling_friction=p.wall_rolling_friction, rolling_damping=p.rolling_damping)
 
 
 def _owned_by(case: Case, decomposition, rank: int):
@@ -356,9 +357,12 @@ class Simulation:
         core = self._core
         if not core.frictional:
             return {}
-        pair_ids, pair_shear = core.pair_springs()
-        return {name: np.array(getattr(core, name)) for name in FRICTION_ARRAYS} | {
-            "pair_spring_ids": pair_ids, "pair_springs": pair_shear}
+        pair_ids, pair_shear, pair_roll = core.pair_springs()
+        state = {name: np.array(getattr(core, name)) for name in FRICTION_ARRAYS}
+        state.update(pair_spring_ids=pair_ids, pair_springs=pair_shear)
+        if core.rolling:
+            state.update(wall_roll=np.array(core.wall_roll), pair_rolls=pair_roll)
+        return state
 
     def _load_friction_state(self, state: dict) -> None:
         core = self._core
@@ -371,8 +375,14 @@ class Simulation:
             return
         for name in FRICTION_ARRAYS:
             getattr(core, name)[...] = state[name]
-        core.load_pair_springs(np.ascontiguousarray(state["pair_spring_ids"], dtype=np.int64).reshape(-1, 2),
-                               np.ascontiguousarray(state["pair_springs"], dtype=float).reshape(-1, 3))
+        shear = np.ascontiguousarray(state["pair_springs"], dtype=float).reshape(-1, 3)
+        roll = np.zeros_like(shear)
+        if core.rolling and "wall_roll" in state:
+            core.wall_roll[...] = state["wall_roll"]
+            roll = np.ascontiguousarray(state["pair_rolls"], dtype=float).reshape(-1, 3)
+        elif core.rolling:
+            log.warning("the checkpoint holds no rolling springs: every contact's starts unstretched")
+        core.load_pair_springs(np.ascontiguousarray(state["pair_spring_ids"], dtype=np.int64).reshape(-1, 2), shear, roll)
 
     def _scalars(self) -> dict:
         core = self._core
