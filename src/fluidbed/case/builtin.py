@@ -71,6 +71,24 @@ def _demo(name: str, dimension: int) -> dict:
     }
 
 
+def _slab() -> dict:
+    """A laboratory pseudo-2-D bed: a thin 3-D slab, 10 d_p deep, closed by front, back and side
+    walls (no-slip for the gas, frictional for the particles), which is how such beds are built and
+    why their results differ from periodic ones."""
+    return {
+        "name": "slab-3d",
+        "description": "walled pseudo-2-D slab, 10 d_p deep (about 8,000 frictional particles) at 5 U_mf",
+        "domain": {"dimension": 3, "length": [0.03, 0.008, 0.0021], "cells": [60, 16, 4],
+                   "periodic": [False, False, False]},
+        "gas": {"wall": "no_slip"},
+        "particles": {"friction": 0.3, "wall_friction": 0.3,
+                      "initial": {"kind": "lattice", "solid_fraction": 0.4, "height": 0.006, "jitter": 0.5}},
+        "time": {"end_time": 0.15},
+        "output": {"snapshot_interval": 0.005, "checkpoint_interval": 0.05},
+    }
+
+
 BUILTIN = {name: _paper_case(name) for name in [*TABLE_2, *TABLE_3]}
 BUILTIN["demo-2d"] = _demo("demo-2d", 2)
 BUILTIN["demo-3d"] = _demo("demo-3d", 3)
+BUILTIN["slab-3d"] = _slab()

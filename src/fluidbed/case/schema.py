@@ -42,6 +42,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "drag_reynolds": Key("str", "interstitial", "slip in Re_p (Eq. 13): 'interstitial' |u_f - u_p| (the paper's) or 'superficial' eps_f |u_f - u_p|"),
         "sub_iterations": Key("int", 2, "Crank-Nicolson sub-iterations per gas step (>= 2: second order)"),
         "pressure_solver": Key("str", "auto", "'auto' (one process: FFT when y and z are periodic, else multigrid; several ranks: FFT across ranks for lateral cuts of a lateral-periodic box, else hypre), 'fft', 'multigrid' or 'hypre' (several ranks only)"),
+        "wall": Key("str", "slip", "gas condition at walled lateral sides (domain.periodic false in y or z): 'slip' (no normal flow, free tangential) or 'no_slip' (the gas sticks to the wall)"),
         "volume_fraction_floor": Key("float", 0.2, "lower bound of eps_f handed to the gas (counted in the log when hit)"),
     },
     "particles": {

@@ -27,6 +27,10 @@ from ..parallel.ranks import Ranks
 from .gas_step import GasStepControl
 
 
+# gas.wall: the gas solver's condition at the walled lateral sides (domain.periodic false)
+WALL_KINDS = {"slip": "slip_wall", "no_slip": "noslip_wall"}
+
+
 class TwoWayCoupling:
     def __init__(self, case, dem, decomposition=None, ranks: Ranks | None = None):
         g, t = case.gas, case.time
@@ -37,8 +41,9 @@ class TwoWayCoupling:
         self.periodic = tuple(case.periodic)
         self.time_step = t.time_step
         self.gas_step_control = GasStepControl(t.particle_substeps, t.gas_cfl_limit)
-        lo = tuple("periodic" if p else k for p, k in zip(self.periodic, ("inflow", "slip_wall", "slip_wall")))
-        hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", "slip_wall", "slip_wall")))
+        wall = WALL_KINDS[g.wall]
+        lo = tuple("periodic" if p else k for p, k in zip(self.periodic, ("inflow", wall, wall)))
+        hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", wall, wall)))
         self.gas = GasSolver(cells=self.cells, length=self.length, boundary_lo=lo, boundary_hi=hi,
                              density=g.density, viscosity=g.viscosity, gravity=(-case.physics.gravity, 0.0, 0.0),
                              inflow_velocity=g.inlet_velocity, sub_iterations=g.sub_iterations,

@@ -257,6 +257,10 @@ class Simulation:
                  "(Eq. 21); contact lasts %.3g steps; e = %g, force range %.3g d_p",
                  self.time_step, c.time.particle_cfl, c.time.velocity_scale, p.stiffness, c.collision_time,
                  c.collision_time / self.time_step, tc / self.time_step, p.restitution, p.force_range / p.diameter)
+        if self._core.frictional:
+            log.info("friction mu = %g (walls %g), tangential k_t = %.6g N/m, e_t = %g; rolling resistance mu_r = %g "
+                     "(walls %g); the particles rotate", p.friction, p.wall_friction, p.tangential_stiffness,
+                     p.tangential_restitution, p.rolling_friction, p.wall_rolling_friction)
         log.info("memory %.1f bytes per particle", self.memory_bytes / max(1, self.particles.count))
         if per_rank is not None:
             self._log_decomposition(per_rank)
