@@ -64,7 +64,8 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
     roll.assign(3 * entries, 0.0);
     roll_stage.assign(3 * entries, 0.0);
   }
-  contribution.assign(contribution_width * entries, 0.0);
+  contribution_width = rolling ? rolling_contribution_width : sliding_contribution_width;
+  contribution.assign(static_cast<std::size_t>(contribution_width) * entries, 0.0);
   touching.assign(entries, 0);
   if (!remembered_.empty()) {
     const PairSpring* first = remembered_.data();

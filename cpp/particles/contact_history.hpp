@@ -19,8 +19,10 @@
 namespace fluidbed {
 
 // An entry's contribution (frictional_contacts.hpp): force on the row's particle (3), n x F_t
-// scaled to the lever (3: torque -r w on each partner), rolling torque on the row's particle (3).
-inline constexpr int contribution_width = 9;
+// scaled to the lever (3: torque -r w on each partner), and with rolling resistance the rolling
+// torque on the row's particle (3).
+inline constexpr int sliding_contribution_width = 6;
+inline constexpr int rolling_contribution_width = 9;
 
 struct PairSpring {
   std::int64_t low_id, high_id;
@@ -40,6 +42,7 @@ struct ContactHistory {
   std::vector<double> roll;         // 3 per entry: the rolling springs (with rolling resistance only)
   std::vector<double> roll_stage;
   std::vector<double> contribution; // contribution_width per entry (frictional_contacts.hpp)
+  int contribution_width = sliding_contribution_width;
   std::vector<std::uint8_t> touching;  // 1 where the last evaluation found the pair in contact
 
   // Before a list build: the springs of the pairs in contact, keyed by id (ids in the storage

@@ -143,10 +143,18 @@ class DemSolver {
   template <class External>
   void step_frictional_rk2(const External& external);
   template <class External>
-  void step_frictional_verlet(const External& external);
+  void step_frictional_verlet(const External& external, bool drifted, bool drift_next);
   void compute_forces();
   void compute_frictional_forces();
-  FrictionalLaws frictional_laws() const { return {settings_.contact, settings_.tangential, settings_.rolling, settings_.rolling.active()}; }
+  FrictionalLaws frictional_laws() const {
+    FrictionalLaws laws{settings_.contact, settings_.tangential, settings_.rolling, settings_.rolling.active()};
+    laws.uniform_mass = uniformity_.mass && settings_.contact.uniform_mass;
+    if (laws.uniform_mass) {
+      laws.pair_tangential_damping = settings_.tangential.damping(0.5 * uniformity_.mass_value);
+      laws.wall_tangential_damping = settings_.tangential.damping(uniformity_.mass_value);
+    }
+    return laws;
+  }
   SpringSet shear_springs() {
     return {history_.shear.data(), history_.shear_stage.data(), particles_.wall_shear.data(), particles_.wall_shear_stage.data()};
   }

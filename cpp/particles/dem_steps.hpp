@@ -268,7 +268,7 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
     if (frictional() && settings_.integrator == Integrator::rk2_midpoint)
       step_frictional_rk2(external);
     else if (frictional())
-      step_frictional_verlet(external);
+      step_frictional_verlet(external, n > 0, n + 1 < steps);
     else if (settings_.integrator == Integrator::rk2_midpoint)
       step_rk2(external, n == 0, n + 1 == steps);
     else

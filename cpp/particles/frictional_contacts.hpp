@@ -50,7 +50,10 @@ struct FrictionalLaws {
   SpringDashpot normal;
   TangentialSpring tangential;
   RollingSpring rolling;
-  bool rolls;  // rolling.active(): the rolling springs exist
+  bool rolls = false;  // rolling.active(): the rolling springs exist
+  // One mass for every particle: the dashpots' constants, computed once (normal: in `normal`).
+  bool uniform_mass = false;
+  double pair_tangential_damping = 0.0, wall_tangential_damping = 0.0;
 };
 
 struct ContactReduction {
@@ -87,6 +90,7 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
   const std::int32_t* partner = history.partner.data();
   const std::uint8_t* image = history.image.data();
   double* contribution = history.contribution.data();
+  const index_t width = history.contribution_width;
   std::uint8_t* touching = history.touching.data();
   const index_t s = p.stride;
   return for_each_reduce<ContactReduction>(count, [=, &box](index_t i, ContactReduction& acc) {
@@ -120,13 +124,17 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       cross(spin, n, spin_x_n);
       for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
       const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      const double reduced_mass = 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-      const double fn = laws.normal.normal_force(range - dist, vn, reduced_mass);
+      // one mass for all (the paper's beds): both dashpots' constants were computed once
+      const double reduced_mass = laws.uniform_mass ? 0.0 : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
+      const double eta_n = laws.uniform_mass ? laws.normal.pair_damping
+                                             : laws.normal.damping_factor * std::sqrt(reduced_mass * laws.normal.stiffness);
+      const double eta_t = laws.uniform_mass ? laws.pair_tangential_damping : laws.tangential.damping(reduced_mass);
+      const double fn = laws.normal.normal_force_with(range - dist, vn, eta_n);
       double vt[3], ft[3];
       tangential_part(v, n, vt);
       tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn), laws.tangential.stiffness,
-                         laws.tangential.damping(reduced_mass), ft);
-      double* c = contribution + contribution_width * static_cast<index_t>(m);
+                         eta_t, ft);
+      double* c = contribution + width * static_cast<index_t>(m);
       for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
       cross(n, ft, c + 3);
       for (int d = 3; d < 6; ++d) c[d] *= arm_per_radius;
@@ -179,11 +187,14 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     cross(spin, n, spin_x_n);
     for (int c = 0; c < 3; ++c) v[c] -= spin_x_n[c];
-    const double fn = laws.normal.normal_force(range - gap, v[d] * outward, mass);
+      const double eta_n = laws.uniform_mass ? laws.normal.wall_damping
+                                           : laws.normal.damping_factor * std::sqrt(mass * laws.normal.stiffness);
+    const double fn = laws.normal.normal_force_with(range - gap, v[d] * outward, eta_n);
     double vt[3], ft[3], n_x_ft[3];
     tangential_part(v, n, vt);
     tangential_contact(pass, shear.of_wall(side, i, s), n, vt, laws.tangential.wall_friction * std::fabs(fn),
-                       laws.tangential.stiffness, laws.tangential.damping(mass), ft);
+                       laws.tangential.stiffness, laws.uniform_mass ? laws.wall_tangential_damping : laws.tangential.damping(mass),
+                       ft);
     cross(n, ft, n_x_ft);
     for (int k = 0; k < 3; ++k) {
       f[k] += fn * n[k] + ft[k];
@@ -207,7 +218,7 @@ FLUIDBED_INLINE void gather_contacts(const RotatingView& p, index_t i, const Con
   const std::int32_t* incoming = history.incoming_entry.data();
   const double* contribution = history.contribution.data();
   const std::uint8_t* touching = history.touching.data();
-  constexpr index_t width = contribution_width;
+  const index_t width = history.contribution_width;
   double w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
   for (int d = 0; d < 3; ++d) f[d] = 0.0;
   for (std::int32_t q = history.incoming_start[i]; q < history.incoming_start[i + 1]; ++q) {

@@ -19,10 +19,10 @@ namespace dem_detail {
 
 // The end-of-step bookkeeping of a rotating particle: the kinetic energy counts the spin,
 // (m v^2 + I w^2) / m = v^2 + 2/5 r^2 w^2 per unit mass.
-FLUIDBED_INLINE void finish_rotating(index_t i, const ParticleView& p, const Uniformity& same, StepReduction& acc) {
-  const index_t s = p.stride;
-  const double v2 = norm2(p.velocity, s, i);
-  const double spin = 0.4 * p.radius[i] * p.radius[i] * norm2(p.angular_velocity, s, i);
+// v2 = |u|^2, w2 = |w|^2 at the end of the step.
+FLUIDBED_INLINE void finish_rotating(index_t i, double v2, double w2, const ParticleView& p, const Uniformity& same,
+                                     StepReduction& acc) {
+  const double spin = 0.4 * p.radius[i] * p.radius[i] * w2;
   acc.kinetic += same.mass ? v2 + spin : (v2 + spin) / p.inverse_mass[i];
   acc.speed2 = max_of(acc.speed2, v2);
   if (!same.diameter) acc.speed2_per_diameter2 = max_of(acc.speed2_per_diameter2, v2 / (4.0 * p.radius[i] * p.radius[i]));
@@ -82,37 +82,44 @@ void DemSolver::step_frictional_rk2(const External& given) {
     }
     acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
-    dem_detail::finish_rotating(i, p, same, acc);
+    dem_detail::finish_rotating(i, dem_detail::norm2(p.velocity, s, i), dem_detail::norm2(p.angular_velocity, s, i), p,
+                                same, acc);
   });
   r.overlap = max_of(pairs.overlap, walls.overlap);  // at the step's start, as the frictionless step
   schedule_.displacement_bound += dt * std::sqrt(r.travel_speed2);
   finish_step(r);
 }
 
+// As step_verlet: within one advance() each particle's next drift is done in the kick's pass,
+// as soon as its force is known (drifted: this step's was; drift_next: do the next one), with
+// the arithmetic of the separate drift, and only the last step stores u_{n+1}, the force and
+// the torque.
 template <class External>
-void DemSolver::step_frictional_verlet(const External& given) {
+void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool drift_next) {
   const double dt = settings_.time_step;
   ParticleView p = particles_.view();
   const auto g = settings_.gravity;
-  const auto frame = schedule_.frame_velocity;
+  auto frame = schedule_.frame_velocity;
   using Reduction = dem_detail::StepReduction;
-  const double travel2 = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
-    const index_t s = p.stride;
-    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      p.velocity_stage[k] = dem_detail::half_kick(p.velocity[k], dem_detail::acceleration_of(p.force[k], p.inverse_mass[i], g[d]), dt);
-      p.angular_velocity_stage[k] = dem_detail::half_kick(p.angular_velocity[k], p.torque[k] * inverse_i, dt);
-      p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
-    }
-    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-  }).travel_speed2;
-  schedule_.displacement_bound += dt * std::sqrt(travel2);
+  if (!drifted)
+    pending_travel2_ = for_each_reduce<Reduction>(p.count, [=](index_t i, Reduction& acc) {
+      const index_t s = p.stride;
+      const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+      for (int d = 0; d < 3; ++d) {
+        const index_t k = d * s + i;
+        p.velocity_stage[k] = dem_detail::half_kick(p.velocity[k], dem_detail::acceleration_of(p.force[k], p.inverse_mass[i], g[d]), dt);
+        p.angular_velocity_stage[k] = dem_detail::half_kick(p.angular_velocity[k], p.torque[k] * inverse_i, dt);
+        p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+      }
+      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+    }).travel_speed2;
+  schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
   PermuteSkip dead;
   dead.velocity_dead = dead.force_dead_or_zero = true;
   ensure_lists(0.0, &particles_.velocity_stage, dead);
   const External external = rebound(given, particles_);
   p = particles_.view();
+  frame = schedule_.frame_velocity;
   const index_t s = p.stride;
   const BoxView box = block_.view();
   const FrictionalLaws laws = frictional_laws();
@@ -123,20 +130,34 @@ void DemSolver::step_frictional_verlet(const External& given) {
   const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
   const ContactReduction pairs = evaluate_pairs(kicked, history_, laws, box, pass, shear, roll, p.count);
   Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
-    double f[3], torque[3];
+    double f[3], torque[3], v2 = 0.0, w2 = 0.0;
     gather_contacts(kicked, i, h, laws, box, pass, shear, roll, f, torque, acc.overlap);
     add_external_force(external, i, p.velocity_stage, s, f, true);
     const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
     for (int d = 0; d < 3; ++d) {
       const index_t k = d * s + i;
-      p.force[k] = f[d];
-      p.torque[k] = torque[d];
-      p.velocity[k] = dem_detail::half_kick(p.velocity_stage[k], dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]), dt);
-      p.angular_velocity[k] = dem_detail::half_kick(p.angular_velocity_stage[k], torque[d] * inverse_i, dt);
+      const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+      const double angular_acceleration = torque[d] * inverse_i;
+      const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+      const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
+      v2 += u * u;
+      w2 += w * w;
+      if (drift_next) {
+        p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
+        p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
+        p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+      } else {
+        p.velocity[k] = u;
+        p.angular_velocity[k] = w;
+        p.force[k] = f[d];
+        p.torque[k] = torque[d];
+      }
     }
-    dem_detail::finish_rotating(i, p, same, acc);
+    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+    dem_detail::finish_rotating(i, v2, w2, p, same, acc);
   });
   r.overlap = max_of(r.overlap, pairs.overlap);
+  pending_travel2_ = r.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(r);
 }
 

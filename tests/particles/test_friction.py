@@ -285,3 +285,15 @@ def test_friction_cannot_be_negative():
         Case.load("demo-2d", ["particles.friction=-0.1"])
     with pytest.raises(CaseError, match="particles.tangential_restitution"):
         Case.load("demo-2d", ["particles.friction=0.3", "particles.tangential_restitution=0"])
+
+
+@pytest.mark.parametrize("integrator", ["rk2", "verlet"])
+def test_steps_taken_one_call_at_a_time_give_the_same_bits(integrator):
+    # Verlet's drift is fused into the previous step's kick within one advance() call
+    together, _ = cluster(integrator)
+    together.advance(300)
+    single, _ = cluster(integrator)
+    for _ in range(300):
+        single.advance(1)
+    for name in ("position", "velocity", "angular_velocity"):
+        assert np.array_equal(by_id(single, name), by_id(together, name))
