@@ -248,15 +248,15 @@ def test_a_contact_keeps_its_spring_across_rebuilds_and_storage_order(integrator
     assert np.abs(by_id(reference, "angular_velocity") - [[0.0, 0.0, 100.0], [50.0, 0.0, 0.0]]).max() > 1.0
 
 
-def frictional_bed(integrator):
+def frictional_bed(integrator, rolling=0.0):
     return Case.load("demo-2d", [f"time.integrator='{integrator}'", "gas.enabled=false", "particles.friction=0.4",
-                                 "particles.wall_friction=0.6", "output.snapshot_interval=0",
-                                 "output.checkpoint_interval=0"])
+                                 "particles.wall_friction=0.6", f"particles.rolling_friction={rolling}",
+                                 "output.snapshot_interval=0", "output.checkpoint_interval=0"])
 
 
-@pytest.mark.parametrize("integrator", ["rk2", "verlet"])
-def test_a_frictional_restart_mid_contact_is_bit_for_bit(tmp_path, integrator):
-    case = frictional_bed(integrator)
+@pytest.mark.parametrize("integrator, rolling", [("rk2", 0.0), ("verlet", 0.0), ("rk2", 0.1), ("verlet", 0.1)])
+def test_a_frictional_restart_mid_contact_is_bit_for_bit(tmp_path, integrator, rolling):
+    case = frictional_bed(integrator, rolling)
     whole = Simulation(case, run_dir=tmp_path / "whole")
     whole.run(steps=500, progress=False)
     first = Simulation(case, run_dir=tmp_path / "split")
@@ -269,8 +269,22 @@ def test_a_frictional_restart_mid_contact_is_bit_for_bit(tmp_path, integrator):
     for name in ("position", "velocity", "angular_velocity"):
         assert np.array_equal(second.particles.sorted_by_id(name), whole.particles.sorted_by_id(name))
     assert np.abs(whole.particles.angular_velocity).max() > 0.0
+    if rolling:
+        assert np.abs(first._core.pair_springs()[2]).max() > 0.0  # rolling springs were saved mid-contact
     whole.close()
     second.close()
+
+
+def test_snapshots_of_a_frictional_run_hold_the_spins(tmp_path):
+    from fluidbed.io import read_snapshot
+    sim = Simulation(frictional_bed("rk2"), run_dir=tmp_path / "run")
+    sim.run(steps=200, progress=False)
+    sim.close()
+    snapshots = sorted((tmp_path / "run" / "snapshots").glob("*.h5"))
+    last = read_snapshot(snapshots[-1])
+    spin_by_id = last["particles"]["angular_velocity"][np.argsort(last["particles"]["id"])]
+    assert np.array_equal(spin_by_id, sim.particles.sorted_by_id("angular_velocity"))
+    assert '<Attribute Name="angular_velocity"' in (tmp_path / "run" / "snapshots.xdmf").read_text()
 
 
 def test_rolling_resistance_needs_sliding_friction():
