@@ -89,7 +89,7 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
       }
     });
   }
-  remembered_.clear();
+  std::vector<PairSpring>().swap(remembered_);  // its memory too: it is needed again only at the next build
   loaded_ = false;
 }
 

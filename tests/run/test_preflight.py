@@ -75,6 +75,20 @@ def test_the_estimate_covers_what_the_core_allocates(gas):
     assert 0.6 * core <= sim.memory_bytes <= core  # covered, and not far above
 
 
+def test_the_estimate_covers_a_settled_frictional_bed():
+    rolling = 0.1  # friction and rolling resistance: both allowances
+    case = Case.load("demo-3d", ["gas.enabled=false", "particles.friction=0.5", f"particles.rolling_friction={rolling}"])
+    n = case.particle_count
+    sim = Simulation(case)
+    sim.run(steps=1500, progress=False)  # settling: contacts everywhere
+    assert sim._core.neighbor_entries > 4 * n
+    core = n * (pf.DEM_BYTES_PER_PARTICLE + pf.FRICTION_CORE_BYTES_PER_PARTICLE
+                + (pf.ROLLING_CORE_BYTES_PER_PARTICLE if rolling else 0))
+    core += pf.estimate_bytes(case, n)["domain.length"]
+    assert 0.6 * core <= sim.memory_bytes <= core
+    assert sum(pf.estimate_bytes(case, n).values()) > core  # with Python's copies
+
+
 def test_machine_memory_is_read():
     available, installed = pf.machine_memory()
     assert 0 < available <= installed

@@ -28,6 +28,20 @@ GAS_BYTES_PER_PARTICLE = 8 * (12 + 5)
 # numbers) and the initial arrays handed to the core (11) are not held beside it.
 PYTHON_BYTES_PER_PARTICLE = 8 * 12
 
+# With friction (docs/particles.md, "Friction and rotation"): spins, their stage and torques (9
+# doubles), the walls' springs and their stage (36) and a byte of touched walls; per half-list
+# entry partner, image and touching byte (6 B), the spring and its stage (48), the contribution
+# (48), the transpose and the kept row offsets (8): measured 853 B per particle in all in the 3-D
+# lattice of 3 entries per particle (benchmarks/README.md), allowed for 6 here as for a settled
+# bed; and Python's checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring
+# by ids: 5 numbers for each of about 3 contacts).
+FRICTION_CORE_BYTES_PER_PARTICLE = 8 * 45 + 1 + 6 * (6 + 48 + 48 + 8)
+FRICTION_BYTES_PER_PARTICLE = FRICTION_CORE_BYTES_PER_PARTICLE + 8 * (24 + 3 * 5)
+# With rolling resistance besides: the walls' rolling springs and stage (36 doubles), per entry
+# the rolling spring, its stage and 3 more contribution numbers (72 B), Python's copies (18 + 3 x 3).
+ROLLING_CORE_BYTES_PER_PARTICLE = 8 * 36 + 6 * 72
+ROLLING_BYTES_PER_PARTICLE = ROLLING_CORE_BYTES_PER_PARTICLE + 8 * (18 + 3 * 3)
+
 # Per gas cell, ghost layers included [B], in doubles:
 GAS_SOLVER_FIELDS = 36       # GasSolver: 4 scalar fields, 2 pressure work fields, 10 face vectors x 3
 PRESSURE_SOLVER_FIELDS = 11  # multigrid-CG: 6 Krylov vectors, 3 per level (x, b, r), coarser levels <= 1/3 more
@@ -57,6 +71,11 @@ def bin_count(case: Case) -> int:
 def estimate_bytes(case: Case, particle_count: int) -> dict[str, int]:
     """Bytes for the particles, the gas cells and the bins, keyed by the case key that sets each."""
     per_particle = DEM_BYTES_PER_PARTICLE + PYTHON_BYTES_PER_PARTICLE
+    p = case.particles
+    if p.friction > 0.0 or p.wall_friction > 0.0:
+        per_particle += FRICTION_BYTES_PER_PARTICLE
+        if p.rolling_friction > 0.0 or p.wall_rolling_friction > 0.0:
+            per_particle += ROLLING_BYTES_PER_PARTICLE
     cells = 0
     if case.gas.enabled:
         per_particle += GAS_BYTES_PER_PARTICLE
