@@ -110,7 +110,8 @@ void bind_particles(nb::module_& m) {
              Vectors velocity, Scalars radius, Scalars inverse_mass, Ids id, double max_overlap_ratio,
              const Decomposition* decomposition, int fortran_comm, double friction, double wall_friction,
              double tangential_stiffness, double tangential_restitution, double rolling_friction,
-             double wall_rolling_friction, double rolling_damping) {
+             double wall_rolling_friction, double rolling_damping, const std::string& contact_law,
+             double young_modulus, double poisson_ratio) {
             if (!(restitution > 0.0 && restitution < 1.0))
               throw std::invalid_argument("restitution must lie in (0, 1)");
             DemSettings s;
@@ -128,6 +129,14 @@ void bind_particles(nb::module_& m) {
             s.tangential = TangentialSpring{tangential_stiffness, SpringDashpot::damping_factor_for(tangential_restitution),
                                             friction, wall_friction};
             s.rolling = RollingSpring{rolling_friction, wall_rolling_friction, rolling_damping};
+            if (contact_law != "linear" && contact_law != "hertz_mindlin")
+              throw std::invalid_argument("contact_law must be 'linear' or 'hertz_mindlin', got '" + contact_law + "'");
+            s.hertz = contact_law == "hertz_mindlin";
+            if (s.hertz) {
+              if (!(young_modulus > 0.0 && poisson_ratio > -1.0 && poisson_ratio <= 0.5))
+                throw std::invalid_argument("Hertz-Mindlin needs young_modulus > 0 and poisson_ratio in (-1, 0.5]");
+              s.hertz_law = HertzMindlin::of(young_modulus, poisson_ratio, restitution);
+            }
             new (self) DemSolver(s, store_from(position, velocity, radius, inverse_mass, id),
                                  exchange_for(decomposition, fortran_comm, s.box));
           },
@@ -139,11 +148,13 @@ void bind_particles(nb::module_& m) {
           nb::arg("comm") = 0, nb::arg("friction") = 0.0, nb::arg("wall_friction") = 0.0,
           nb::arg("tangential_stiffness") = 0.0, nb::arg("tangential_restitution") = 1.0,
           nb::arg("rolling_friction") = 0.0, nb::arg("wall_rolling_friction") = 0.0, nb::arg("rolling_damping") = 0.3,
+          nb::arg("contact_law") = "linear", nb::arg("young_modulus") = 0.0, nb::arg("poisson_ratio") = 0.3,
           "Friction > 0 (particle pairs) or wall_friction > 0 turns on tangential springs of stiffness "
           "tangential_stiffness with the Coulomb limit, and rotation; tangential_restitution sets their "
           "dashpot as restitution sets the normal one (1: none); rolling_friction > 0 (pairs) or "
           "wall_rolling_friction > 0 adds rolling resistance (elastic-plastic spring-dashpot, damping ratio "
-          "rolling_damping). "
+          "rolling_damping). contact_law 'hertz_mindlin' replaces the linear springs by Hertz-Mindlin of "
+          "young_modulus and poisson_ratio (stiffness and tangential_stiffness are then unused). "
           "With a decomposition (and comm, an mpi4py communicator's py2f()), the particles given are "
           "this rank's own (particle_owners) and the solver exchanges them with the other ranks.")
       .def("advance", &DemSolver::advance, nb::arg("steps"),

@@ -19,8 +19,10 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   if (settings_.contact.stiffness <= 0.0) throw std::invalid_argument("stiffness must be positive");
   const TangentialSpring& t = settings_.tangential;
   if (!(t.friction >= 0.0 && t.wall_friction >= 0.0)) throw std::invalid_argument("friction coefficients must be >= 0");
+  if (settings_.hertz && !(settings_.hertz_law.effective_young > 0.0 && settings_.hertz_law.effective_shear > 0.0))
+    throw std::invalid_argument("Hertz-Mindlin needs a positive Young's modulus and a Poisson ratio in (-1, 0.5]");
   if (frictional()) {
-    if (!(t.stiffness > 0.0)) throw std::invalid_argument("tangential stiffness must be positive with friction");
+    if (!settings_.hertz && !(t.stiffness > 0.0)) throw std::invalid_argument("tangential stiffness must be positive with friction");
     if (!(t.damping_factor >= 0.0)) throw std::invalid_argument("tangential damping must be >= 0");
     if (exchange_->ranks() > 1) throw std::invalid_argument("frictional contacts run on one rank only (for now)");
     particles_.enable_rotation();

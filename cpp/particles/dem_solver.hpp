@@ -13,6 +13,7 @@
 #include "particles/contact_history.hpp"
 #include "particles/contact_law.hpp"
 #include "particles/frictional_contacts.hpp"
+#include "particles/hertz_mindlin.hpp"
 #include "particles/neighbor_list.hpp"
 #include "particles/particle_block.hpp"
 #include "particles/particle_exchange.hpp"
@@ -32,6 +33,10 @@ struct DemSettings {
   // coefficient above zero the particles rotate and the frictional kernels run.
   TangentialSpring tangential;
   RollingSpring rolling;  // rolling resistance (with friction only)
+  // Hertz-Mindlin instead of the linear springs (contact.force_range still applies); runs the
+  // frictional kernels, with or without friction.
+  bool hertz = false;
+  HertzMindlin hertz_law;
   double time_step = 1e-5;      // Δt_p [s]
   double skin = 0.0;            // neighbour-list skin [m]
   Integrator integrator = Integrator::rk2_midpoint;
@@ -125,7 +130,8 @@ class DemSolver {
   std::size_t memory_bytes() const;
   std::size_t neighbor_entries() const { return neighbors_.pair_entries(); }  // listed pairs (half list)
   const NeighborList& neighbor_list() const { return neighbors_; }
-  bool frictional() const { return settings_.tangential.active(); }
+  // The kernels of frictional_steps.hpp (rotation, springs by id): with friction or Hertz-Mindlin.
+  bool frictional() const { return settings_.tangential.active() || settings_.hertz; }
   // The pairs' tangential springs now (a checkpoint's), and a checkpoint's taken up at the
   // next list build (refresh()).
   std::vector<PairSpring> pair_springs() const { return history_.springs(particles_.id.data(), particles_.count); }
@@ -149,7 +155,10 @@ class DemSolver {
   FrictionalLaws frictional_laws() const {
     FrictionalLaws laws{settings_.contact, settings_.tangential, settings_.rolling, settings_.rolling.active()};
     laws.uniform_mass = uniformity_.mass && settings_.contact.uniform_mass;
+    laws.hertz = settings_.hertz;
+    laws.hertz_law = settings_.hertz_law;
     if (laws.uniform_mass) {
+      laws.pair_reduced_mass = 0.5 * uniformity_.mass_value;
       laws.pair_tangential_damping = settings_.tangential.damping(0.5 * uniformity_.mass_value);
       laws.wall_tangential_damping = settings_.tangential.damping(uniformity_.mass_value);
     }

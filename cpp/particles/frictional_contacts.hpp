@@ -14,6 +14,7 @@
 #include "core/reduce.hpp"
 #include "particles/contact_force.hpp"
 #include "particles/contact_history.hpp"
+#include "particles/hertz_mindlin.hpp"
 #include "particles/particle_store.hpp"
 #include "particles/tangential_law.hpp"
 
@@ -54,6 +55,22 @@ struct FrictionalLaws {
   // One mass for every particle: the dashpots' constants, computed once (normal: in `normal`).
   bool uniform_mass = false;
   double pair_tangential_damping = 0.0, wall_tangential_damping = 0.0;
+  double pair_reduced_mass = 0.0;  // m / 2, with one mass
+  // Hertz-Mindlin instead of the linear spring-dashpot (`normal` then gives only the force range)
+  bool hertz = false;
+  HertzMindlin hertz_law;
+
+  // The response of one contact at compression delta: Hertz-Mindlin, or the linear springs with
+  // the dashpots of Eq. 15 (from the one-mass constants where they exist).
+  FLUIDBED_INLINE ContactResponse respond(double delta, double vn, double effective_radius, double reduced_mass,
+                                          bool wall) const {
+    if (hertz) return hertz_mindlin_response(hertz_law, delta, vn, effective_radius, reduced_mass);
+    const double eta_n = uniform_mass ? (wall ? normal.wall_damping : normal.pair_damping)
+                                      : normal.damping_factor * std::sqrt(reduced_mass * normal.stiffness);
+    const double eta_t = uniform_mass ? (wall ? wall_tangential_damping : pair_tangential_damping)
+                                      : tangential.damping(reduced_mass);
+    return {normal.normal_force_with(delta, vn, eta_n), tangential.stiffness, eta_t, normal.stiffness};
+  }
 };
 
 struct ContactReduction {
@@ -71,11 +88,12 @@ FLUIDBED_INLINE void cross(const double a[3], const double b[3], double c[3]) {
 
 // The rolling torque on a: the spring on the part of w_rel in the tangent plane.
 FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& slots, const double n[3],
-                                    const double relative_spin[3], double fn, double mu_r, double effective_radius,
-                                    double rolling_inertia, const FrictionalLaws& laws, double torque[3]) {
+                                    const double relative_spin[3], double fn, double normal_stiffness, double mu_r,
+                                    double effective_radius, double rolling_inertia, const FrictionalLaws& laws,
+                                    double torque[3]) {
   double w[3];
   tangential_part(relative_spin, n, w);
-  const double k_r = laws.rolling.stiffness(mu_r, effective_radius, laws.normal.stiffness);
+  const double k_r = laws.rolling.stiffness(mu_r, effective_radius, normal_stiffness);
   tangential_contact<true>(pass, slots, n, w, mu_r * effective_radius * std::fabs(fn), k_r,
                            laws.rolling.damping(rolling_inertia, k_r), torque);
 }
@@ -124,16 +142,14 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       cross(spin, n, spin_x_n);
       for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
       const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      // one mass for all (the paper's beds): both dashpots' constants were computed once
-      const double reduced_mass = laws.uniform_mass ? 0.0 : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-      const double eta_n = laws.uniform_mass ? laws.normal.pair_damping
-                                             : laws.normal.damping_factor * std::sqrt(reduced_mass * laws.normal.stiffness);
-      const double eta_t = laws.uniform_mass ? laws.pair_tangential_damping : laws.tangential.damping(reduced_mass);
-      const double fn = laws.normal.normal_force_with(range - dist, vn, eta_n);
+      const double reduced_mass = laws.uniform_mass ? laws.pair_reduced_mass : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
+      const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+      const ContactResponse response = laws.respond(range - dist, vn, effective_radius, reduced_mass, false);
+      const double fn = response.normal_force;
       double vt[3], ft[3];
       tangential_part(v, n, vt);
-      tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn), laws.tangential.stiffness,
-                         eta_t, ft);
+      tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn),
+                         response.tangential_stiffness, response.tangential_damping, ft);
       double* c = contribution + width * static_cast<index_t>(m);
       for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
       cross(n, ft, c + 3);
@@ -141,11 +157,10 @@ inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& hi
       if (laws.rolls) {
         double relative_spin[3];
         for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
-        const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
         const double inertia_i = 1.4 * p.radius[i] * p.radius[i] / p.inverse_mass[i];
         const double inertia_j = 1.4 * p.radius[j] * p.radius[j] / p.inverse_mass[j];
-        rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, laws.rolling.friction, effective_radius,
-                       inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
+        rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, response.normal_stiffness, laws.rolling.friction,
+                       effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
       }
       acc.overlap = max_of(acc.overlap, (range - dist) / (p.radius[i] + p.radius[j]));
     }
@@ -187,14 +202,12 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     cross(spin, n, spin_x_n);
     for (int c = 0; c < 3; ++c) v[c] -= spin_x_n[c];
-      const double eta_n = laws.uniform_mass ? laws.normal.wall_damping
-                                           : laws.normal.damping_factor * std::sqrt(mass * laws.normal.stiffness);
-    const double fn = laws.normal.normal_force_with(range - gap, v[d] * outward, eta_n);
+      const ContactResponse response = laws.respond(range - gap, v[d] * outward, r, mass, true);
+    const double fn = response.normal_force;
     double vt[3], ft[3], n_x_ft[3];
     tangential_part(v, n, vt);
     tangential_contact(pass, shear.of_wall(side, i, s), n, vt, laws.tangential.wall_friction * std::fabs(fn),
-                       laws.tangential.stiffness, laws.uniform_mass ? laws.wall_tangential_damping : laws.tangential.damping(mass),
-                       ft);
+                       response.tangential_stiffness, response.tangential_damping, ft);
     cross(n, ft, n_x_ft);
     for (int k = 0; k < 3; ++k) {
       f[k] += fn * n[k] + ft[k];
@@ -202,8 +215,8 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     if (laws.rolls) {
       double rolling[3];
-      rolling_torque(pass, roll.of_wall(side, i, s), n, w, fn, laws.rolling.wall_friction, r, 1.4 * r * r * mass, laws,
-                     rolling);
+      rolling_torque(pass, roll.of_wall(side, i, s), n, w, fn, response.normal_stiffness, laws.rolling.wall_friction, r,
+                     1.4 * r * r * mass, laws, rolling);
       for (int k = 0; k < 3; ++k) torque[k] += rolling[k];
     }
     overlap = max_of(overlap, (range - gap) / (2.0 * r));

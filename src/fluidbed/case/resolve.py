@@ -140,6 +140,43 @@ def box_length(sections: dict) -> list[float]:
     return list(dom["length"]) + ([dom["thickness"]] if dom["dimension"] == 2 else [])
 
 
+# Hertz-Mindlin: steps per contact at the fastest expected impact (time.velocity_scale) that a
+# derived time step takes, and the fewest that a given one may take (the linear law's 7.9 and
+# 4.7 at tau_col = 5 and 3 dt).
+HERTZ_STEPS_PER_CONTACT = 8.0
+HERTZ_MIN_STEPS_PER_CONTACT = 5.0
+
+
+def hertz_contact_time(part: dict, speed: float) -> float:
+    """Duration of an elastic Hertz impact of two particles of the nominal size at relative speed
+    `speed`: 2.87 (m*^2 / (R* E*^2 v))^(1/5), m* = m/2, R* = r/2, E* = E / (2 (1 - nu^2)).
+    Faster impacts are shorter."""
+    d = part["diameter"]
+    effective_young = part["young_modulus"] / (2.0 * (1.0 - part["poisson_ratio"] ** 2))
+    reduced_mass = 0.5 * particle_mass(d, part["density"])
+    return 2.87 * (reduced_mass**2 / (0.25 * d * effective_young**2 * speed)) ** 0.2
+
+
+def _check_contact_law(part: dict) -> None:
+    _require(part["contact_law"] in ("linear", "hertz_mindlin"), "particles.contact_law", part["contact_law"],
+             "must be 'linear' or 'hertz_mindlin'")
+    if part["contact_law"] != "hertz_mindlin":
+        return
+    _require(part["young_modulus"] is not None and part["young_modulus"] > 0.0, "particles.young_modulus",
+             part["young_modulus"], "must be given, > 0 [Pa], with contact_law = 'hertz_mindlin'")
+    _require(-1.0 < part["poisson_ratio"] <= 0.5, "particles.poisson_ratio", part["poisson_ratio"], "must lie in (-1, 0.5]")
+
+
+def _check_hertz_resolution(sections: dict, step_derived: bool) -> None:
+    part, time = sections["particles"], sections["time"]
+    contact = hertz_contact_time(part, time["velocity_scale"])
+    limit = contact / HERTZ_MIN_STEPS_PER_CONTACT
+    _require(time["time_step"] <= limit * (1 + 1e-12), "time.time_step", time["time_step"],
+             f"must be <= {limit:.3g} s: a Hertz contact of two particles at time.velocity_scale = "
+             f"{time['velocity_scale']:g} m/s lasts {contact:.3g} s (E = {part['young_modulus']:.4g} Pa), which needs "
+             f"{HERTZ_MIN_STEPS_PER_CONTACT:g} steps at least (lower time.time_step or particles.young_modulus)")
+
+
 def _resolve_friction(part: dict) -> None:
     """The tangential contact law's coefficients (Cundall-Strack), from the normal law's where
     not given."""
@@ -226,9 +263,14 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
     _require(0.0 < gas["volume_fraction_floor"] < 1.0, "gas.volume_fraction_floor", gas["volume_fraction_floor"],
              "must lie in (0, 1)")
     _check_pressure_solver(sections)
+    _check_contact_law(part)
     step_derived = time["time_step"] is None
     if step_derived:
         time["time_step"] = time["particle_cfl"] * d / time["velocity_scale"]
+        if part["contact_law"] == "hertz_mindlin":  # the contact at the fastest expected impact, resolved
+            time["time_step"] = min(time["time_step"], hertz_contact_time(part, time["velocity_scale"]) / HERTZ_STEPS_PER_CONTACT)
+    if part["contact_law"] == "hertz_mindlin":
+        _check_hertz_resolution(sections, step_derived)
     if part["stiffness"] is None:
         part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
     else:

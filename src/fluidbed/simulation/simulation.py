@@ -73,7 +73,8 @@ def _make_core(case: Case, init: dict, decomposition=None, comm: int = 0):
         max_overlap_ratio=n.max_overlap_ratio, decomposition=decomposition, comm=comm,
         friction=p.friction, wall_friction=p.wall_friction, tangential_stiffness=p.tangential_stiffness,
         tangential_restitution=p.tangential_restitution, rolling_friction=p.rolling_friction,
-        wall_rolling_friction=p.wall_rolling_friction, rolling_damping=p.rolling_damping)
+        wall_rolling_friction=p.wall_rolling_friction, rolling_damping=p.rolling_damping,
+        contact_law=p.contact_law, young_modulus=p.young_modulus or 0.0, poisson_ratio=p.poisson_ratio)
 
 
 def _owned_by(case: Case, decomposition, rank: int):
