@@ -52,20 +52,12 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
   row_start = list.row_start;
   list.gather_entries(partner, image);
   const std::size_t entries = partner.size();
-  incoming_start.assign(static_cast<std::size_t>(count) + 1, 0);
-  for (std::int32_t j : partner) ++incoming_start[static_cast<std::size_t>(j) + 1];
-  for (index_t j = 0; j < count; ++j) incoming_start[j + 1] += incoming_start[j];
-  incoming_entry.resize(entries);
-  std::vector<std::int32_t> fill(incoming_start.begin(), incoming_start.end() - 1);
-  for (std::size_t m = 0; m < entries; ++m) incoming_entry[static_cast<std::size_t>(fill[partner[m]]++)] = static_cast<std::int32_t>(m);
   shear.assign(3 * entries, 0.0);
   shear_stage.assign(3 * entries, 0.0);
   if (rolling) {
     roll.assign(3 * entries, 0.0);
     roll_stage.assign(3 * entries, 0.0);
   }
-  contribution_width = rolling ? rolling_contribution_width : sliding_contribution_width;
-  contribution.assign(static_cast<std::size_t>(contribution_width) * entries, 0.0);
   touching.assign(entries, 0);
   if (!remembered_.empty()) {
     const PairSpring* first = remembered_.data();
@@ -94,11 +86,9 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
 }
 
 std::size_t ContactHistory::memory_bytes() const {
-  return (row_start.capacity() + partner.capacity() + incoming_start.capacity() + incoming_entry.capacity()) *
-             sizeof(std::int32_t) +
+  return (row_start.capacity() + partner.capacity()) * sizeof(std::int32_t) +
          image.capacity() + touching.capacity() +
-         (shear.capacity() + shear_stage.capacity() + roll.capacity() + roll_stage.capacity() + contribution.capacity()) *
-             sizeof(double) +
+         (shear.capacity() + shear_stage.capacity() + roll.capacity() + roll_stage.capacity()) * sizeof(double) +
          remembered_.capacity() * sizeof(PairSpring);
 }
 

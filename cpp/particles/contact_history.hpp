@@ -6,10 +6,7 @@
 // particle's contact point relative to the other's. An entry whose row holds the higher id
 // reads it with the opposite sign.
 //
-// For the frictional sweep the entries are also laid out flat (partner and image per entry)
-// with the transpose of the list (the entries naming each particle as partner, ascending), so
-// that every particle gathers its force and torque from its entries in a fixed order: no
-// atomics, the same sums for any thread count.
+// The entries are also laid out flat (partner and image per entry), for keying the springs.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -17,12 +14,6 @@
 #include "particles/neighbor_list.hpp"
 
 namespace fluidbed {
-
-// An entry's contribution (frictional_contacts.hpp): force on the row's particle (3), n x F_t
-// scaled to the lever (3: torque -r w on each partner), and with rolling resistance the rolling
-// torque on the row's particle (3).
-inline constexpr int sliding_contribution_width = 6;
-inline constexpr int rolling_contribution_width = 9;
 
 struct PairSpring {
   std::int64_t low_id, high_id;
@@ -35,20 +26,16 @@ struct ContactHistory {
   std::vector<std::int32_t> row_start;
   std::vector<std::int32_t> partner;
   std::vector<std::uint8_t> image;
-  std::vector<std::int32_t> incoming_start;  // count + 1: entries naming particle j as partner
-  std::vector<std::int32_t> incoming_entry;  // their entry indices, ascending
   std::vector<double> shear;        // 3 per entry (x, y, z of entry m at 3 m): the springs at the step's start
   std::vector<double> shear_stage;  // 3 per entry: the midpoint stage's springs
   std::vector<double> roll;         // 3 per entry: the rolling springs (with rolling resistance only)
   std::vector<double> roll_stage;
-  std::vector<double> contribution; // contribution_width per entry (frictional_contacts.hpp)
-  int contribution_width = sliding_contribution_width;
   std::vector<std::uint8_t> touching;  // 1 where the last evaluation found the pair in contact
 
   // Before a list build: the springs of the pairs in contact, keyed by id (ids in the storage
   // order the current list refers to). Skipped once after load(), whose springs it would drop.
   void remember(const std::int64_t* id, index_t count);
-  // After a list build: the flat entries, the transpose, and each entry's remembered spring.
+  // After a list build: the flat entries and each entry's remembered spring.
   void adopt(const NeighborList& list, const std::int64_t* id, index_t count, bool rolling);
   // The springs in contact now, sorted by (low_id, high_id) (a checkpoint's).
   std::vector<PairSpring> springs(const std::int64_t* id, index_t count) const;

@@ -221,7 +221,10 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
   }
   neighbors_.build(p.position, p.radius, p.stride, p.count, bins_, block_.view(),
                    settings_.contact.force_range + settings_.skin, omp_get_max_threads(), p.ghost);
-  if (frictional()) history_.adopt(neighbors_, particles_.id.data(), p.count, settings_.rolling.active());
+  if (frictional()) {
+    history_.adopt(neighbors_, particles_.id.data(), p.count, settings_.rolling.active());
+    frictional_accumulate_.assign(static_cast<std::size_t>(frictional_width(frictional_laws()) * p.count), 0.0);
+  }
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
   ++schedule_.builds;
@@ -248,21 +251,15 @@ void DemSolver::compute_forces() {
 // The forces and torques of the current state, leaving every spring as it is.
 void DemSolver::compute_frictional_forces() {
   const ParticleView p = particles_.view();
-  const BoxView box = block_.view();
-  const FrictionalLaws laws = frictional_laws();
-  const SpringSet shear = shear_springs(), roll = rolling_springs();
-  const ShearPass read_only = ShearPass::read_only();
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
-  evaluate_pairs(now, history_, laws, box, read_only, shear, roll, p.count);
-  const ContactHistory& h = history_;
-  for_each(p.count, [=, &h](index_t i) {
-    double f[3], torque[3], overlap = 0.0;
-    gather_contacts(now, i, h, laws, box, read_only, shear, roll, f, torque, overlap);
-    for (int d = 0; d < 3; ++d) {
-      p.force[d * p.stride + i] = f[d];
-      p.torque[d * p.stride + i] = torque[d];
-    }
-  });
+  sweep_frictional<ContactReduction>(now, neighbors_, history_, frictional_laws(), block_.view(), ShearPass::read_only(),
+                                     shear_springs(), rolling_springs(), frictional_accumulate_.data(), cross_value_,
+                                     [=](index_t i, const double f[3], const double torque[3], ContactReduction&) {
+                                       for (int d = 0; d < 3; ++d) {
+                                         p.force[d * p.stride + i] = f[d];
+                                         p.torque[d * p.stride + i] = torque[d];
+                                       }
+                                     });
 }
 
 void DemSolver::reduce_across_ranks(dem_detail::StepReduction& r) const {
@@ -315,7 +312,7 @@ double DemSolver::kinetic_energy() const {
 
 std::size_t DemSolver::memory_bytes() const {
   return particles_.memory_bytes() + bins_.memory_bytes() + neighbors_.memory_bytes() +
-         cross_value_.capacity() * sizeof(double) + history_.memory_bytes();
+         (cross_value_.capacity() + frictional_accumulate_.capacity()) * sizeof(double) + history_.memory_bytes();
 }
 
 }  // namespace fluidbed

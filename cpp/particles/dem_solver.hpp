@@ -12,7 +12,7 @@
 #include "particles/cell_bins.hpp"
 #include "particles/contact_history.hpp"
 #include "particles/contact_law.hpp"
-#include "particles/frictional_contacts.hpp"
+#include "particles/frictional_sweep.hpp"
 #include "particles/hertz_mindlin.hpp"
 #include "particles/neighbor_list.hpp"
 #include "particles/particle_block.hpp"
@@ -201,6 +201,7 @@ class DemSolver {
   double pending_travel2_ = 0.0;     // Verlet: max |u_{n+1/2} - frame|^2 of a drift done in the last sweep
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
   ContactHistory history_;           // frictional contacts: the pairs' tangential springs
+  std::vector<double> frictional_accumulate_;  // the frictional sweep's partner sums (zero between sweeps)
 };
 
 }  // namespace fluidbed

@@ -2,11 +2,8 @@
 // Cundall-Strack tangential spring and, when asked for, the rolling spring (tangential_law.hpp),
 // for particle pairs and for the walls.
 //
-// Two passes over plain views, both gathers: every listed pair is evaluated once into its
-// entry (force on the row's particle, n x F_t, rolling torque; its springs advanced), then every
-// particle sums its entries, those naming it as partner first (ascending), then its own row
-// (ascending), the order of the frictionless sweep, and adds its walls. Nothing is scattered, so
-// the sums are the same for any thread count and a GPU build can take the bodies as they are.
+// The per-contact bodies: a listed pair (evaluate_entry) and the walls of one particle; the
+// sweep that sums them in a fixed order is frictional_sweep.hpp.
 #pragma once
 #include <cmath>
 #include <cstdint>
@@ -100,71 +97,67 @@ FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& sl
 
 }  // namespace frictional_detail
 
-// Pass 1: every listed pair into its entry of `history` (contribution, touching, springs).
-inline ContactReduction evaluate_pairs(const RotatingView& p, ContactHistory& history, const FrictionalLaws& laws,
-                                       const BoxView& box, const ShearPass& pass, const SpringSet& shear,
-                                       const SpringSet& roll, index_t count) {
-  const std::int32_t* rows = history.row_start.data();
-  const std::int32_t* partner = history.partner.data();
-  const std::uint8_t* image = history.image.data();
-  double* contribution = history.contribution.data();
-  const index_t width = history.contribution_width;
-  std::uint8_t* touching = history.touching.data();
+// One listed pair (row i, partner j through image `code`, entry m): false when apart (a contact
+// that just ended releases its springs); else its contribution c: force on i (3), n x F_t times
+// l_i / r_i (3: torque -r w on each partner) and, with rolling resistance, the rolling torque
+// on i (3). touching[m] says which.
+// Not inlined: the sweep calls it from two places (cross entries and rows), and each inlined
+// copy could contract its multiply-adds its own way; which entries are cross entries depends on
+// the thread count, so the results would too.
+__attribute__((noinline)) inline bool evaluate_entry(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code, std::int32_t m,
+                                    std::uint8_t* touching, const FrictionalLaws& laws, const BoxView& box,
+                                    const ShearPass& pass, const SpringSet& shear, const SpringSet& roll, double c[9],
+                                    double& overlap) {
+  using namespace frictional_detail;
   const index_t s = p.stride;
-  return for_each_reduce<ContactReduction>(count, [=, &box](index_t i, ContactReduction& acc) {
-    using namespace frictional_detail;
-    for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
-      const std::int32_t j = partner[m];
-      double dx[3];
-      for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[image[m]][d];
-      const double range = p.radius[i] + p.radius[j] + laws.normal.force_range;
-      const double d2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
-      if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
-        if (touching[m]) {
-          release_contact(shear.of_pair(m));
-          if (laws.rolls) release_contact(roll.of_pair(m));
-        }
-        touching[m] = 0;
-        continue;
-      }
-      touching[m] = 1;
-      const double dist = std::sqrt(d2);
-      const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
-      // The contact point divides the centre line in the ratio of the radii: lever arms
-      // l_a = r_a dist / (r_a + r_b) and l_b sum to dist, which conserves angular momentum
-      // (orbital plus spin) exactly. Its velocity relative to b: u_a - u_b - (l_a w_a + l_b w_b) x n.
-      const double arm_per_radius = dist / (p.radius[i] + p.radius[j]);
-      double v[3], spin[3], spin_x_n[3];
-      for (int d = 0; d < 3; ++d) {
-        v[d] = p.velocity[d * s + i] - p.velocity[d * s + j];
-        spin[d] = arm_per_radius * (p.radius[i] * p.angular_velocity[d * s + i] + p.radius[j] * p.angular_velocity[d * s + j]);
-      }
-      cross(spin, n, spin_x_n);
-      for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
-      const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      const double reduced_mass = laws.uniform_mass ? laws.pair_reduced_mass : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-      const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
-      const ContactResponse response = laws.respond(range - dist, vn, effective_radius, reduced_mass, false);
-      const double fn = response.normal_force;
-      double vt[3], ft[3];
-      tangential_part(v, n, vt);
-      tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn),
-                         response.tangential_stiffness, response.tangential_damping, ft);
-      double* c = contribution + width * static_cast<index_t>(m);
-      for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
-      cross(n, ft, c + 3);
-      for (int d = 3; d < 6; ++d) c[d] *= arm_per_radius;
-      if (laws.rolls) {
-        double relative_spin[3];
-        for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
-        const double inertia_i = 1.4 * p.radius[i] * p.radius[i] / p.inverse_mass[i];
-        const double inertia_j = 1.4 * p.radius[j] * p.radius[j] / p.inverse_mass[j];
-        rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, response.normal_stiffness, laws.rolling.friction,
-                       effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
-      }
-      acc.overlap = max_of(acc.overlap, (range - dist) / (p.radius[i] + p.radius[j]));
+  double dx[3];
+  for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[code][d];
+  const double range = p.radius[i] + p.radius[j] + laws.normal.force_range;
+  const double d2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+  if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
+    if (touching[m]) {
+      release_contact(shear.of_pair(m));
+      if (laws.rolls) release_contact(roll.of_pair(m));
     }
-  });
+    touching[m] = 0;
+    return false;
+  }
+  touching[m] = 1;
+  const double dist = std::sqrt(d2);
+  const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
+  // The contact point divides the centre line in the ratio of the radii: lever arms
+  // l_a = r_a dist / (r_a + r_b) and l_b sum to dist, which conserves angular momentum
+  // (orbital plus spin) exactly. Its velocity relative to b: u_a - u_b - (l_a w_a + l_b w_b) x n.
+  const double arm_per_radius = dist / (p.radius[i] + p.radius[j]);
+  double v[3], spin[3], spin_x_n[3];
+  for (int d = 0; d < 3; ++d) {
+    v[d] = p.velocity[d * s + i] - p.velocity[d * s + j];
+    spin[d] = arm_per_radius * (p.radius[i] * p.angular_velocity[d * s + i] + p.radius[j] * p.angular_velocity[d * s + j]);
+  }
+  cross(spin, n, spin_x_n);
+  for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
+  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+  const double reduced_mass = laws.uniform_mass ? laws.pair_reduced_mass : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
+  const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+  const ContactResponse response = laws.respond(range - dist, vn, effective_radius, reduced_mass, false);
+  const double fn = response.normal_force;
+  double vt[3], ft[3];
+  tangential_part(v, n, vt);
+  tangential_contact(pass, shear.of_pair(m), n, vt, laws.tangential.friction * std::fabs(fn),
+                     response.tangential_stiffness, response.tangential_damping, ft);
+  for (int d = 0; d < 3; ++d) c[d] = fn * n[d] + ft[d];
+  cross(n, ft, c + 3);
+  for (int d = 3; d < 6; ++d) c[d] *= arm_per_radius;
+  if (laws.rolls) {
+    double relative_spin[3];
+    for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
+    const double inertia_i = 1.4 * p.radius[i] * p.radius[i] / p.inverse_mass[i];
+    const double inertia_j = 1.4 * p.radius[j] * p.radius[j] / p.inverse_mass[j];
+    rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, response.normal_stiffness, laws.rolling.friction,
+                   effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
+  }
+  overlap = max_of(overlap, (range - dist) / (p.radius[i] + p.radius[j]));
+  return true;
 }
 
 // The walls' normal, tangential and rolling forces on particle i, added to f and torque.
@@ -221,42 +214,6 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     overlap = max_of(overlap, (range - gap) / (2.0 * r));
   }
-}
-
-// Pass 2 for particle i: the sum of its entries and its walls, into f and torque.
-FLUIDBED_INLINE void gather_contacts(const RotatingView& p, index_t i, const ContactHistory& history,
-                                     const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass,
-                                     const SpringSet& shear, const SpringSet& roll, double f[3], double torque[3],
-                                     double& overlap) {
-  const std::int32_t* incoming = history.incoming_entry.data();
-  const double* contribution = history.contribution.data();
-  const std::uint8_t* touching = history.touching.data();
-  const index_t width = history.contribution_width;
-  double w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
-  for (int d = 0; d < 3; ++d) f[d] = 0.0;
-  for (std::int32_t q = history.incoming_start[i]; q < history.incoming_start[i + 1]; ++q) {
-    const std::int32_t m = incoming[q];
-    if (!touching[m]) continue;
-    const double* c = contribution + width * m;
-    for (int d = 0; d < 3; ++d) {
-      f[d] -= c[d];
-      w[d] += c[3 + d];
-    }
-    if (laws.rolls)
-      for (int d = 0; d < 3; ++d) rolling[d] -= c[6 + d];
-  }
-  for (std::int32_t m = history.row_start[i]; m < history.row_start[i + 1]; ++m) {
-    if (!touching[m]) continue;
-    const double* c = contribution + width * m;
-    for (int d = 0; d < 3; ++d) {
-      f[d] += c[d];
-      w[d] += c[3 + d];
-    }
-    if (laws.rolls)
-      for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
-  }
-  for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - p.radius[i] * w[d];  // both partners: -r (n x F_t) l / r
-  add_frictional_walls(p, i, laws, box, pass, shear, roll, f, torque, overlap);
 }
 
 // The moment of inertia's inverse of a solid sphere, 1 / (2/5 m r^2).

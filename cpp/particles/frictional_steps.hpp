@@ -11,7 +11,7 @@
 #pragma once
 #include <cmath>
 
-#include "particles/frictional_contacts.hpp"
+#include "particles/frictional_sweep.hpp"
 
 namespace fluidbed {
 
@@ -44,48 +44,47 @@ void DemSolver::step_frictional_rk2(const External& given) {
   const auto g = settings_.gravity;
   const auto frame = schedule_.frame_velocity;
   const Uniformity same = uniformity_;
-  const ContactHistory& h = history_;
   const SpringSet shear = shear_springs(), roll = rolling_springs();
   using Reduction = dem_detail::StepReduction;
 
   const ShearPass first = ShearPass::midpoint_first(dt);
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
-  const ContactReduction pairs = evaluate_pairs(now, history_, laws, box, first, shear, roll, p.count);
-  const ContactReduction walls = for_each_reduce<ContactReduction>(p.count, [=, &h](index_t i, ContactReduction& acc) {
-    double f[3], torque[3];
-    gather_contacts(now, i, h, laws, box, first, shear, roll, f, torque, acc.overlap);
-    add_external_force(external, i, p.velocity, s, f, false);
-    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
-      p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
-      p.angular_velocity_stage[k] = p.angular_velocity[k] + 0.5 * dt * torque[d] * inverse_i;
-    }
-  });
+  const ContactReduction contacts = sweep_frictional<ContactReduction>(
+      now, neighbors_, history_, laws, box, first, shear, roll, frictional_accumulate_.data(), cross_value_,
+      [=](index_t i, const double f_contact[3], const double torque[3], ContactReduction&) {
+        double f[3] = {f_contact[0], f_contact[1], f_contact[2]};
+        add_external_force(external, i, p.velocity, s, f, false);
+        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+        for (int d = 0; d < 3; ++d) {
+          const index_t k = d * s + i;
+          p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
+          p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
+          p.angular_velocity_stage[k] = p.angular_velocity[k] + 0.5 * dt * torque[d] * inverse_i;
+        }
+      });
 
   const ShearPass second = ShearPass::midpoint_second(dt);
   const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
-  evaluate_pairs(half, history_, laws, box, second, shear, roll, p.count);
-  Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
-    double f[3], torque[3], unused = 0.0;
-    gather_contacts(half, i, h, laws, box, second, shear, roll, f, torque, unused);
-    add_external_force(external, i, p.velocity_stage, s, f, true);
-    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      p.force[k] = f[d];
-      p.torque[k] = torque[d];
-      p.position[k] += dt * p.velocity_stage[k];
-      p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
-      p.angular_velocity[k] += dt * torque[d] * inverse_i;
-    }
-    acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-    acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
-    dem_detail::finish_rotating(i, dem_detail::norm2(p.velocity, s, i), dem_detail::norm2(p.angular_velocity, s, i), p,
-                                same, acc);
-  });
-  r.overlap = max_of(pairs.overlap, walls.overlap);  // at the step's start, as the frictionless step
+  Reduction r = sweep_frictional<Reduction>(
+      half, neighbors_, history_, laws, box, second, shear, roll, frictional_accumulate_.data(), cross_value_,
+      [=](index_t i, const double f_contact[3], const double torque[3], Reduction& acc) {
+        double f[3] = {f_contact[0], f_contact[1], f_contact[2]};
+        add_external_force(external, i, p.velocity_stage, s, f, true);
+        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+        for (int d = 0; d < 3; ++d) {
+          const index_t k = d * s + i;
+          p.force[k] = f[d];
+          p.torque[k] = torque[d];
+          p.position[k] += dt * p.velocity_stage[k];
+          p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
+          p.angular_velocity[k] += dt * torque[d] * inverse_i;
+        }
+        acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+        acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
+        dem_detail::finish_rotating(i, dem_detail::norm2(p.velocity, s, i), dem_detail::norm2(p.angular_velocity, s, i), p,
+                                    same, acc);
+      });
+  r.overlap = contacts.overlap;  // at the step's start, as the frictionless step
   schedule_.displacement_bound += dt * std::sqrt(r.travel_speed2);
   finish_step(r);
 }
@@ -124,39 +123,37 @@ void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool
   const BoxView box = block_.view();
   const FrictionalLaws laws = frictional_laws();
   const Uniformity same = uniformity_;
-  const ContactHistory& h = history_;
   const SpringSet shear = shear_springs(), roll = rolling_springs();
   const ShearPass pass = ShearPass::verlet(dt);
   const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
-  const ContactReduction pairs = evaluate_pairs(kicked, history_, laws, box, pass, shear, roll, p.count);
-  Reduction r = for_each_reduce<Reduction>(p.count, [=, &h](index_t i, Reduction& acc) {
-    double f[3], torque[3], v2 = 0.0, w2 = 0.0;
-    gather_contacts(kicked, i, h, laws, box, pass, shear, roll, f, torque, acc.overlap);
-    add_external_force(external, i, p.velocity_stage, s, f, true);
-    const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-    for (int d = 0; d < 3; ++d) {
-      const index_t k = d * s + i;
-      const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
-      const double angular_acceleration = torque[d] * inverse_i;
-      const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
-      const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
-      v2 += u * u;
-      w2 += w * w;
-      if (drift_next) {
-        p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
-        p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
-        p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
-      } else {
-        p.velocity[k] = u;
-        p.angular_velocity[k] = w;
-        p.force[k] = f[d];
-        p.torque[k] = torque[d];
-      }
-    }
-    if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-    dem_detail::finish_rotating(i, v2, w2, p, same, acc);
-  });
-  r.overlap = max_of(r.overlap, pairs.overlap);
+  Reduction r = sweep_frictional<Reduction>(
+      kicked, neighbors_, history_, laws, box, pass, shear, roll, frictional_accumulate_.data(), cross_value_,
+      [=](index_t i, const double f_contact[3], const double torque[3], Reduction& acc) {
+        double f[3] = {f_contact[0], f_contact[1], f_contact[2]}, v2 = 0.0, w2 = 0.0;
+        add_external_force(external, i, p.velocity_stage, s, f, true);
+        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+        for (int d = 0; d < 3; ++d) {
+          const index_t k = d * s + i;
+          const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+          const double angular_acceleration = torque[d] * inverse_i;
+          const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+          const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
+          v2 += u * u;
+          w2 += w * w;
+          if (drift_next) {
+            p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
+            p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
+            p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+          } else {
+            p.velocity[k] = u;
+            p.angular_velocity[k] = w;
+            p.force[k] = f[d];
+            p.torque[k] = torque[d];
+          }
+        }
+        if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+        dem_detail::finish_rotating(i, v2, w2, p, same, acc);
+      });
   pending_travel2_ = r.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(r);
 }

@@ -311,3 +311,19 @@ def test_steps_taken_one_call_at_a_time_give_the_same_bits(integrator):
         single.advance(1)
     for name in ("position", "velocity", "angular_velocity"):
         assert np.array_equal(by_id(single, name), by_id(together, name))
+
+
+def test_frictional_results_do_not_depend_on_thread_count():
+    case = Case.load("demo-3d", ["gas.enabled=false", "particles.friction=0.5", "particles.rolling_friction=0.05"])
+    threads = _core.max_threads()
+    runs = []
+    try:
+        for n in (1, 2):
+            _core.set_threads(n)
+            sim = Simulation(case)
+            sim.run(steps=300, progress=False)  # 4,913 particles: the sweep runs in blocks on each thread
+            runs.append(sim)
+    finally:
+        _core.set_threads(threads)
+    for name in ("position", "velocity", "angular_velocity"):
+        assert np.array_equal(runs[0].particles.sorted_by_id(name), runs[1].particles.sorted_by_id(name))
