@@ -1,5 +1,5 @@
 // The step kernels of DemSolver with frictional contacts and rotation (frictional_contacts.hpp):
-// the same two integrators as dem_steps.hpp, over the two gather passes, with the angular
+// the same two integrators as dem_steps.hpp, each stage one sweep (frictional_sweep.hpp), with the angular
 // velocity advanced beside the velocity (I = 2/5 m r^2) and each tangential spring beside the
 // positions (d xi / dt = v_t):
 //   midpoint: xi_{1/2} = xi_n + dt/2 v_t(n), xi_{n+1} = xi_n + dt v_t(1/2), the forces of each

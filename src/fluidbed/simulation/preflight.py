@@ -30,8 +30,8 @@ PYTHON_BYTES_PER_PARTICLE = 8 * 12
 
 # With friction (docs/particles.md, "Friction and rotation"): spins, their stage and torques (9
 # doubles), the walls' springs and their stage (36) and a byte of touched walls; per half-list
-# entry partner, image and touching byte (6 B), the spring and its stage (48), the contribution
-# (48), the transpose and the kept row offsets (8): measured 853 B per particle in all in the 3-D
+# entry partner, image and touching byte (6 B), the spring and its stage (48), and (from the
+# two-pass kernels, now a margin) 56 B more: measured 749 B per particle in all in the 3-D
 # lattice of 3 entries per particle (benchmarks/README.md), allowed for 6 here as for a settled
 # bed; and Python's checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring
 # by ids: 5 numbers for each of about 3 contacts).
