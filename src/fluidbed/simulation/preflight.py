@@ -29,17 +29,18 @@ GAS_BYTES_PER_PARTICLE = 8 * (12 + 5)
 PYTHON_BYTES_PER_PARTICLE = 8 * 12
 
 # With friction (docs/particles.md, "Friction and rotation"): spins, their stage and torques (9
-# doubles), the walls' springs and their stage (36) and a byte of touched walls; per half-list
-# entry partner, image and touching byte (6 B), the spring and its stage (48), and (from the
-# two-pass kernels, now a margin) 56 B more: measured 749 B per particle in all in the 3-D
-# lattice of 3 entries per particle (benchmarks/README.md), allowed for 6 here as for a settled
-# bed; and Python's checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring
-# by ids: 5 numbers for each of about 3 contacts).
-FRICTION_CORE_BYTES_PER_PARTICLE = 8 * 45 + 1 + 6 * (6 + 48 + 48 + 8)
+# doubles), the walls' springs and their stage (36), a byte of touched walls and the sweep's
+# partner sums (6 doubles); per half-list entry partner, image and touching byte (6 B), the
+# spring and its stage (48) and the flat copy of partner and image that keys the springs (5):
+# measured 749 B per particle in all in the 3-D lattice of 3 entries per particle
+# (benchmarks/README.md), allowed for 6 entries here as for a settled bed; and Python's
+# checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring by ids: 5 numbers
+# for each of about 3 contacts).
+FRICTION_CORE_BYTES_PER_PARTICLE = 8 * 45 + 1 + 8 * 6 + 6 * (6 + 48 + 5)
 FRICTION_BYTES_PER_PARTICLE = FRICTION_CORE_BYTES_PER_PARTICLE + 8 * (24 + 3 * 5)
-# With rolling resistance besides: the walls' rolling springs and stage (36 doubles), per entry
-# the rolling spring, its stage and 3 more contribution numbers (72 B), Python's copies (18 + 3 x 3).
-ROLLING_CORE_BYTES_PER_PARTICLE = 8 * 36 + 6 * 72
+# With rolling resistance besides: the walls' rolling springs and stage (36 doubles), 3 more
+# partner sums, per entry the rolling spring and its stage (48 B), Python's copies (18 + 3 x 3).
+ROLLING_CORE_BYTES_PER_PARTICLE = 8 * 36 + 8 * 3 + 6 * 48
 ROLLING_BYTES_PER_PARTICLE = ROLLING_CORE_BYTES_PER_PARTICLE + 8 * (18 + 3 * 3)
 
 # Per gas cell, ghost layers included [B], in doubles:
