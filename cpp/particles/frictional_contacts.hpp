@@ -101,19 +101,36 @@ FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& sl
 // that just ended releases its springs); else its contribution c: force on i (3), n x F_t times
 // l_i / r_i (3: torque -r w on each partner) and, with rolling resistance, the rolling torque
 // on i (3). touching[m] says which.
-// Not inlined: the sweep calls it from two places (cross entries and rows), and each inlined
-// copy could contract its multiply-adds its own way; which entries are cross entries depends on
-// the thread count, so the results would too.
-__attribute__((noinline)) inline bool evaluate_entry(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code, std::int32_t m,
+// The separation of a listed pair and its square, rounded the same wherever it is inlined (the
+// fused multiply-adds are spelled out, so no copy contracts its own way).
+FLUIDBED_INLINE double pair_separation(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code,
+                                       const BoxView& box, double dx[3]) {
+  const index_t s = p.stride;
+  for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[code][d];
+#ifdef __FMA__
+  return std::fma(dx[0], dx[0], std::fma(dx[1], dx[1], dx[2] * dx[2]));
+#else
+  return dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
+#endif
+}
+
+// The contact of a pair found touching (separation dx, d2 from pair_separation): its
+// contribution c as evaluate_entry's. Not inlined: the sweep calls it from two places (cross
+// entries and rows), and each inlined copy could contract its multiply-adds its own way; which
+// entries are cross entries depends on the thread count, so the results would too.
+__attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, index_t i, std::int32_t j, std::int32_t m,
+                                                       const double dx[3], double d2, double range,
+                                                       const FrictionalLaws& laws, const ShearPass& pass,
+                                                       const SpringSet& shear, const SpringSet& roll, double c[9],
+                                                       double& overlap);
+
+FLUIDBED_INLINE bool evaluate_entry(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code, std::int32_t m,
                                     std::uint8_t* touching, const FrictionalLaws& laws, const BoxView& box,
                                     const ShearPass& pass, const SpringSet& shear, const SpringSet& roll, double c[9],
                                     double& overlap) {
-  using namespace frictional_detail;
-  const index_t s = p.stride;
   double dx[3];
-  for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[code][d];
+  const double d2 = pair_separation(p, i, j, code, box, dx);
   const double range = p.radius[i] + p.radius[j] + laws.normal.force_range;
-  const double d2 = dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2];
   if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
     if (touching[m]) {
       release_contact(shear.of_pair(m));
@@ -123,6 +140,17 @@ __attribute__((noinline)) inline bool evaluate_entry(const RotatingView& p, inde
     return false;
   }
   touching[m] = 1;
+  evaluate_contact(p, i, j, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
+  return true;
+}
+
+__attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, index_t i, std::int32_t j, std::int32_t m,
+                                                       const double dx[3], double d2, double range,
+                                                       const FrictionalLaws& laws, const ShearPass& pass,
+                                                       const SpringSet& shear, const SpringSet& roll, double c[9],
+                                                       double& overlap) {
+  using namespace frictional_detail;
+  const index_t s = p.stride;
   const double dist = std::sqrt(d2);
   const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
   // The contact point divides the centre line in the ratio of the radii: lever arms
@@ -157,7 +185,6 @@ __attribute__((noinline)) inline bool evaluate_entry(const RotatingView& p, inde
                    effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
   }
   overlap = max_of(overlap, (range - dist) / (p.radius[i] + p.radius[j]));
-  return true;
 }
 
 // The walls' normal, tangential and rolling forces on particle i, added to f and torque.
