@@ -50,6 +50,7 @@ void ContactHistory::load(std::vector<PairSpring> loaded) {
 
 void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, index_t count, bool rolling) {
   row_start = list.row_start;
+  std::vector<std::uint8_t> image;  // the list keeps its own
   list.gather_entries(partner, image);
   const std::size_t entries = partner.size();
   shear.assign(3 * entries, 0.0);
@@ -87,7 +88,7 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
 
 std::size_t ContactHistory::memory_bytes() const {
   return (row_start.capacity() + partner.capacity()) * sizeof(std::int32_t) +
-         image.capacity() + touching.capacity() +
+         touching.capacity() +
          (shear.capacity() + shear_stage.capacity() + roll.capacity() + roll_stage.capacity()) * sizeof(double) +
          remembered_.capacity() * sizeof(PairSpring);
 }

@@ -6,7 +6,7 @@
 // particle's contact point relative to the other's. An entry whose row holds the higher id
 // reads it with the opposite sign.
 //
-// The entries are also laid out flat (partner and image per entry), for keying the springs.
+// The entries' partners are also laid out flat, for keying the springs.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -25,7 +25,6 @@ struct ContactHistory {
   // Per entry of the current list (entry m of row i: row_start[i] <= m < row_start[i + 1]).
   std::vector<std::int32_t> row_start;
   std::vector<std::int32_t> partner;
-  std::vector<std::uint8_t> image;
   std::vector<double> shear;        // 3 per entry (x, y, z of entry m at 3 m): the springs at the step's start
   std::vector<double> shear_stage;  // 3 per entry: the midpoint stage's springs
   std::vector<double> roll;         // 3 per entry: the rolling springs (with rolling resistance only)

@@ -77,6 +77,12 @@ struct ContactReduction {
 
 namespace frictional_detail {
 
+// A solid sphere's moment of inertia about a point of its surface, I + m r^2 = 7/5 m r^2 (the
+// rolling law's I_r, RollingSpring::damping).
+FLUIDBED_INLINE double inertia_about_contact(double inverse_mass, double radius) {
+  return 1.4 * radius * radius / inverse_mass;
+}
+
 FLUIDBED_INLINE void cross(const double a[3], const double b[3], double c[3]) {
   c[0] = a[1] * b[2] - a[2] * b[1];
   c[1] = a[2] * b[0] - a[0] * b[2];
@@ -97,10 +103,6 @@ FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& sl
 
 }  // namespace frictional_detail
 
-// One listed pair (row i, partner j through image `code`, entry m): false when apart (a contact
-// that just ended releases its springs); else its contribution c: force on i (3), n x F_t times
-// l_i / r_i (3: torque -r w on each partner) and, with rolling resistance, the rolling torque
-// on i (3). touching[m] says which.
 // The separation of a listed pair and its square, rounded the same wherever it is inlined (the
 // fused multiply-adds are spelled out, so no copy contracts its own way).
 FLUIDBED_INLINE double pair_separation(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code,
@@ -124,6 +126,10 @@ __attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, in
                                                        const SpringSet& shear, const SpringSet& roll, double c[9],
                                                        double& overlap);
 
+// One listed pair (row i, partner j through image `code`, entry m): false when apart (a contact
+// that just ended releases its springs); else its contribution c: force on i (3), n x F_t times
+// l_i / r_i (3: torque -r w on each partner) and, with rolling resistance, the rolling torque
+// on i (3). touching[m] says which.
 FLUIDBED_INLINE bool evaluate_entry(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code, std::int32_t m,
                                     std::uint8_t* touching, const FrictionalLaws& laws, const BoxView& box,
                                     const ShearPass& pass, const SpringSet& shear, const SpringSet& roll, double c[9],
@@ -179,8 +185,8 @@ __attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, in
   if (laws.rolls) {
     double relative_spin[3];
     for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
-    const double inertia_i = 1.4 * p.radius[i] * p.radius[i] / p.inverse_mass[i];
-    const double inertia_j = 1.4 * p.radius[j] * p.radius[j] / p.inverse_mass[j];
+    const double inertia_i = inertia_about_contact(p.inverse_mass[i], p.radius[i]);
+    const double inertia_j = inertia_about_contact(p.inverse_mass[j], p.radius[j]);
     rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, response.normal_stiffness, laws.rolling.friction,
                    effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
   }
@@ -222,7 +228,7 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     cross(spin, n, spin_x_n);
     for (int c = 0; c < 3; ++c) v[c] -= spin_x_n[c];
-      const ContactResponse response = laws.respond(range - gap, v[d] * outward, r, mass, true);
+    const ContactResponse response = laws.respond(range - gap, v[d] * outward, r, mass, true);
     const double fn = response.normal_force;
     double vt[3], ft[3], n_x_ft[3];
     tangential_part(v, n, vt);
@@ -236,7 +242,7 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     if (laws.rolls) {
       double rolling[3];
       rolling_torque(pass, roll.of_wall(side, i, s), n, w, fn, response.normal_stiffness, laws.rolling.wall_friction, r,
-                     1.4 * r * r * mass, laws, rolling);
+                     inertia_about_contact(p.inverse_mass[i], r), laws, rolling);
       for (int k = 0; k < 3; ++k) torque[k] += rolling[k];
     }
     overlap = max_of(overlap, (range - gap) / (2.0 * r));

@@ -167,7 +167,7 @@ def _check_contact_law(part: dict) -> None:
     _require(-1.0 < part["poisson_ratio"] <= 0.5, "particles.poisson_ratio", part["poisson_ratio"], "must lie in (-1, 0.5]")
 
 
-def _check_hertz_resolution(sections: dict, step_derived: bool) -> None:
+def _check_hertz_resolution(sections: dict) -> None:
     part, time = sections["particles"], sections["time"]
     contact = hertz_contact_time(part, time["velocity_scale"])
     limit = contact / HERTZ_MIN_STEPS_PER_CONTACT
@@ -270,7 +270,7 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         if part["contact_law"] == "hertz_mindlin":  # the contact at the fastest expected impact, resolved
             time["time_step"] = min(time["time_step"], hertz_contact_time(part, time["velocity_scale"]) / HERTZ_STEPS_PER_CONTACT)
     if part["contact_law"] == "hertz_mindlin":
-        _check_hertz_resolution(sections, step_derived)
+        _check_hertz_resolution(sections)
     if part["stiffness"] is None:
         part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
     else:

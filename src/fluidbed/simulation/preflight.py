@@ -31,7 +31,8 @@ PYTHON_BYTES_PER_PARTICLE = 8 * 12
 # With friction (docs/particles.md, "Friction and rotation"): spins, their stage and torques (9
 # doubles), the walls' springs and their stage (36), a byte of touched walls and the sweep's
 # partner sums (6 doubles); per half-list entry partner, image and touching byte (6 B), the
-# spring and its stage (48) and the flat copy of partner and image that keys the springs (5):
+# spring and its stage (48) and the flat copy of partners that keys the springs (4, and a byte
+# of margin):
 # measured 749 B per particle in all in the 3-D lattice of 3 entries per particle
 # (benchmarks/README.md), allowed for 6 entries here as for a settled bed; and Python's
 # checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring by ids: 5 numbers
