@@ -35,9 +35,14 @@ void bind_exchange(nb::module_& m) {
         "Dimensionless drag F(eps_f, Re_p) of Eq. 11 (1 for Stokes drag on an isolated sphere).");
   m.def("drag_beta",
         [](const std::string& law, const std::string& reynolds, double density, double viscosity, double diameter,
-           double eps, double slip) { return drag_model(law, reynolds, density, viscosity).beta(diameter, eps, slip); },
+           double eps, double slip, double mean_diameter) {
+          const DragModel model = drag_model(law, reynolds, density, viscosity);
+          return mean_diameter > 0.0 ? model.beta(diameter, eps, slip, mean_diameter) : model.beta(diameter, eps, slip);
+        },
         nb::arg("law"), nb::arg("reynolds"), nb::arg("gas_density"), nb::arg("gas_viscosity"), nb::arg("diameter"),
-        nb::arg("volume_fraction"), nb::arg("slip_speed"), "beta [kg/s] of f_drag = beta (u_f - u_p).");
+        nb::arg("volume_fraction"), nb::arg("slip_speed"), nb::arg("mean_diameter") = 0.0,
+        "beta [kg/s] of f_drag = beta (u_f - u_p); with mean_diameter > 0, in a mixture of that local "
+        "Sauter mean diameter (polydisperse drag).");
   nb::class_<DemSolver> cls = nb::borrow<nb::class_<DemSolver>>(m.attr("DemSolver"));
   cls.def("enable_fluid", [](DemSolver& s) {
     if (!s.particles().has_fluid()) s.particles().enable_fluid();

@@ -257,6 +257,18 @@ void bind_particles(nb::module_& m) {
       .def_prop_ro("inverse_mass",
                    [](DemSolver& s) { return scalar_view(s, s.particles().inverse_mass); })
       .def_prop_ro("id", [](DemSolver& s) { return scalar_view(s, s.particles().id); })
+      .def_prop_ro("mean_diameter", [](DemSolver& s) { return scalar_view(s, s.particles().fluid.mean_diameter); },
+                   "A coupled polydisperse bed: the local Sauter mean diameter at each particle, sampled at the "
+                   "start of the last gas step (empty otherwise).")
+      .def_prop_ro("fluid_velocity", [](DemSolver& s) { return vector_view(s, s.particles().fluid.velocity); },
+                   "A coupled bed: the interstitial gas velocity sampled at each particle at the start of the "
+                   "last gas step, (n, 3).")
+      .def_prop_ro("fluid_volume_fraction",
+                   [](DemSolver& s) { return scalar_view(s, s.particles().fluid.volume_fraction); },
+                   "A coupled bed: eps_f sampled at each particle at the start of the last gas step.")
+      .def_prop_ro("drag_coefficient",
+                   [](DemSolver& s) { return scalar_view(s, s.particles().fluid.drag_coefficient_now); },
+                   "A coupled bed: each particle's drag coefficient beta [kg/s] of its latest evaluation.")
       .def_prop_ro("order_key", [](DemSolver& s) { return scalar_view(s, s.particles().order_key); },
                    "Several ranks: each row's key in the common storage order (empty on one rank).")
       .def_prop_ro("time_step", [](DemSolver& s) { return s.settings().time_step; })

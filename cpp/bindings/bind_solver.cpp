@@ -21,19 +21,20 @@ void bind_solver(nb::module_& m) {
           "__init__",
           [](CoupledStep* self, GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, int substeps,
              const std::string& drag_law, const std::string& reynolds, double gas_density, double gas_viscosity,
-             bool frozen_drag, bool two_way, double volume_fraction_floor) {
+             bool frozen_drag, bool two_way, double volume_fraction_floor, bool polydisperse) {
             CoupledSettings s;
             s.substeps = substeps;
             s.drag = drag_model(drag_law, reynolds, gas_density, gas_viscosity);
             s.frozen_drag = frozen_drag;
             s.two_way = two_way;
             s.volume_fraction_floor = volume_fraction_floor;
+            s.polydisperse = polydisperse;
             nb::gil_scoped_release release;  // collective on several ranks
             new (self) CoupledStep(gas, particles, mollifier, s);
           },
           nb::arg("gas"), nb::arg("particles"), nb::arg("mollifier"), nb::arg("substeps"), nb::arg("drag_law"),
           nb::arg("reynolds"), nb::arg("gas_density"), nb::arg("gas_viscosity"), nb::arg("frozen_drag"),
-          nb::arg("two_way"), nb::arg("volume_fraction_floor"), nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
+          nb::arg("two_way"), nb::arg("volume_fraction_floor"), nb::arg("polydisperse") = false, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
           nb::keep_alive<1, 4>())
       .def("step", &CoupledStep::step, nb::call_guard<nb::gil_scoped_release>(), "One gas step.")
       .def_prop_rw("substeps", &CoupledStep::substeps, &CoupledStep::set_substeps,

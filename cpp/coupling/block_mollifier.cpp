@@ -46,8 +46,8 @@ BlockMollifier::BlockMollifier(const Mollifier& whole, const GridBlock& block) :
 
 void BlockMollifier::scatter(int components, index_t count, const double* position, index_t stride,
                              const double* quantity, const std::uint8_t* ghost, double* out) {
-  if (components != 1 && components != 3 && components != 5)
-    throw std::invalid_argument("BlockMollifier: 1, 3 or 5 components");
+  if (components != 1 && components != 3 && components != 5 && components != 6)
+    throw std::invalid_argument("BlockMollifier: 1, 3, 5 or 6 components");
   const double* q = quantity;
   if (ghost != nullptr) {  // ghost rows carry nothing: their owners deposit them
     masked_.assign(quantity, quantity + static_cast<std::size_t>(components) * stride);
@@ -68,6 +68,7 @@ void BlockMollifier::scatter(int components, index_t count, const double* positi
   if (components == 1) mollifier.scatter(count, position, stride, q, target);
   if (components == 3) mollifier.scatter3(count, position, stride, q, target);
   if (components == 5) mollifier.scatter5(count, position, stride, q, target);
+  if (components == 6) mollifier.scatter6(count, position, stride, q, target);
   if (!own_) return;
   const std::array<index_t, 3> n = block_.layout().n, w = widened_, lo = margin_lo_;
   const index_t cells = n[0] * n[1] * n[2];

@@ -43,6 +43,19 @@ FLUIDBED_INLINE double gidaspow_coefficient(double eps, double re) {
   return (150.0 * phi + 1.75 * eps * re) / (18.0 * eps * eps);
 }
 
+// Polydisperse Beetstra (Beetstra, van der Hoef & Kuipers 2007, from the low-Re bidisperse fit of
+// van der Hoef, Beetstra & Kuipers 2005): particle i of diameter d_i in a mixture of local Sauter mean
+// diameter <d> = sum d^3 / sum d^2 feels F_i = F(eps, Re_<d>) c(y_i) with y_i = d_i / <d>. Their
+// correction eps y + phi y^2 + 0.064 eps y^3 is written on the Stokes drag of <d>; on the particle's
+// own Stokes drag 3 pi mu d_i (the beta of Eq. 11) it is divided by y, which tends to 1 for an
+// isolated sphere of any size, as Stokes drag must. The fit's own value for one size, 1 + 0.064 eps,
+// is divided out, so that a bed of one size keeps the paper's Eq. 12 exactly (the fit is no closer
+// than that: 6 % in the dilute limit).
+FLUIDBED_INLINE double polydisperse_correction(double eps, double y) {
+  const double phi = max_of(0.0, 1.0 - eps);
+  return (eps + phi * y + 0.064 * eps * y * y) / (1.0 + 0.064 * eps);
+}
+
 struct DragModel {
   DragLaw law = DragLaw::beetstra;
   SlipReynolds reynolds = SlipReynolds::interstitial;
@@ -63,6 +76,16 @@ struct DragModel {
     const double slip = reynolds == SlipReynolds::superficial ? eps * slip_speed : slip_speed;
     const double re = gas_density * diameter * slip / gas_viscosity;
     return 3.0 * M_PI * gas_viscosity * diameter * eps * coefficient(eps, re);
+  }
+
+  // The same in a mixture of local Sauter mean diameter mean_diameter: Beetstra's polydisperse
+  // form, Re at the mean diameter; the other laws keep the particle's own diameter (as published).
+  FLUIDBED_INLINE double beta(double diameter, double eps, double slip_speed, double mean_diameter) const {
+    if (law != DragLaw::beetstra) return beta(diameter, eps, slip_speed);
+    const double slip = reynolds == SlipReynolds::superficial ? eps * slip_speed : slip_speed;
+    const double re = gas_density * mean_diameter * slip / gas_viscosity;
+    const double correction = polydisperse_correction(eps, diameter / mean_diameter);
+    return 3.0 * M_PI * gas_viscosity * diameter * eps * coefficient(eps, re) * correction;
   }
 };
 

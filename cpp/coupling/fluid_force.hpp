@@ -25,11 +25,19 @@ struct FluidForce {
   double* exchange_force;         // accumulates f_inter once per step
   double* drag_coefficient;       // accumulates beta once per step
   double* drag_coefficient_now;   // beta of the latest evaluation, for record()
+  const double* mean_diameter;    // local Sauter mean <d> at the particle (polydisperse), else null
 
   static FluidForce of(ParticleStore& p, const DragModel& drag, bool frozen = false) {
     return {drag, frozen, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
             p.fluid.stress_force.data(), p.fluid.exchange_force.data(), p.fluid.drag_coefficient.data(),
-            p.fluid.drag_coefficient_now.data()};
+            p.fluid.drag_coefficient_now.data(), p.fluid.polydisperse ? p.fluid.mean_diameter.data() : nullptr};
+  }
+
+  // beta of particle i at interstitial slip speed `slip`.
+  FLUIDBED_INLINE double beta_of(index_t i, double slip) const {
+    const double diameter = 2.0 * radius[i];
+    if (mean_diameter == nullptr) return drag.beta(diameter, volume_fraction[i], slip);
+    return drag.beta(diameter, volume_fraction[i], slip, mean_diameter[i]);
   }
 
   // The same law over the store's current arrays (after a migration replaced them).
@@ -41,7 +49,7 @@ struct FluidForce {
     double beta = drag_coefficient_now[i];
     if (!frozen_coefficient) {
       const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-      beta = drag.beta(2.0 * radius[i], volume_fraction[i], slip);
+      beta = beta_of(i, slip);
       drag_coefficient_now[i] = beta;
     }
     for (int d = 0; d < 3; ++d) f[d] = stress_force[d * s + i] + beta * w[d];
@@ -57,7 +65,7 @@ struct FluidForce {
         const double w = self.fluid_velocity[d * s + i] - velocity[d * s + i];
         w2 += w * w;
       }
-      self.drag_coefficient_now[i] = self.drag.beta(2.0 * self.radius[i], self.volume_fraction[i], std::sqrt(w2));
+      self.drag_coefficient_now[i] = self.beta_of(i, std::sqrt(w2));
     });
   }
 

@@ -131,4 +131,25 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   });
 }
 
+void sample_mean_diameter(const GasSolver& gas, const Field& solid_volume, const Field& solid_surface,
+                          ParticleStore& particles) {
+  const Grid g = gas.settings().grid;
+  const GridBlock& block = gas.block();
+  const Layout L = gas.layout();
+  Axes cells;
+  for (int d = 0; d < 3; ++d) cells.axis[d] = axis_of(g, block, d, -1, false);
+  const index_t s = particles.count;
+  const double* pos = particles.position.data();
+  const double* radius = particles.radius.data();
+  const double* volume = solid_volume.data();
+  const double* surface = solid_surface.data();
+  double* out = particles.fluid.mean_diameter.data();
+  for_each(s, [=](index_t i) {
+    const double x = pos[i], y = pos[s + i], z = pos[2 * s + i];
+    const double area = interpolate(surface, L, cells, x, y, z);
+    const double mean = interpolate(volume, L, cells, x, y, z) / area;
+    out[i] = area > 0.0 && std::isfinite(mean) && mean > 0.0 ? mean : 2.0 * radius[i];
+  });
+}
+
 }  // namespace fluidbed

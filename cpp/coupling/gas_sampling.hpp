@@ -10,4 +10,11 @@ namespace fluidbed {
 // stress divergence must be current (GasSolver::compute_stress_divergence).
 void sample_gas(const GasSolver& gas, ParticleStore& particles);
 
+// A polydisperse bed: the local Sauter mean diameter <d> = sum d^3 / sum d^2 at each particle,
+// from the mollified solid volume and surface moment pi d^2 / 6 (cell fields in the gas's
+// layout, ghosts filled), each interpolated like eps_f; where no surface is found, the
+// particle's own diameter (a bed of one size).
+void sample_mean_diameter(const GasSolver& gas, const Field& solid_volume, const Field& solid_surface,
+                          ParticleStore& particles);
+
 }  // namespace fluidbed

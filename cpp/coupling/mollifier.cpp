@@ -655,6 +655,11 @@ void Mollifier::scatter5(index_t count, const double* position, index_t stride,
   scatter_components<5>(count, position, stride, quantity, out);
 }
 
+void Mollifier::scatter6(index_t count, const double* position, index_t stride,
+                         const double* quantity, double* out) const {
+  scatter_components<6>(count, position, stride, quantity, out);
+}
+
 void Mollifier::weights(const double point[3], bool direct, const MollifierSettings* quadrature,
                         std::vector<std::int64_t>& cell, std::vector<double>& gamma) const {
   std::int32_t c[3];

@@ -69,6 +69,10 @@ class Mollifier {
                 double* out) const;
   void scatter3(index_t count, const double* position, index_t stride, const double* quantity,
                 double* out) const;
+  // Six: the five and the particles' surface moment pi d^2 / 6 of a polydisperse bed (the local
+  // Sauter mean diameter is the solid volume over it).
+  void scatter6(index_t count, const double* position, index_t stride, const double* quantity,
+                double* out) const;
 
   // Weights of one particle, duplicates (folded cells) merged: linear cell indices and gamma.
   // direct = true evaluates the cell integrals by quadrature at the exact position (with

@@ -39,6 +39,7 @@ void ParticleStore::enable_fluid() {
   fluid.exchange_force.assign(3 * n, 0.0);
   fluid.drag_coefficient.assign(n, 0.0);
   fluid.drag_coefficient_now.assign(n, 0.0);
+  if (fluid.polydisperse) fluid.mean_diameter.assign(n, 0.0);
 }
 
 void ParticleStore::release_position_stage() {
@@ -118,6 +119,7 @@ void ParticleStore::permute(const std::vector<std::int32_t>& order, const Permut
     for (auto* v : {&fluid.velocity, &fluid.stress_force, &fluid.exchange_force}) permute_rows(*v, order, count, 3, scratch);
     for (auto* v : {&fluid.volume_fraction, &fluid.drag_coefficient, &fluid.drag_coefficient_now})
       permute_rows(*v, order, count, 1, scratch);
+    if (fluid.polydisperse) permute_rows(fluid.mean_diameter, order, count, 1, scratch);
   }
 }
 
@@ -128,7 +130,7 @@ std::size_t ParticleStore::memory_bytes() const {
                         &wall_shear_stage, &wall_roll, &wall_roll_stage})
     bytes += v->capacity() * sizeof(double);
   for (const auto* v : {&fluid.velocity, &fluid.volume_fraction, &fluid.stress_force, &fluid.exchange_force,
-                        &fluid.drag_coefficient, &fluid.drag_coefficient_now})
+                        &fluid.drag_coefficient, &fluid.drag_coefficient_now, &fluid.mean_diameter})
     bytes += v->capacity() * sizeof(double);
   return bytes + (id.capacity() + order_key.capacity()) * sizeof(std::int64_t) + ghost.capacity() +
          wall_contacts.capacity();

@@ -42,6 +42,10 @@ struct FluidSamples {
   std::vector<double> exchange_force;  // sum over steps of f_inter = V_p div(tau) + f_drag [N]
   std::vector<double> drag_coefficient;      // sum over steps of beta [kg/s] (f_drag = beta (u_f - u_p))
   std::vector<double> drag_coefficient_now;  // beta of the latest force evaluation
+  // A bed of several sizes: the local Sauter mean diameter <d> at the particle (polydisperse drag,
+  // coupling/drag.hpp), sampled with the gas; empty otherwise.
+  bool polydisperse = false;
+  std::vector<double> mean_diameter;
 };
 
 // What a permutation may leave in place: arrays that are dead at that moment (overwritten

@@ -31,6 +31,7 @@ ExchangeFields fields_of(ParticleStore& s) {
     for (auto* v : {&s.fluid.velocity, &s.fluid.stress_force, &s.fluid.exchange_force}) f.vectors.push_back(v);
     for (auto* v : {&s.fluid.volume_fraction, &s.fluid.drag_coefficient, &s.fluid.drag_coefficient_now})
       f.scalars.push_back(v);
+    if (s.fluid.polydisperse) f.scalars.push_back(&s.fluid.mean_diameter);
   }
   return f;
 }
@@ -298,6 +299,7 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
   next.position_stage_kept = old.position_stage_kept;
   next.keyed = old.keyed;
   next.resize(n);
+  next.fluid.polydisperse = old.fluid.polydisperse;
   if (old.has_fluid()) next.enable_fluid();
   const ExchangeFields to = fields_of(next);
   const auto kept = static_cast<index_t>(keep.size());

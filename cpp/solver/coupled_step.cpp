@@ -18,7 +18,14 @@ CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& 
     : gas_(gas), particles_(particles), mollifier_(mollifier, gas.block()), settings_(settings) {
   if (settings_.substeps < 1) throw std::invalid_argument("substeps must be at least 1");
   ghosted_ = Field(gas.layout(), 0.0);
-  if (!particles_.particles().has_fluid()) particles_.particles().enable_fluid();
+  ParticleStore& p = particles_.particles();
+  if (settings_.polydisperse) {
+    solid_volume_ = Field(gas.layout(), 0.0);
+    solid_surface_ = Field(gas.layout(), 0.0);
+    p.fluid.polydisperse = true;
+    p.enable_fluid();
+  }
+  if (!p.has_fluid()) p.enable_fluid();
 }
 
 void CoupledStep::set_substeps(int substeps) {
@@ -37,6 +44,10 @@ void CoupledStep::step() {
   gas_.compute_stress_divergence();
   ParticleStore& p = particles_.particles();
   sample_gas(gas_, p);
+  if (settings_.polydisperse) {
+    if (!sauter_current_) refresh_sauter_fields();
+    sample_mean_diameter(gas_, solid_volume_, solid_surface_, p);
+  }
   lap(0);
   std::fill(p.fluid.exchange_force.begin(), p.fluid.exchange_force.end(), 0.0);
   std::fill(p.fluid.drag_coefficient.begin(), p.fluid.drag_coefficient.end(), 0.0);
@@ -45,6 +56,7 @@ void CoupledStep::step() {
   particles_.advance_with(settings_.substeps, force);
   lap(1);
   if (!particles_.health().ok()) return;
+  sauter_current_ = false;
   exchange_to_gas();
   lap(2);
   gas_.step(settings_.substeps * particles_.settings().time_step);
@@ -83,7 +95,8 @@ struct ExchangeSums {
 void CoupledStep::exchange_to_gas() {
   ParticleStore& p = particles_.particles();
   const index_t n = p.count;
-  quantity_.resize(static_cast<std::size_t>(5 * n));
+  const int components = settings_.polydisperse ? 6 : 5;
+  quantity_.resize(static_cast<std::size_t>(components * n));
   double* q = quantity_.data();
   const double* exchange = p.fluid.exchange_force.data();
   const double* beta_sum = p.fluid.drag_coefficient.data();
@@ -94,10 +107,11 @@ void CoupledStep::exchange_to_gas() {
   const auto sums = for_each_reduce<ExchangeSums>(n, [=](index_t i, ExchangeSums& acc) {
     const double beta = beta_sum[i] / settings.substeps;
     if (ghost != nullptr && ghost[i]) {  // its owner counts and deposits it
-      for (int k = 0; k < 5; ++k) q[k * n + i] = 0.0;
+      for (int k = 0; k < components; ++k) q[k * n + i] = 0.0;
       return;
     }
     q[i] = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];  // solid volume
+    if (components == 6) q[5 * n + i] = 2.0 / 3.0 * M_PI * radius[i] * radius[i];  // pi d^2 / 6
     q[n + i] = beta;
     acc.coefficient += beta;
     for (int d = 0; d < 3; ++d) {
@@ -114,12 +128,16 @@ void CoupledStep::exchange_to_gas() {
     explicit_total[static_cast<std::size_t>(d)] = block.sum_all(sums.explicit_part[d]);
   }
   coefficient_total = block.sum_all(sums.coefficient);
-  if (!settings_.two_way) return;
+  if (!settings_.two_way) {
+    if (settings_.polydisperse) refresh_sauter_fields();
+    return;
+  }
 
   const Layout& L = gas_.volume_fraction_next.layout;
   const index_t cells = L.interior_count();
-  fields_.resize(static_cast<std::size_t>(5 * cells));
-  mollifier_.scatter(5, n, p.position.data(), n, q, nullptr, fields_.data());
+  fields_.resize(static_cast<std::size_t>(components * cells));
+  mollifier_.scatter(components, n, p.position.data(), n, q, nullptr, fields_.data());
+  if (components == 6) keep_sauter_fields(fields_.data(), fields_.data() + 5 * cells);
   eps_.resize(static_cast<std::size_t>(cells));
   for (index_t c = 0; c < cells; ++c) eps_[static_cast<std::size_t>(c)] = 1.0 - fields_[static_cast<std::size_t>(c)];
   bound_volume_fraction(eps_);
@@ -129,10 +147,10 @@ void CoupledStep::exchange_to_gas() {
   for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
     eps_next[L.at(i, j, k)] = eps[(i * n1 + j) * n2 + k];
   });
-  to_ghosted(fields_.data() + cells);  // the drag coefficient, moved to every component's faces
+  to_ghosted(fields_.data() + cells, ghosted_);  // the drag coefficient, moved to every component's faces
   for (int c = 0; c < 3; ++c) ghosted_to_faces(gas_.interphase_coefficient[static_cast<std::size_t>(c)], c);
   for (int c = 0; c < 3; ++c) {
-    to_ghosted(fields_.data() + (2 + c) * cells);
+    to_ghosted(fields_.data() + (2 + c) * cells, ghosted_);
     ghosted_to_faces(gas_.interphase_force[static_cast<std::size_t>(c)], c);
   }
 }
@@ -148,9 +166,32 @@ void CoupledStep::bound_volume_fraction(std::vector<double>& eps) {
 
 // A cell field (k fastest over the block's cells) into the ghosted scratch, its ghosts filled
 // across periodic sides and rank seams (the wall sides' ghosts are never read).
-void CoupledStep::to_ghosted(const double* cells) {
-  const Layout L = ghosted_.layout;
-  double* ghosted = ghosted_.data();
+void CoupledStep::keep_sauter_fields(const double* volume, const double* surface) {
+  to_ghosted(volume, solid_volume_);
+  to_ghosted(surface, solid_surface_);
+  sauter_current_ = true;
+}
+
+void CoupledStep::refresh_sauter_fields() {
+  const ParticleStore& p = particles_.particles();
+  const index_t n = p.count;
+  const index_t cells = gas_.layout().interior_count();
+  std::vector<double> moments(static_cast<std::size_t>(2 * n));
+  for (index_t i = 0; i < n; ++i) {
+    const double r = p.radius[static_cast<std::size_t>(i)];
+    moments[static_cast<std::size_t>(i)] = 4.0 / 3.0 * M_PI * r * r * r;
+    moments[static_cast<std::size_t>(n + i)] = 2.0 / 3.0 * M_PI * r * r;
+  }
+  std::vector<double> fields(static_cast<std::size_t>(2 * cells));
+  const std::uint8_t* ghost = p.ghost.empty() ? nullptr : p.ghost.data();
+  mollifier_.scatter(1, n, p.position.data(), n, moments.data(), ghost, fields.data());
+  mollifier_.scatter(1, n, p.position.data(), n, moments.data() + n, ghost, fields.data() + cells);
+  keep_sauter_fields(fields.data(), fields.data() + cells);
+}
+
+void CoupledStep::to_ghosted(const double* cells, Field& target) {
+  const Layout L = target.layout;
+  double* ghosted = target.data();
   const index_t n1 = L.n[1], n2 = L.n[2];
   for_each_cell(L.n[0], n1, n2, [=](index_t i, index_t j, index_t k) {
     ghosted[L.at(i, j, k)] = cells[(i * n1 + j) * n2 + k];

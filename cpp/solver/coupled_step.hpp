@@ -26,6 +26,9 @@ struct CoupledSettings {
   bool frozen_drag = false;       // beta evaluated once per gas step
   bool two_way = true;            // false: the gas never feels the particles (eps_f = 1)
   double volume_fraction_floor = 0.0;  // eps_f is bounded below by it (counted in floor_hits)
+  // A bed of several sizes: the drag sees each particle's diameter relative to the local Sauter
+  // mean (coupling/drag.hpp), mollified with the solid volume in the same pass.
+  bool polydisperse = false;
 };
 
 class CoupledStep {
@@ -63,7 +66,12 @@ class CoupledStep {
   void exchange_to_gas();
   // Bound eps_f below by the floor, counting the cells that needed it.
   void bound_volume_fraction(std::vector<double>& eps);
-  void to_ghosted(const double* cells);
+  void to_ghosted(const double* cells, Field& ghosted);
+  // The ghosted solid volume and surface moment of a polydisperse bed, from their cell fields.
+  void keep_sauter_fields(const double* volume, const double* surface);
+  // Both mollified afresh from the particles' current positions (a run's first step, or each step
+  // of one-way coupling, where the exchange mollifies nothing).
+  void refresh_sauter_fields();
   void ghosted_to_faces(Field& faces, int component) const;
   void check_gas();
 
@@ -73,6 +81,8 @@ class CoupledStep {
   CoupledSettings settings_;
   std::vector<double> quantity_, fields_, eps_;  // scratch: 5 x particles, 5 x cells, cells
   Field ghosted_;                                // a cell field with the block's ghost layer
+  Field solid_volume_, solid_surface_;           // polydisperse: sum V_p and sum pi d^2 / 6 per volume
+  bool sauter_current_ = false;                  // they hold the particles' current positions
   Health gas_health_;
 };
 

@@ -13,7 +13,8 @@ import tomli_w
 
 from .builtin import BUILTIN
 from .errors import CaseError
-from .resolve import box_length, collision_time, grid_cells, lattice_spacing, particle_mass, resolve
+from .resolve import bed_lattice_spacing, box_length, case_sizes, collision_time, grid_cells, particle_mass, resolve
+from .size_distribution import SECTION as SIZE_SECTION, SizeDistribution
 from .schema import SCHEMA
 from .validate import validate_structure
 
@@ -144,7 +145,11 @@ class Case:
         return self._sections[""]["description"]
 
     def to_dict(self) -> dict:
-        return _nest(self._sections)
+        """The resolved case as nested tables; a bed of one size writes no size distribution."""
+        sections = dict(self._sections)
+        if sections[SIZE_SECTION]["kind"] == "single":
+            del sections[SIZE_SECTION]
+        return _nest(sections)
 
     def to_toml(self) -> str:
         header = f"# fluidbed case '{self.name}' (resolved from {self.source}); x is vertical\n"
@@ -169,9 +174,13 @@ class Case:
         return list(self._sections["domain"]["periodic"])
 
     @property
+    def sizes(self) -> SizeDistribution:
+        """The particles' size distribution (one size: particles.diameter)."""
+        return case_sizes(self._sections)
+
+    @property
     def lattice_spacing(self) -> float:
-        p = self._sections["particles"]
-        return lattice_spacing(p["diameter"], self._sections["particles.initial"]["solid_fraction"])
+        return bed_lattice_spacing(self.sizes, self._sections["particles.initial"]["solid_fraction"])
 
     @property
     def lattice_sites(self) -> list[int]:
@@ -183,8 +192,13 @@ class Case:
 
     @property
     def particle_count(self) -> int | None:
-        """Number of particles of the initial lattice (None for particles from a file)."""
-        if self._sections["particles.initial"]["kind"] != "lattice":
+        """Number of particles of the initial lattice or random packing (None for particles from
+        a file)."""
+        init = self._sections["particles.initial"]
+        if init["kind"] == "random":  # the solid fraction of the bed region [0, H0]
+            L = self.box_length
+            return round(init["solid_fraction"] * init["height"] * L[1] * L[2] / self.sizes.mean_volume)
+        if init["kind"] != "lattice":
             return None
         a, b, c = self.lattice_sites
         return a * b * c
@@ -196,9 +210,10 @@ class Case:
 
     @property
     def collision_time(self) -> float:
-        """tau_col = 2 sqrt(m_ab / k) of Eq. 21 for two particles of the nominal diameter."""
+        """tau_col = 2 sqrt(m_ab / k) of Eq. 21 for two particles of the smallest diameter (the
+        nominal one in a bed of one size), the shortest contact."""
         p = self._sections["particles"]
-        return collision_time(p["diameter"], p["density"], p["stiffness"])
+        return collision_time(self.sizes.smallest, p["density"], p["stiffness"])
 
     def __repr__(self) -> str:
         return f"Case({self.name!r}, from {self.source})"

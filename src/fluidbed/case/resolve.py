@@ -8,8 +8,11 @@ from pathlib import Path
 
 from ..physics.correlations import minimum_fluidization_velocity
 from .errors import CaseError
+from .size_distribution import SECTION as SIZE_SECTION, SizeDistribution, size_distribution
 
 MAX_SIMPLE_CUBIC_FRACTION = math.pi / 6.0
+RANDOM_MAX_SOLID_FRACTION = 0.3  # simulation/random_packing.py
+DEFAULT_DIAMETER = 2.1e-4  # d_p of Table 1 [m]
 PARTICLE_FILE_SUFFIXES = (".npz", ".csv", ".h5", ".hdf5")
 
 # Smallest tau_col / dt accepted. The spring's angular frequency is omega = sqrt(k / m_ab) =
@@ -25,6 +28,35 @@ MIN_COLLISION_TIME_RATIO = 3.0
 def lattice_spacing(diameter: float, solid_fraction: float) -> float:
     """Simple-cubic spacing s with (pi/6) d^3 / s^3 = solid fraction."""
     return diameter * (math.pi / (6.0 * solid_fraction)) ** (1.0 / 3.0)
+
+
+def bed_lattice_spacing(sizes: SizeDistribution, solid_fraction: float) -> float:
+    """Simple-cubic spacing s with <V_p> / s^3 = solid fraction (the mean particle volume)."""
+    if sizes.smallest == sizes.largest:
+        return lattice_spacing(sizes.smallest, solid_fraction)
+    return (sizes.mean_volume / solid_fraction) ** (1.0 / 3.0)
+
+
+def case_sizes(sections: dict) -> SizeDistribution:
+    """The case's size distribution (a single size: particles.diameter)."""
+    return size_distribution(sections[SIZE_SECTION], sections["particles"]["diameter"])
+
+
+def _resolve_diameter(sections: dict) -> SizeDistribution:
+    """particles.diameter: given, the default of Table 1, or a distribution's Sauter mean."""
+    part, dist = sections["particles"], sections[SIZE_SECTION]
+    if dist["kind"] == "single":
+        if part["diameter"] is None:
+            part["diameter"] = DEFAULT_DIAMETER
+        return case_sizes(sections)
+    _require(part["diameter"] is None, "particles.diameter", part["diameter"],
+             f"must not be given with {SIZE_SECTION}.kind = '{dist['kind']}': the distribution sets the "
+             "sizes, and its Sauter mean d_32 is the nominal diameter")
+    sizes = case_sizes(sections)
+    part["diameter"] = sizes.sauter_mean
+    if dist["kind"] != "discrete":
+        dist["min"], dist["max"] = sizes.smallest, sizes.largest
+    return sizes
 
 
 def particle_mass(diameter: float, density: float) -> float:
@@ -50,7 +82,7 @@ def _require(ok: bool, key: str, value, allowed: str) -> None:
 def _check_positive(sections: dict) -> None:
     positive = {
         "gas": ["density", "viscosity"],
-        "particles": ["diameter", "density"],
+        "particles": ["density"],
         "time": ["particle_cfl", "velocity_scale", "collision_time_ratio"],
     }
     for section, names in positive.items():
@@ -90,7 +122,7 @@ def _check_positive(sections: dict) -> None:
              f"must be >= {MIN_COLLISION_TIME_RATIO:g}: fewer steps per collision time gain energy in collisions")
 
 
-def _resolve_domain(sections: dict, spacing: float, contact_size: float) -> None:
+def _resolve_domain(sections: dict, spacing: float, contact_size: float, several_sizes: bool = False) -> None:
     dom = sections["domain"]
     dim = dom["dimension"]
     _require(dim in (2, 3), "domain.dimension", dim, "must be 2 or 3")
@@ -105,10 +137,10 @@ def _resolve_domain(sections: dict, spacing: float, contact_size: float) -> None
              "x is the vertical inflow/outflow direction and cannot be periodic")
     if dim == 2:
         _require(dom["periodic"][2], "domain.periodic[2]", False, "must be true in 2-D (one periodic particle layer)")
-        if dom["thickness"] is None:
-            dom["thickness"] = spacing
+        if dom["thickness"] is None:  # a size distribution's spacing may not hold its largest
+            dom["thickness"] = spacing if not several_sizes else max(spacing, contact_size)
         _require(dom["thickness"] >= contact_size, "domain.thickness", dom["thickness"],
-                 f"must be >= d_p + force_range = {contact_size:.6g} m so a particle never touches its own periodic image")
+                 f"must be >= the largest d_p + force_range = {contact_size:.6g} m so a particle never touches its own periodic image")
     else:
         _require(dom["thickness"] is None, "domain.thickness", dom["thickness"], "only allowed in 2-D")
 
@@ -124,9 +156,10 @@ def _check_pressure_solver(sections: dict) -> None:
 
 
 def _check_collision_resolution(sections: dict, step_derived: bool) -> None:
-    """With a given stiffness, the step must resolve the contact (see MIN_COLLISION_TIME_RATIO)."""
+    """With a given stiffness, the step must resolve the contact of the two smallest particles,
+    the shortest (see MIN_COLLISION_TIME_RATIO)."""
     part, dt = sections["particles"], sections["time"]["time_step"]
-    tau = collision_time(part["diameter"], part["density"], part["stiffness"])
+    tau = collision_time(case_sizes(sections).smallest, part["density"], part["stiffness"])
     limit = tau / MIN_COLLISION_TIME_RATIO
     why = " (derived from time.particle_cfl: set time.time_step)" if step_derived else ""
     _require(dt <= limit * (1.0 + 1e-9), "time.time_step", dt,
@@ -147,11 +180,11 @@ HERTZ_STEPS_PER_CONTACT = 8.0
 HERTZ_MIN_STEPS_PER_CONTACT = 5.0
 
 
-def hertz_contact_time(part: dict, speed: float) -> float:
-    """Duration of an elastic Hertz impact of two particles of the nominal size at relative speed
-    `speed`: 2.87 (m*^2 / (R* E*^2 v))^(1/5), m* = m/2, R* = r/2, E* = E / (2 (1 - nu^2)).
-    Faster impacts are shorter."""
-    d = part["diameter"]
+def hertz_contact_time(part: dict, speed: float, diameter: float | None = None) -> float:
+    """Duration of an elastic Hertz impact of two particles of this size (default: the nominal)
+    at relative speed `speed`: 2.87 (m*^2 / (R* E*^2 v))^(1/5), m* = m/2, R* = r/2,
+    E* = E / (2 (1 - nu^2)). Faster impacts, and smaller particles, are shorter."""
+    d = part["diameter"] if diameter is None else diameter
     effective_young = part["young_modulus"] / (2.0 * (1.0 - part["poisson_ratio"] ** 2))
     reduced_mass = 0.5 * particle_mass(d, part["density"])
     return 2.87 * (reduced_mass**2 / (0.25 * d * effective_young**2 * speed)) ** 0.2
@@ -169,7 +202,7 @@ def _check_contact_law(part: dict) -> None:
 
 def _check_hertz_resolution(sections: dict) -> None:
     part, time = sections["particles"], sections["time"]
-    contact = hertz_contact_time(part, time["velocity_scale"])
+    contact = hertz_contact_time(part, time["velocity_scale"], case_sizes(sections).smallest)
     limit = contact / HERTZ_MIN_STEPS_PER_CONTACT
     _require(time["time_step"] <= limit * (1 + 1e-12), "time.time_step", time["time_step"],
              f"must be <= {limit:.3g} s: a Hertz contact of two particles at time.velocity_scale = "
@@ -213,25 +246,40 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
     """Return the sections with every derived value filled in; raise CaseError on conflicts."""
     _check_positive(sections)
     part, init, time, gas = sections["particles"], sections["particles.initial"], sections["time"], sections["gas"]
-    d = part["diameter"]
+    _require(part["diameter"] is None or part["diameter"] > 0, "particles.diameter", part["diameter"], "must be > 0")
+    sizes = _resolve_diameter(sections)
+    d = part["diameter"]  # nominal: the Sauter mean of a distribution
+    d_small, d_large = sizes.smallest, sizes.largest
     _require(0.0 < part["restitution"] < 1.0, "particles.restitution", part["restitution"], "must lie in (0, 1)")
     if part["force_range"] is None:
-        part["force_range"] = 0.05 * d
+        part["force_range"] = 0.05 * d_small
     phi = init["solid_fraction"]
     _require(0.0 < phi <= MAX_SIMPLE_CUBIC_FRACTION, "particles.initial.solid_fraction", phi,
              f"must lie in (0, pi/6 = {MAX_SIMPLE_CUBIC_FRACTION:.4f}] for a simple-cubic lattice")
-    spacing = lattice_spacing(d, phi)
-    contact_size = d + part["force_range"]
-    _resolve_domain(sections, spacing, contact_size)
+    spacing = bed_lattice_spacing(sizes, phi)
+    if d_large > d_small and init["kind"] == "lattice":
+        densest = sizes.mean_volume / d_large**3
+        _require(phi <= densest * (1 + 1e-12), "particles.initial.solid_fraction", phi,
+                 f"must be <= {densest:.4g} for this size distribution: the lattice spacing must hold the "
+                 f"largest particle ({d_large:.6g} m)")
+    contact_size = d_large + part["force_range"]
+    _resolve_domain(sections, spacing, contact_size, d_large > d_small)
 
     lengths, cells = box_length(sections), grid_cells(sections)
     for i in range(3):
         dx = lengths[i] / cells[i]
         _require(dx >= contact_size, "domain.cells", sections["domain"]["cells"],
-                 f"cell size along axis {i} is {dx:.6g} m, smaller than d_p + force_range = {contact_size:.6g} m")
+                 f"cell size along axis {i} is {dx:.6g} m, smaller than the largest d_p + force_range = {contact_size:.6g} m")
     _require(0.0 <= init["jitter"] <= 1.0, "particles.initial.jitter", init["jitter"], "must lie in [0, 1]")
-    _require(init["kind"] in ("lattice", "file"), "particles.initial.kind", init["kind"], "must be 'lattice' or 'file'")
-    if init["kind"] == "lattice":
+    _require(init["kind"] in ("lattice", "random", "file"), "particles.initial.kind", init["kind"],
+             "must be 'lattice', 'random' or 'file'")
+    _require(init["kind"] != "random" or phi <= RANDOM_MAX_SOLID_FRACTION, "particles.initial.solid_fraction", phi,
+             f"must be <= {RANDOM_MAX_SOLID_FRACTION:g} with kind = 'random' (random sequential placement jams near 0.3 in a walled box; lower it if the placement stalls)")
+    if init["kind"] == "random":
+        H0 = init["height"]
+        _require(d_large < H0 <= lengths[0], "particles.initial.height", H0,
+                 f"must lie in ({d_large:.6g}, Lx = {lengths[0]}] m: above the largest particle, inside the box")
+    elif init["kind"] == "lattice":
         H0 = init["height"]
         _require(0 < H0 <= lengths[0], "particles.initial.height", H0, f"must lie in (0, Lx = {lengths[0]}] m")
         for i in (1, 2):
@@ -266,13 +314,14 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
     _check_contact_law(part)
     step_derived = time["time_step"] is None
     if step_derived:
-        time["time_step"] = time["particle_cfl"] * d / time["velocity_scale"]
+        time["time_step"] = time["particle_cfl"] * d_small / time["velocity_scale"]
         if part["contact_law"] == "hertz_mindlin":  # the contact at the fastest expected impact, resolved
-            time["time_step"] = min(time["time_step"], hertz_contact_time(part, time["velocity_scale"]) / HERTZ_STEPS_PER_CONTACT)
+            contact = hertz_contact_time(part, time["velocity_scale"], d_small)
+            time["time_step"] = min(time["time_step"], contact / HERTZ_STEPS_PER_CONTACT)
     if part["contact_law"] == "hertz_mindlin":
         _check_hertz_resolution(sections)
     if part["stiffness"] is None:
-        part["stiffness"] = default_stiffness(d, part["density"], time["time_step"], time["collision_time_ratio"])
+        part["stiffness"] = default_stiffness(d_small, part["density"], time["time_step"], time["collision_time_ratio"])
     else:
         _check_collision_resolution(sections, step_derived)
     _resolve_friction(part)

@@ -13,7 +13,7 @@ from typing import Any
 
 @dataclass(frozen=True)
 class Key:
-    kind: str  # "float", "int", "bool", "str", "floats", "ints", "bools"
+    kind: str  # "float", "int", "bool", "str", "floats", "ints", "bools" (2 or 3), "list" (of floats)
     default: Any
     doc: str
 
@@ -46,7 +46,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "volume_fraction_floor": Key("float", 0.2, "lower bound of eps_f handed to the gas (counted in the log when hit)"),
     },
     "particles": {
-        "diameter": Key("float", 2.1e-4, "particle diameter d_p [m] (Table 1)"),
+        "diameter": Key("float", None, "particle diameter d_p [m]; default 2.1e-4 (Table 1); with a size distribution, derived: its Sauter mean d_32 (giving both is refused)"),
         "density": Key("float", 3300.0, "particle density rho_p [kg/m^3] (Table 1)"),
         "restitution": Key("float", 0.9, "normal restitution coefficient e, 0 < e < 1 (not given in the paper)"),
         "force_range": Key("float", None, "force range lambda of Eq. 14 [m]; default 0.05 d_p (not given in the paper)"),
@@ -62,10 +62,23 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "rolling_damping": Key("float", 0.3, "damping ratio eta_r of the rolling dashpot, C_r = eta_r 2 sqrt(I_r k_r) (Ai et al. 2011)"),
         "tangential_restitution": Key("float", None, "restitution of the tangential oscillation, 0 < e_t <= 1, setting the tangential dashpot as e sets the normal one (1: none); default particles.restitution"),
     },
+    "particles.size_distribution": {
+        "kind": Key("str", "single", "'single' (every particle of particles.diameter), 'discrete' (diameters with fractions), 'normal' (mean, std) or 'lognormal' (median, geometric_std), the continuous laws between min and max"),
+        "basis": Key("str", "number", "what the fractions or the law count: 'number' of particles or 'mass'"),
+        "diameters": Key("list", [], "kind = 'discrete': the diameters [m]"),
+        "fractions": Key("list", [], "kind = 'discrete': the number or mass fraction of each diameter, summing to 1"),
+        "mean": Key("float", None, "kind = 'normal': mean diameter [m]"),
+        "std": Key("float", None, "kind = 'normal': standard deviation [m]"),
+        "median": Key("float", None, "kind = 'lognormal': median diameter [m] (of the number or mass, per basis)"),
+        "geometric_std": Key("float", None, "kind = 'lognormal': geometric standard deviation sigma_g > 1"),
+        "min": Key("float", None, "smallest diameter [m] of a continuous law; default mean - 3 std, or median / sigma_g^3"),
+        "max": Key("float", None, "largest diameter [m] of a continuous law; default mean + 3 std, or median sigma_g^3"),
+        "seed": Key("int", 0, "seed of the diameters' random order (and of the draws within each slice)"),
+    },
     "particles.initial": {
-        "kind": Key("str", "lattice", "'lattice' (simple cubic from the bottom) or 'file' (explicit particles)"),
-        "solid_fraction": Key("float", 0.4, "solid fraction of the simple-cubic lattice, at most pi/6"),
-        "height": Key("float", 0.075, "initial bed height H0 [m]: lattice rows fill [0, height]"),
+        "kind": Key("str", "lattice", "'lattice' (simple cubic from the bottom), 'random' (non-overlapping random placement in [0, height], largest first: denser than a lattice for a size distribution) or 'file' (explicit particles)"),
+        "solid_fraction": Key("float", 0.4, "solid fraction of the simple-cubic lattice (at most pi/6; with a size distribution, at most <V_p> / d_max^3) or of the random packing (at most 0.3)"),
+        "height": Key("float", 0.075, "initial bed height H0 [m]: lattice rows or the random packing fill [0, height]"),
         "jitter": Key("float", 0.0, "random displacement of lattice sites, as a fraction of half the gap s - d_p - force_range (0: the exact lattice)"),
         "seed": Key("int", 0, "seed of the jitter's random numbers"),
         "file": Key("str", "", "kind = 'file': .npz, .csv or fluidbed snapshot .h5 with position [, velocity, diameter]"),

@@ -24,6 +24,11 @@ def check_value(path: str, key: Key, value: Any) -> Any:
     if value is None:
         return None
     kind = key.kind
+    if kind == "list":
+        if not isinstance(value, (list, tuple)):
+            raise CaseError(path, value, "must be a list of numbers")
+        element = Key("float", None, key.doc)
+        return [check_value(f"{path}[{i}]", element, v) for i, v in enumerate(value)]
     if kind in ("floats", "ints", "bools"):
         if not isinstance(value, (list, tuple)) or not 1 <= len(value) <= 3:
             raise CaseError(path, value, f"must be a list of 2 or 3 {kind[:-1]} values")

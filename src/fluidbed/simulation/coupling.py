@@ -55,14 +55,24 @@ class TwoWayCoupling:
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
         dem.enable_fluid()
+        self.polydisperse = self._sizes_vary(dem)
         # the step itself runs in C++ (cpp/solver/coupled_step.hpp)
         self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, t.particle_substeps, g.drag_law,
                                        g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
-                                       self.two_way, self.floor)
+                                       self.two_way, self.floor, self.polydisperse)
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
         self.gas.volume_fraction_next[...] = eps
         self.gas.refresh()
+
+    def _sizes_vary(self, dem) -> bool:
+        """Whether the bed holds several sizes (on every rank together): the drag then takes its
+        polydisperse form, each particle against the local Sauter mean (cpp/coupling/drag.hpp)."""
+        radius = np.asarray(dem.radius)
+        largest = float(radius.max()) if len(radius) else 0.0
+        smallest = float(radius.min()) if len(radius) else math.inf
+        largest, negated = self.ranks.maximum(largest), self.ranks.maximum(-smallest)
+        return largest > -negated
 
     @property
     def substeps(self) -> int:

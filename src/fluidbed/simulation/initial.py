@@ -11,7 +11,9 @@ import numpy as np
 
 from ..case import Case, CaseError
 from ..case.resolve import PARTICLE_FILE_SUFFIXES
+from ..case.size_distribution import draw_diameters
 from .pair_search import pairs_within
+from .random_packing import random_positions
 
 
 # Lattice sites generated per chunk of this many, so that a rank keeping a share of a large bed
@@ -23,14 +25,16 @@ def lattice_particles(case: Case, keep=None) -> dict:
     """Simple-cubic sites at spacing s, centres at (i + 1/2) s from the bottom and the sides.
     With keep(position) -> mask, only the sites it keeps (a rank's own), with their ids (the
     site numbers of the whole lattice), built a chunk at a time: the same particles and jitter
-    as the whole lattice, never all of it in memory."""
+    as the whole lattice, never all of it in memory. A size distribution gives each site a
+    diameter, drawn a chunk at a time (stratified within the chunk, size_distribution.py)."""
     s = case.lattice_spacing
     nx, ny, nz = case.lattice_sites
     jitter = case.particles.initial.jitter
+    sizes = case.sizes
     # displacements below half the gap keep every pair and the walls out of contact
-    gap = s - case.particles.diameter - case.particles.force_range
+    gap = s - sizes.largest - case.particles.force_range
     rng = np.random.default_rng(case.particles.initial.seed)  # drawn in site order, chunk after chunk
-    parts, ids = [], []
+    parts, ids, diameters = [], [], []
     total = nx * ny * nz
     for first in range(0, total, LATTICE_CHUNK):
         site = np.arange(first, min(total, first + LATTICE_CHUNK), dtype=np.int64)
@@ -41,17 +45,44 @@ def lattice_particles(case: Case, keep=None) -> dict:
             position += rng.uniform(-1.0, 1.0, position.shape) * 0.5 * jitter * gap
         if case.dimension == 2:
             position[:, 2] = 0.5 * case.box_length[2]  # centred in the layer
+        diameter = _site_diameters(case, first // LATTICE_CHUNK, len(site))
         if keep is not None:
             mask = keep(position)
-            position, site = position[mask], site[mask]
+            position, site, diameter = position[mask], site[mask], diameter[mask]
         parts.append(position)
         ids.append(site)
+        diameters.append(diameter)
     position = np.concatenate(parts)
     n = len(position)
-    out = {"position": position, "velocity": np.zeros((n, 3)), "diameter": np.full(n, case.particles.diameter)}
+    out = {"position": position, "velocity": np.zeros((n, 3)), "diameter": np.concatenate(diameters)}
     if keep is not None:
         out["id"] = np.concatenate(ids)
     return out
+
+
+def random_particles(case: Case, keep=None) -> dict:
+    """The bed of particles.initial.kind = 'random' (random_packing.py): case.particle_count
+    particles of the size distribution at random in [0, height]; built whole on every rank,
+    each keeping its own."""
+    n = case.particle_count
+    diameter = _site_diameters(case, 0, n)
+    rng = np.random.default_rng(case.particles.initial.seed)
+    position = random_positions(case, diameter, rng)
+    out = {"position": position, "velocity": np.zeros((n, 3)), "diameter": diameter}
+    if keep is not None:
+        mask = keep(position)
+        out = {**{k: v[mask] for k, v in out.items()}, "id": np.flatnonzero(mask).astype(np.int64)}
+    return out
+
+
+def _site_diameters(case: Case, chunk: int, count: int) -> np.ndarray:
+    """The diameters of one chunk of lattice sites: the case's one size, or draws of its size
+    distribution (a generator per chunk, so a rank building only its share draws the same)."""
+    sizes = case.sizes
+    if sizes.smallest == sizes.largest:
+        return np.full(count, case.particles.diameter)
+    rng = np.random.default_rng([case.particles.size_distribution.seed, chunk])
+    return draw_diameters(sizes, count, rng)
 
 
 FILE_KEY = "particles.initial.file"
@@ -204,7 +235,7 @@ def checked_particles(case: Case, given: dict) -> dict:
         raise CaseError("particles.position", f"shape {position.shape}", "must be an (n, 3) array with n >= 1")
     n = len(position)
     velocity = _given_array(given, "velocity", lambda: np.zeros((n, 3)))
-    diameter = _given_array(given, "diameter", lambda: np.full(n, case.particles.diameter))
+    diameter = _given_array(given, "diameter", lambda: _site_diameters(case, 0, n))
     if velocity.shape != (n, 3):
         raise CaseError("particles.velocity", f"shape {velocity.shape}", f"must be ({n}, 3) like position")
     if diameter.shape != (n,):
@@ -221,6 +252,8 @@ def checked_particles(case: Case, given: dict) -> dict:
 def initial_particles(case: Case, given: dict | None = None, keep=None) -> dict:
     """The case's initial particles; with keep(position) -> mask, only those it keeps, with
     their global ids under "id" (a lattice is then built a chunk at a time)."""
+    if given is None and case.particles.initial.kind == "random":
+        return random_particles(case, keep)
     if given is None and case.particles.initial.kind != "file":
         return lattice_particles(case, keep)
     particles = checked_particles(case, given if given is not None else read_particle_file(case.particles.initial.file))

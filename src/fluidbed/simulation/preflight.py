@@ -64,9 +64,15 @@ def ghosted_cells(cells) -> int:
     return math.prod(n + 2 if n > 1 else n for n in cells)
 
 
-def bin_count(case: Case) -> int:
+def list_reach(case: Case) -> float:
+    """The neighbour list's reach: the largest contact distance (two of the largest particles)
+    plus the force range and the skin, as the particle solver sizes it."""
     p = case.particles
-    radius = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    return case.sizes.largest + p.force_range + case.numerics.neighbor_skin * p.diameter
+
+
+def bin_count(case: Case) -> int:
+    radius = list_reach(case)
     return math.prod(max(1, math.floor(L * k / radius)) for L, k in zip(case.box_length, BIN_FRACTION))
 
 
@@ -145,8 +151,7 @@ def node_estimate(case: Case, particle_count: int, ranks: int, shares=None, deco
 def rank_widening(case: Case, decomposition, rank: int) -> float:
     """The rank's block with its ghost window (the neighbour list's reach beyond each cut face),
     over the block: the rows its store holds per own particle."""
-    p = case.particles
-    reach = p.diameter + p.force_range + case.numerics.neighbor_skin * p.diameter
+    reach = list_reach(case)
     widened = 1.0
     for d, (first, end) in enumerate(decomposition.cell_range(rank)):
         if decomposition.blocks[d] > 1:
