@@ -50,7 +50,21 @@ def one_process(tmp_path_factory):
 ])
 def test_the_same_bed_as_one_process(tmp_path, one_process, case, ranks, overrides):
     out, got = run(ranks, case, tmp_path / "ranks.npz", *overrides)
-    want = one_process[case]
+    assert_same_bed(out, got, one_process[case])
+
+
+POLYDISPERSE = ["particles.size_distribution.kind='discrete'", "particles.size_distribution.diameters=[1.5e-4, 3e-4]",
+                "particles.size_distribution.fractions=[0.75, 0.25]", "particles.initial.solid_fraction=0.1"]
+
+
+def test_a_polydisperse_bed_as_one_process(tmp_path):
+    """The local Sauter mean of the polydisperse drag, mollified and sampled across the seam."""
+    _, want = run(1, "demo-2d", tmp_path / "one.npz", *POLYDISPERSE)
+    out, got = run(2, "demo-2d", tmp_path / "two.npz", *POLYDISPERSE)
+    assert_same_bed(out, got, want)
+
+
+def assert_same_bed(out, got, want):
     np.testing.assert_array_equal(got["id"], want["id"])
     for key in ("position", "velocity", "gas_volume_fraction", "gas_pressure",
                 *(f"gas_superficial_velocity_{c}" for c in range(3))):
