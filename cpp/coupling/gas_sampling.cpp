@@ -1,6 +1,7 @@
 #include "coupling/gas_sampling.hpp"
 
 #include <cmath>
+#include <stdexcept>
 
 namespace fluidbed {
 
@@ -133,6 +134,8 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
 
 void sample_mean_diameter(const GasSolver& gas, const Field& solid_volume, const Field& solid_surface,
                           ParticleStore& particles) {
+  if (particles.fluid.mean_diameter.size() != static_cast<std::size_t>(particles.count))
+    throw std::logic_error("sample_mean_diameter: the store keeps no mean diameters (not marked polydisperse)");
   const Grid g = gas.settings().grid;
   const GridBlock& block = gas.block();
   const Layout L = gas.layout();

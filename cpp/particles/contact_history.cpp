@@ -1,6 +1,7 @@
 #include "particles/contact_history.hpp"
 
 #include <algorithm>
+#include <iterator>
 
 namespace fluidbed {
 
@@ -46,6 +47,20 @@ void ContactHistory::load(std::vector<PairSpring> loaded) {
   std::sort(loaded.begin(), loaded.end(), key_less);
   remembered_ = std::move(loaded);
   loaded_ = true;
+}
+
+void ContactHistory::merge(const std::vector<PairSpring>& arrived) {
+  if (arrived.empty()) return;
+  std::vector<PairSpring> sorted = arrived;
+  std::sort(sorted.begin(), sorted.end(), key_less);
+  const auto same = [](const PairSpring& a, const PairSpring& b) { return !key_less(a, b) && !key_less(b, a); };
+  sorted.erase(std::unique(sorted.begin(), sorted.end(), same), sorted.end());
+  std::vector<PairSpring> merged;
+  merged.reserve(remembered_.size() + sorted.size());
+  // the union; a pair on both sides keeps this rank's (the same bits: both evaluated it alike)
+  std::set_union(remembered_.begin(), remembered_.end(), sorted.begin(), sorted.end(), std::back_inserter(merged),
+                 key_less);
+  remembered_ = std::move(merged);
 }
 
 void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, index_t count, bool rolling) {

@@ -40,6 +40,12 @@ struct ContactHistory {
   std::vector<PairSpring> springs(const std::int64_t* id, index_t count) const;
   // A checkpoint's springs, taken up at the next adopt().
   void load(std::vector<PairSpring> springs);
+  // Several ranks: the remembered springs (before a build), those another rank remembered
+  // added to them (a pair this rank did not list, kept where it did), and the next
+  // remember() skipped (the springs were taken before the store was redistributed).
+  const std::vector<PairSpring>& remembered() const { return remembered_; }
+  void merge(const std::vector<PairSpring>& arrived);
+  void hold() { loaded_ = true; }
   std::size_t memory_bytes() const;
 
  private:

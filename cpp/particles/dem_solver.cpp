@@ -24,7 +24,6 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   if (frictional()) {
     if (!settings_.hertz && !(t.stiffness > 0.0)) throw std::invalid_argument("tangential stiffness must be positive with friction");
     if (!(t.damping_factor >= 0.0)) throw std::invalid_argument("tangential damping must be >= 0");
-    if (exchange_->ranks() > 1) throw std::invalid_argument("frictional contacts run on one rank only (for now)");
     particles_.enable_rotation();
     const RollingSpring& r = settings_.rolling;
     if (!(r.friction >= 0.0 && r.wall_friction >= 0.0 && r.damping_ratio >= 0.0))
@@ -59,6 +58,7 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   schedule_.steps_since_sort = settings_.sort_interval;  // sort once at the start
   build_lists(true, &particles_.velocity, {});
   exchange_->refresh(particles_, {&particles_.velocity});
+  if (frictional()) exchange_->refresh(particles_, {&particles_.angular_velocity});
   refresh_start_of_step();
   compute_forces();
 }
@@ -90,6 +90,7 @@ void DemSolver::refresh() {
   // their keys (the order of the last sort) rather than sorted anew.
   const double bound = schedule_.displacement_bound;
   if (particles_.keyed) {
+    keep_springs_across_ranks();
     exchange_->redistribute(particles_);
     std::vector<std::int32_t> by_key(static_cast<std::size_t>(particles_.count));
     for (std::size_t r = 0; r < by_key.size(); ++r) by_key[r] = static_cast<std::int32_t>(r);
@@ -103,7 +104,19 @@ void DemSolver::refresh() {
   schedule_.displacement_bound = bound;
   exchange_->refresh(particles_, {&particles_.position, &particles_.velocity, &particles_.velocity_stage});
   if (particles_.has_position_stage()) exchange_->refresh(particles_, {&particles_.position_stage});
+  if (frictional()) exchange_->refresh(particles_, {&particles_.angular_velocity, &particles_.angular_velocity_stage});
   refresh_start_of_step();
+}
+
+// Several ranks, before the store is redistributed: the springs of the pairs in contact keyed by
+// id while the list still matches the store, and handed to the ranks the ghosts went to
+// (rank_exchange.cpp), so that a particle's new owner holds its contacts' springs. The build's
+// own remember() then keeps them.
+void DemSolver::keep_springs_across_ranks() {
+  if (!frictional()) return;
+  history_.remember(particles_.id.data(), particles_.count);
+  exchange_->share_springs(particles_, history_);
+  history_.hold();
 }
 
 // After the wall springs were overwritten (a restart): a wall is touched where its spring is
@@ -125,10 +138,16 @@ void DemSolver::load_particles(ParticleStore particles) {
   if (particles_.keyed && particles.order_key.size() != static_cast<std::size_t>(particles.count))
     throw std::invalid_argument("on several ranks the particles need their order keys");
   const bool keep_stage = particles_.has_position_stage();
+  const bool fluid = particles_.has_fluid(), polydisperse = particles_.fluid.polydisperse;
   particles.keyed = particles_.keyed;
   particles_ = std::move(particles);
   if (!keep_stage) particles_.release_position_stage();
   else if (particles_.position_stage.size() != particles_.velocity.size()) particles_.position_stage.assign(particles_.velocity.size(), 0.0);
+  // the arrays the solver and its coupling keep, zero until the caller sets them
+  if (frictional()) particles_.enable_rotation();
+  if (frictional() && settings_.rolling.active()) particles_.enable_rolling();
+  particles_.fluid.polydisperse = polydisperse;
+  if (fluid) particles_.enable_fluid();
 }
 
 void DemSolver::release_particles() {
@@ -204,6 +223,7 @@ void DemSolver::set_list_frame(const double* velocity) {
 // arrays the sort may leave as they are at this point of the step.
 void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip) {
   const double start = omp_get_wtime();
+  if (allow_sort && particles_.keyed) keep_springs_across_ranks();
   if (frictional()) history_.remember(particles_.id.data(), particles_.count);  // ids of the list's order
   if (allow_sort) exchange_->redistribute(particles_, skip);
   ParticleView p = particles_.view();

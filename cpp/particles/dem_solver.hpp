@@ -139,6 +139,7 @@ class DemSolver {
 
  private:
   void build_lists(bool allow_sort, const std::vector<double>* frame_from_velocity, PermuteSkip skip);
+  void keep_springs_across_ranks();
   void set_list_frame(const double* velocity);
   void refresh_start_of_step();
   void ensure_lists(double lookahead, const std::vector<double>* frame_from_velocity, const PermuteSkip& skip);

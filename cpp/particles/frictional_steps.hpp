@@ -22,6 +22,7 @@ namespace dem_detail {
 // v2 = |u|^2, w2 = |w|^2 at the end of the step.
 FLUIDBED_INLINE void finish_rotating(index_t i, double v2, double w2, const ParticleView& p, const Uniformity& same,
                                      StepReduction& acc) {
+  if (!p.owned(i)) return;  // a ghost's partial forces: its owner counts it
   const double spin = 0.4 * p.radius[i] * p.radius[i] * w2;
   acc.kinetic += same.mass ? v2 + spin : (v2 + spin) / p.inverse_mass[i];
   acc.speed2 = max_of(acc.speed2, v2);
@@ -36,6 +37,7 @@ void DemSolver::step_frictional_rk2(const External& given) {
   PermuteSkip dead;
   dead.stages_dead = dead.force_dead_or_zero = true;
   ensure_lists(0.5 * dt * lookahead_speed_, &particles_.velocity, dead);
+  exchange_->refresh(particles_, {&particles_.position, &particles_.velocity, &particles_.angular_velocity});
   const External external = rebound(given, particles_);
   const ParticleView p = particles_.view();
   const index_t s = p.stride;
@@ -63,6 +65,7 @@ void DemSolver::step_frictional_rk2(const External& given) {
         }
       });
 
+  exchange_->refresh(particles_, {&particles_.position_stage, &particles_.velocity_stage, &particles_.angular_velocity_stage});
   const ShearPass second = ShearPass::midpoint_second(dt);
   const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
   Reduction r = sweep_frictional<Reduction>(
@@ -79,12 +82,15 @@ void DemSolver::step_frictional_rk2(const External& given) {
           p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
           p.angular_velocity[k] += dt * torque[d] * inverse_i;
         }
-        acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-        acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
+        if (p.owned(i)) {  // a ghost's partial forces: its owner counts it
+          acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+          acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
+        }
         dem_detail::finish_rotating(i, dem_detail::norm2(p.velocity, s, i), dem_detail::norm2(p.angular_velocity, s, i), p,
                                     same, acc);
       });
   r.overlap = contacts.overlap;  // at the step's start, as the frictionless step
+  reduce_across_ranks(r);
   schedule_.displacement_bound += dt * std::sqrt(r.travel_speed2);
   finish_step(r);
 }
@@ -110,12 +116,14 @@ void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool
         p.angular_velocity_stage[k] = dem_detail::half_kick(p.angular_velocity[k], p.torque[k] * inverse_i, dt);
         p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
       }
-      acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+      if (p.owned(i)) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
     }).travel_speed2;
+  if (!drifted) exchange_->max_all(&pending_travel2_, 1);
   schedule_.displacement_bound += dt * std::sqrt(pending_travel2_);
   PermuteSkip dead;
   dead.velocity_dead = dead.force_dead_or_zero = true;
   ensure_lists(0.0, &particles_.velocity_stage, dead);
+  exchange_->refresh(particles_, {&particles_.position, &particles_.velocity_stage, &particles_.angular_velocity_stage});
   const External external = rebound(given, particles_);
   p = particles_.view();
   frame = schedule_.frame_velocity;
@@ -151,9 +159,10 @@ void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool
             p.torque[k] = torque[d];
           }
         }
-        if (drift_next) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
+        if (drift_next && p.owned(i)) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
         dem_detail::finish_rotating(i, v2, w2, p, same, acc);
       });
+  reduce_across_ranks(r);
   pending_travel2_ = r.travel_speed2;  // the fused drift's travel counts at the next step
   finish_step(r);
 }

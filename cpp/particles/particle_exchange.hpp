@@ -19,6 +19,7 @@
 
 #include "core/decomposition.hpp"
 #include "particles/cell_bins.hpp"
+#include "particles/contact_history.hpp"
 #include "particles/particle_block.hpp"
 #include "particles/particle_store.hpp"
 
@@ -59,6 +60,13 @@ class ParticleExchange {
   // holding them, ghosts gathered. The store may be reallocated; arrays that `dead` names are
   // then left zero (as the sort leaves them unmoved).
   virtual void redistribute(ParticleStore& store, const PermuteSkip& dead = {}) = 0;
+  // Before a redistribute(): hand the pair springs this rank remembered to the ranks that hold
+  // one of the pair's particles as a ghost (the ghost plan of the last build), so that a particle
+  // moving to another rank finds its contacts' springs there.
+  virtual void share_springs(const ParticleStore& store, ContactHistory& history) {
+    (void)store;
+    (void)history;
+  }
   // The store's rows were permuted: new row r is old row order[r].
   virtual void permuted(const std::vector<std::int32_t>& order) { (void)order; }
   // Copy the owners' values of these three-component arrays into the ghost rows.

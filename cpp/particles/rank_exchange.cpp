@@ -15,8 +15,16 @@ namespace fluidbed {
 // arrays, then one-component ones, then the id and the order key (their bits carried in doubles).
 struct ExchangeFields {
   std::vector<std::vector<double>*> vectors, scalars;
+  // Arrays of `wide_components` components each (the walls' springs of a rotating particle), and
+  // byte arrays (which walls it touches), each carried in one double.
+  std::vector<std::vector<double>*> wides;
+  int wide_components = 0;
+  std::vector<std::vector<std::uint8_t>*> bytes;
   bool keyed = false;  // the order key follows the id
-  int width() const { return static_cast<int>(3 * vectors.size() + scalars.size() + 1 + keyed); }
+  int id_offset() const {
+    return static_cast<int>(3 * vectors.size() + scalars.size() + wide_components * wides.size() + bytes.size());
+  }
+  int width() const { return id_offset() + 1 + keyed; }
 };
 
 namespace {
@@ -33,6 +41,16 @@ ExchangeFields fields_of(ParticleStore& s) {
       f.scalars.push_back(v);
     if (s.fluid.polydisperse) f.scalars.push_back(&s.fluid.mean_diameter);
   }
+  if (s.has_rotation()) {  // a particle's spin and its walls' springs go with it
+    for (auto* v : {&s.angular_velocity, &s.angular_velocity_stage, &s.torque}) f.vectors.push_back(v);
+    f.wide_components = wall_springs;
+    f.wides = {&s.wall_shear, &s.wall_shear_stage};
+    if (s.rolling_enabled) {
+      f.wides.push_back(&s.wall_roll);
+      f.wides.push_back(&s.wall_roll_stage);
+    }
+    f.bytes = {&s.wall_contacts};
+  }
   return f;
 }
 
@@ -41,6 +59,9 @@ void pack_record(const ExchangeFields& f, const ParticleStore& s, index_t row, d
   for (const auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) *out++ = (*v)[static_cast<std::size_t>(c * n + row)];
   for (const auto* v : f.scalars) *out++ = (*v)[static_cast<std::size_t>(row)];
+  for (const auto* v : f.wides)
+    for (int c = 0; c < f.wide_components; ++c) *out++ = (*v)[static_cast<std::size_t>(c * n + row)];
+  for (const auto* v : f.bytes) *out++ = static_cast<double>((*v)[static_cast<std::size_t>(row)]);
   *out++ = std::bit_cast<double>(s.id[static_cast<std::size_t>(row)]);
   if (f.keyed) *out = std::bit_cast<double>(s.order_key[static_cast<std::size_t>(row)]);
 }
@@ -50,6 +71,9 @@ void unpack_record(const ExchangeFields& f, ParticleStore& s, index_t row, const
   for (auto* v : f.vectors)
     for (int c = 0; c < 3; ++c) (*v)[static_cast<std::size_t>(c * n + row)] = *in++;
   for (auto* v : f.scalars) (*v)[static_cast<std::size_t>(row)] = *in++;
+  for (auto* v : f.wides)
+    for (int c = 0; c < f.wide_components; ++c) (*v)[static_cast<std::size_t>(c * n + row)] = *in++;
+  for (auto* v : f.bytes) (*v)[static_cast<std::size_t>(row)] = static_cast<std::uint8_t>(*in++);
   s.id[static_cast<std::size_t>(row)] = std::bit_cast<std::int64_t>(*in++);
   if (f.keyed) s.order_key[static_cast<std::size_t>(row)] = std::bit_cast<std::int64_t>(*in);
 }
@@ -208,7 +232,7 @@ void RankExchange::migrate(const ParticleStore& store, const ExchangeFields& fie
   for (std::size_t r = 0; r < arrived.size(); r += static_cast<std::size_t>(width)) {
     const double* rec = arrived.data() + r;
     const int b = block_along(d, rec[d]);
-    auto* to = b == mine ? &still : destination(b, std::bit_cast<std::int64_t>(rec[width - 1 - fields.keyed]));
+    auto* to = b == mine ? &still : destination(b, std::bit_cast<std::int64_t>(rec[fields.id_offset()]));
     to->insert(to->end(), rec, rec + width);
     if (b != mine) ++traffic_.migrated;
   }
@@ -242,7 +266,7 @@ void RankExchange::redistribute(ParticleStore& store, const PermuteSkip& dead) {
   // Ghosts, direction by direction. Rows: [0, kept) the kept rows, then the arrived records,
   // then the ghosts received so far (border records).
   std::vector<double> ghosts;
-  const std::size_t scalars = 3 * fields.vectors.size(), id_at = scalars + fields.scalars.size();
+  const std::size_t scalars = 3 * fields.vectors.size(), id_at = static_cast<std::size_t>(fields.id_offset());
   auto position_of = [&](index_t row, int d) {
     if (row < kept) return store.position[static_cast<std::size_t>(d * n_old + keep[static_cast<std::size_t>(row)])];
     if (row < owned) return arrived[static_cast<std::size_t>((row - kept) * width + d)];
@@ -298,6 +322,8 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
   ParticleStore next;
   next.position_stage_kept = old.position_stage_kept;
   next.keyed = old.keyed;
+  next.rotation_enabled = old.rotation_enabled;
+  next.rolling_enabled = old.rolling_enabled;
   next.resize(n);
   next.fluid.polydisperse = old.fluid.polydisperse;
   if (old.has_fluid()) next.enable_fluid();
@@ -320,6 +346,14 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
     double* dst = to.scalars[f]->data();
     for_each(kept, [=](index_t r) { dst[r] = src[from[r]]; });
   }
+  for (std::size_t f = 0; f < fields.wides.size(); ++f)
+    for (int c = 0; c < fields.wide_components; ++c) {
+      const double* src = fields.wides[f]->data() + c * m;
+      double* dst = to.wides[f]->data() + c * n;
+      for_each(kept, [=](index_t r) { dst[r] = src[from[r]]; });
+    }
+  for (std::size_t f = 0; f < fields.bytes.size(); ++f)
+    for (index_t r = 0; r < kept; ++r) (*to.bytes[f])[static_cast<std::size_t>(r)] = (*fields.bytes[f])[static_cast<std::size_t>(from[r])];
   for (index_t r = 0; r < kept; ++r) {
     next.id[static_cast<std::size_t>(r)] = old.id[static_cast<std::size_t>(from[r])];
     if (next.keyed) next.order_key[static_cast<std::size_t>(r)] = old.order_key[static_cast<std::size_t>(from[r])];
@@ -338,6 +372,41 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
   next.ghost.assign(static_cast<std::size_t>(n), 0);
   std::fill(next.ghost.begin() + owned, next.ghost.end(), 1);
   return next;
+}
+
+// Along each cut direction in turn, each neighbour gets the springs of the pairs one of whose
+// particles it holds as a ghost (its rows of the last build's plan); springs that arrived along
+// an earlier direction go on with the ghosts they came for, so corners take two hops as the
+// ghosts do. A spring is 8 doubles: the two ids (their bits), xi, roll.
+void RankExchange::share_springs(const ParticleStore& store, ContactHistory& history) {
+  const double start = omp_get_wtime();
+  constexpr int spring_width = 8;
+  for (int d = 0; d < 3; ++d) {
+    auto& links = links_[d];
+    if (links.empty()) continue;
+    std::vector<std::vector<double>> send(links.size()), recv(links.size());
+    const std::vector<PairSpring>& springs = history.remembered();
+    for (std::size_t k = 0; k < links.size(); ++k) {
+      std::vector<std::int64_t> ids;
+      ids.reserve(links[k].send.size());
+      for (std::int32_t row : links[k].send) ids.push_back(store.id[static_cast<std::size_t>(row)]);
+      std::sort(ids.begin(), ids.end());
+      for (const PairSpring& p : springs) {
+        if (!std::binary_search(ids.begin(), ids.end(), p.low_id) && !std::binary_search(ids.begin(), ids.end(), p.high_id))
+          continue;
+        send[k].insert(send[k].end(), {std::bit_cast<double>(p.low_id), std::bit_cast<double>(p.high_id), p.xi[0],
+                                       p.xi[1], p.xi[2], p.roll[0], p.roll[1], p.roll[2]});
+      }
+    }
+    swap(links, send, recv, false, 400 + 4 * d);
+    std::vector<PairSpring> arrived;
+    for (const auto& r : recv)
+      for (std::size_t q = 0; q + spring_width <= r.size(); q += spring_width)
+        arrived.push_back({std::bit_cast<std::int64_t>(r[q]), std::bit_cast<std::int64_t>(r[q + 1]),
+                           {r[q + 2], r[q + 3], r[q + 4]}, {r[q + 5], r[q + 6], r[q + 7]}});
+    history.merge(arrived);
+  }
+  traffic_.seconds += omp_get_wtime() - start;
 }
 
 void RankExchange::permuted(const std::vector<std::int32_t>& order) {

@@ -9,7 +9,9 @@
 //    neighbour's block (they lie in the window of bins it holds);
 //    corners again come through two hops, and no rank receives a particle twice.
 // Between builds, refresh() repeats the same sends with the values of the moment, in the same
-// direction order, so ghosts of ghosts are current too.
+// direction order, so ghosts of ghosts are current too. With frictional contacts, a migrating
+// particle carries its spin and its walls' springs, and before each build the pair springs go
+// where the ghosts went (share_springs), so that both particles' new owners hold them.
 #pragma once
 #ifdef FLUIDBED_WITH_MPI
 #include <mpi.h>
@@ -31,6 +33,7 @@ class RankExchange : public ParticleExchange {
   std::array<BinWindow, 3> windows(const std::array<std::int32_t, 3>& global_bins, double bin_size_x,
                                    double bin_size_y, double bin_size_z, double reach) override;
   void redistribute(ParticleStore& store, const PermuteSkip& dead) override;
+  void share_springs(const ParticleStore& store, ContactHistory& history) override;
   void permuted(const std::vector<std::int32_t>& order) override;
   void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
   void max_all(double* values, int n) const override;

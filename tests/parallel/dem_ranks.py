@@ -27,7 +27,8 @@ def shaken_bed(case_name: str, integrator: str, overrides=()):
 
 def owned_state(core) -> dict:
     own = core.ghost == 0
-    return {name: np.array(getattr(core, name))[own] for name in ("id", "position", "velocity")}
+    names = ("id", "position", "velocity", *(("angular_velocity", "torque") if core.frictional else ()))
+    return {name: np.array(getattr(core, name))[own] for name in names}
 
 
 def main():

@@ -64,6 +64,14 @@ def test_a_polydisperse_bed_as_one_process(tmp_path):
     assert_same_bed(out, got, want)
 
 
+def test_a_frictional_coupled_bed_as_one_process(tmp_path):
+    """Spins and springs across the seam, with the gas."""
+    frictional = ["particles.friction=0.3", "time.integrator='verlet'"]
+    _, want = run(1, "demo-2d", tmp_path / "one.npz", *frictional)
+    out, got = run(2, "demo-2d", tmp_path / "two.npz", *frictional)
+    assert_same_bed(out, got, want)
+
+
 def assert_same_bed(out, got, want):
     np.testing.assert_array_equal(got["id"], want["id"])
     for key in ("position", "velocity", "gas_volume_fraction", "gas_pressure",

@@ -1,5 +1,5 @@
-"""Particles on several ranks (no gas): the same shaken bed on 2, 3 and 4 ranks ends bit for
-bit where it ends on one, after 200 steps in which particles cross periodic seams, seams
+"""Particles on several ranks (no gas): the same shaken bed on 2, 3 and 4 ranks, frictionless
+or frictional, ends bit for bit where it ends on one, after 200 steps in which particles cross periodic seams, seams
 between blocks and corners where two cuts meet, and collide across them; no particle is lost
 or duplicated (dem_ranks.py runs the ranks)."""
 
@@ -48,6 +48,10 @@ LOW_BOX = ["domain.length=[0.009, 0.0096]", "domain.cells=[24, 24]", "particles.
     (3, "demo-2d", "verlet", "3x1x1", LOW_BOX),  # across the walled vertical
     (4, "demo-3d", "verlet", "1x2x2", []),  # corners where two periodic cuts meet
     (3, "demo-3d", "rk2", "auto", []),
+    # frictional contacts: spins refreshed in the ghosts, springs handed on with the particles
+    (2, "demo-2d", "verlet", "1x2x1", ["particles.friction=0.4"]),
+    (3, "demo-2d", "rk2", "3x1x1", [*LOW_BOX, "particles.friction=0.4", "particles.wall_friction=0.2"]),
+    (3, "demo-3d", "verlet", "auto", ["particles.friction=0.3", "particles.rolling_friction=0.05"]),
 ])
 def test_particles_bit_for_bit_on_several_ranks(tmp_path, ranks, case_name, integrator, blocks, overrides):
     pytest.importorskip("mpi4py")
@@ -61,6 +65,9 @@ def test_particles_bit_for_bit_on_several_ranks(tmp_path, ranks, case_name, inte
     np.testing.assert_array_equal(got["id"], np.arange(len(init["position"])))  # none lost, none twice
     np.testing.assert_array_equal(got["position"], reference["position"])
     np.testing.assert_array_equal(got["velocity"], reference["velocity"])
+    if core.frictional:
+        np.testing.assert_array_equal(got["angular_velocity"], reference["angular_velocity"])
+        assert np.abs(reference["angular_velocity"]).max() > 1.0  # the contacts did spin the particles
     # the energy sums over ranks in another order: equal to round-off
     np.testing.assert_allclose(got["kinetic_energy"], core.step_diagnostics()["kinetic_energy"], rtol=1e-12)
     # the run did move particles between blocks

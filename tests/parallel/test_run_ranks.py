@@ -1,7 +1,7 @@
 """`mpirun -np N fluidbed run` of a particle bed (no gas): the same run directory as on one
 process (one snapshot series, one checkpoint, particles bit for bit), what several ranks cannot
 run refused with one line, and restarts on another rank count (2 -> 1, 1 -> 2, 2 -> 3) that
-continue bit for bit. A coupled bed (gas and particles) on 2 ranks: the whole gas grid in its
+continue bit for bit, frictional beds too. A coupled bed (gas and particles) on 2 ranks: the whole gas grid in its
 snapshots and checkpoints, a restart on 2 ranks bit for bit, and restarts 2 -> 1 and 1 -> 2
 that continue as the uninterrupted run within the round-off its pressure solves leave."""
 
@@ -96,6 +96,42 @@ def test_a_restart_on_another_rank_count_continues_bit_for_bit(tmp_path, one_pro
     got, want = final_particles(out), final_particles(one_process)
     for name in ("id", "position", "velocity"):
         np.testing.assert_array_equal(got[name], want[name])
+
+
+# Frictional: the packed bed's lasting contacts keep their springs across the restart and the
+# seams, and the walls' springs go with the particles.
+FRICTIONAL = BED + ["--set", "particles.friction=0.4", "--set", "particles.wall_friction=0.3"]
+
+
+def final_spins(run_dir):
+    path = sorted((run_dir / "checkpoints").glob("checkpoint_*.h5"))[-1]
+    with h5py.File(path, "r") as f:
+        order = np.argsort(f["id"][...])
+        out = {k: f[k][...][order] for k in ("id", "position", "velocity", "angular_velocity", "wall_shear")}
+        ids = f["pair_spring_ids"][...]  # each rank's share in turn: sorted here as one process sorts them
+        out["pair_spring_ids"] = ids[np.lexsort((ids[:, 1], ids[:, 0]))]
+        return out
+
+
+@pytest.fixture(scope="module")
+def one_frictional(tmp_path_factory):
+    out = tmp_path_factory.mktemp("one_frictional") / "run"
+    done = fluidbed(1, "run", "demo-2d", *FRICTIONAL, "--steps", "300", "--out", str(out))
+    assert done.returncode == 0, done.stderr
+    return out
+
+
+@pytest.mark.parametrize("first, then", [(2, 2), (2, 1), (1, 3)])
+def test_a_frictional_restart_on_any_rank_count_continues_bit_for_bit(tmp_path, one_frictional, first, then):
+    out = tmp_path / "run"
+    assert fluidbed(first, "run", "demo-2d", *FRICTIONAL, "--steps", "150", "--out", str(out)).returncode == 0
+    assert len(final_spins(out)["pair_spring_ids"]) > 100  # lasting contacts at the restart
+    done = fluidbed(then, "run", "--restart", str(out), "--steps", "150")
+    assert done.returncode == 0, done.stderr
+    got, want = final_spins(out), final_spins(one_frictional)
+    for name in ("id", "position", "velocity", "angular_velocity", "wall_shear"):
+        np.testing.assert_array_equal(got[name], want[name])
+    np.testing.assert_array_equal(got["pair_spring_ids"], want["pair_spring_ids"])  # one copy of each pair
 
 
 COUPLED = ["--set", "numerics.sort_interval=1", "--set", "numerics.threads=1"]

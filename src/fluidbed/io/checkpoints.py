@@ -14,6 +14,8 @@ from .ranked_file import Share, check_parts, write_ranked
 
 FORMAT = "fluidbed-checkpoint-1"
 ARRAYS = ("position", "velocity", "force", "radius", "inverse_mass", "id")
+# Per-particle rows of a frictional run (spins, torques, the walls' springs), present only there.
+ROTATION_ARRAYS = ("angular_velocity", "torque", "wall_shear", "wall_roll")
 SCALARS = ("time", "step", "displacement_bound", "steps_since_sort")
 # On several ranks each row also carries its place in the common storage order (ascending).
 ORDER_KEY = "order_key"
@@ -93,7 +95,7 @@ def read_checkpoint(path: str | Path) -> tuple[dict, str]:
         state.update({name: f[name][...] for name in f})
     if ORDER_KEY in state:  # written by several ranks: rows in the common storage order, as one process keeps them
         order = np.argsort(state.pop(ORDER_KEY), kind="stable")
-        state.update({name: state[name][order] for name in ARRAYS})
+        state.update({name: state[name][order] for name in (*ARRAYS, *ROTATION_ARRAYS) if name in state})
     _check_complete(path, state)
     return state, case_toml
 
@@ -173,13 +175,14 @@ def read_checkpoint_share(path: str | Path, wanted, owned=None) -> tuple[dict, i
 
 
 def _owned_rows(f: h5py.File, selected: list[slice], owned) -> dict:
-    pieces = {name: [] for name in (*ARRAYS, ORDER_KEY)}
+    names = (*ARRAYS, *(name for name in ROTATION_ARRAYS if name in f))
+    pieces = {name: [] for name in (*names, ORDER_KEY)}
     for rows in selected:
         for start in range(rows.start, rows.stop, CHUNK_ROWS):
             chunk = slice(start, min(start + CHUNK_ROWS, rows.stop))
             position = f["position"][chunk]
             keep = owned(position) if owned is not None else slice(None)
-            for name in ARRAYS:
+            for name in names:
                 pieces[name].append((position if name == "position" else f[name][chunk])[keep])
             key = f[ORDER_KEY][chunk] if ORDER_KEY in f else np.arange(chunk.start, chunk.stop, dtype=np.int64)
             pieces[ORDER_KEY].append(key[keep])

@@ -176,11 +176,6 @@ def check_supported(case, ranks: Ranks) -> None:
                         f"must be 'auto' or 'fft' on {ranks.size} ranks: 'multigrid' solves on one process; several "
                         "ranks take the FFT across ranks (lateral cuts of a lateral-periodic box) or hypre's "
                         "multigrid-preconditioned CG")
-    if case.particles.friction > 0.0 or case.particles.wall_friction > 0.0:
-        key = "particles.friction" if case.particles.friction > 0.0 else "particles.wall_friction"
-        raise CaseError(key, getattr(case.particles, key.split(".")[1]),
-                        f"must be 0 on {ranks.size} ranks: frictional contacts (tangential springs and rotation) "
-                        "run on one process for now")
     if case.numerics.sort_interval != 1:
         raise CaseError("numerics.sort_interval", case.numerics.sort_interval,
                         "must be 1 on several ranks (each rank restores the common particle order at every list build)")

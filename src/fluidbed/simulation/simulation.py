@@ -20,7 +20,7 @@ from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_check
 from ..analysis.resume import load_hooks, save_hooks, state_path
 from ..io.atomic import write_text_atomic
 from ..io.checkpoints import ARRAYS as CHECKPOINT_ARRAYS, ORDER_KEY, checkpoint_name, read_checkpoint_share, write_checkpoint_ranks
-from ..io.ranked_file import remove_ranked
+from ..io.ranked_file import Share, remove_ranked
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_snapshot_ranks, write_xdmf
@@ -91,6 +91,15 @@ FRICTION_ARRAYS = ("angular_velocity", "torque", "wall_shear")
 
 # The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
 GAS_CFL_WARNING = 0.7
+
+
+def _sorted_springs(springs: dict) -> dict:
+    """Pair springs in the order one process writes them: by (lower id, higher id)."""
+    if not springs:
+        return {}
+    ids = springs["pair_spring_ids"].reshape(-1, 2)
+    order = np.lexsort((ids[:, 1], ids[:, 0]))
+    return {name: value[order] for name, value in springs.items()}
 
 
 def _rows(values, mine: np.ndarray) -> np.ndarray:
@@ -333,10 +342,13 @@ class Simulation:
         every rank must call it)."""
         gas = self.coupling.state() if self.coupling is not None else None  # collective
         if self.ranks.several:  # rows in the common storage order, as one process stores them
+            springs = self._own_pair_springs() if self._core.frictional else {}
+            gathered = {name: self.ranks.comm.gather(value, root=0) for name, value in springs.items()}
             state = self.ranks.gather_rows(self._own_rows(), by=ORDER_KEY)
             if state is None:
                 return None
             del state[ORDER_KEY]
+            state.update(_sorted_springs({name: np.concatenate(parts) for name, parts in gathered.items()}))
         else:
             state = {name: np.array(getattr(self._core, name)) for name in CHECKPOINT_ARRAYS}
             state.update(self._friction_state())
@@ -346,14 +358,43 @@ class Simulation:
         return state
 
     def _own_rows(self, lazy: bool = False) -> dict:
-        """This rank's particles (no ghosts) with their keys of the common storage order; lazy:
-        a function per array that copies it when called (a checkpoint writes one at a time)."""
+        """This rank's particles (no ghosts) with their keys of the common storage order, and a
+        frictional run's spins, torques and wall springs; lazy: a function per array that
+        copies it when called (a checkpoint writes one at a time)."""
         own = self._core.ghost == 0
 
         def rows(name):
             return lambda: np.asarray(getattr(self._core, name))[own]
-        made = {name: rows(name) for name in (*CHECKPOINT_ARRAYS, ORDER_KEY)}
+        made = {name: rows(name) for name in (*CHECKPOINT_ARRAYS, *self._friction_rows(), ORDER_KEY)}
         return made if lazy else {name: make() for name, make in made.items()}
+
+    def _friction_rows(self) -> tuple:
+        """The per-particle arrays of a frictional run's checkpoint (none without friction)."""
+        if not self._core.frictional:
+            return ()
+        return (*FRICTION_ARRAYS, "wall_roll") if self._core.rolling else FRICTION_ARRAYS
+
+    def _own_pair_springs(self) -> dict:
+        """The pair springs in contact that this rank keeps in a checkpoint: those whose lower
+        id it owns (a pair across a seam is held by both ranks, alike)."""
+        ids, shear, roll = self._core.pair_springs()
+        ids, shear, roll = np.asarray(ids).reshape(-1, 2), np.asarray(shear).reshape(-1, 3), np.asarray(roll).reshape(-1, 3)
+        if self.ranks.several:
+            mine = np.isin(ids[:, 0], np.asarray(self._core.id)[self._core.ghost == 0])
+            ids, shear, roll = ids[mine], shear[mine], roll[mine]
+        out = {"pair_spring_ids": ids, "pair_springs": shear}
+        if self._core.rolling:
+            out["pair_rolls"] = roll
+        return out
+
+    def _pair_spring_blocks(self) -> dict:
+        """This rank's pair springs as blocks of the checkpoint's whole arrays (collective)."""
+        if not self._core.frictional:
+            return {}
+        springs = self._own_pair_springs()
+        counts = self.ranks.comm.allgather(len(springs["pair_spring_ids"]))
+        first, total = sum(counts[:self.ranks.rank]), sum(counts)
+        return {name: Share(value, start=(first, 0), whole=(total, value.shape[1])) for name, value in springs.items()}
 
     def _friction_state(self) -> dict:
         """Frictional runs (one process): the spins, the last torques (velocity Verlet's next
@@ -362,32 +403,37 @@ class Simulation:
         core = self._core
         if not core.frictional:
             return {}
-        pair_ids, pair_shear, pair_roll = core.pair_springs()
-        state = {name: np.array(getattr(core, name)) for name in FRICTION_ARRAYS}
-        state.update(pair_spring_ids=pair_ids, pair_springs=pair_shear)
-        if core.rolling:
-            state.update(wall_roll=np.array(core.wall_roll), pair_rolls=pair_roll)
+        state = {name: np.array(getattr(core, name)) for name in self._friction_rows()}
+        state.update(self._own_pair_springs())
         return state
 
-    def _load_friction_state(self, state: dict) -> None:
+    def _load_friction_state(self, state: dict, mine: np.ndarray | None = None) -> None:
+        """A frictional run's spins and springs; on several ranks, the rows `mine` of the
+        state's and the pair springs of the particles this rank now holds."""
         core = self._core
         if not core.frictional:
             return
         missing = [k for k in (*FRICTION_ARRAYS, "pair_spring_ids", "pair_springs") if k not in state]
         if missing:  # a frictionless run continued with friction
-            log.warning("the checkpoint holds no spins or tangential springs (a frictionless run): "
-                        "the particles start without spin and every contact unstretched")
+            if self.ranks.root:
+                log.warning("the checkpoint holds no spins or tangential springs (a frictionless run): "
+                            "the particles start without spin and every contact unstretched")
             return
+        rows = (lambda name: state[name]) if mine is None else (lambda name: _rows(state[name], mine))
         for name in FRICTION_ARRAYS:
-            getattr(core, name)[...] = state[name]
-        shear = np.ascontiguousarray(state["pair_springs"], dtype=float).reshape(-1, 3)
+            getattr(core, name)[...] = rows(name)
+        ids = np.ascontiguousarray(state["pair_spring_ids"][...], dtype=np.int64).reshape(-1, 2)
+        shear = np.ascontiguousarray(state["pair_springs"][...], dtype=float).reshape(-1, 3)
         roll = np.zeros_like(shear)
         if core.rolling and "wall_roll" in state:
-            core.wall_roll[...] = state["wall_roll"]
-            roll = np.ascontiguousarray(state["pair_rolls"], dtype=float).reshape(-1, 3)
-        elif core.rolling:
+            core.wall_roll[...] = rows("wall_roll")
+            roll = np.ascontiguousarray(state["pair_rolls"][...], dtype=float).reshape(-1, 3)
+        elif core.rolling and self.ranks.root:
             log.warning("the checkpoint holds no rolling springs: every contact's starts unstretched")
-        core.load_pair_springs(np.ascontiguousarray(state["pair_spring_ids"], dtype=np.int64).reshape(-1, 2), shear, roll)
+        if mine is not None:  # the pairs of this rank's particles (their partners' ranks keep theirs)
+            held = np.isin(ids, np.asarray(core.id)).any(axis=1)
+            ids, shear, roll = ids[held], shear[held], roll[held]
+        core.load_pair_springs(ids, np.ascontiguousarray(shear), np.ascontiguousarray(roll))
 
     def _scalars(self) -> dict:
         core = self._core
@@ -404,6 +450,7 @@ class Simulation:
         path = self.run_dir / "checkpoints" / checkpoint_name(self.step)
         if self.ranks.several:
             blocks, values = self.coupling.state_blocks() if self.coupling is not None else ({}, {})
+            blocks = {**blocks, **self._pair_spring_blocks()}
             write_checkpoint_ranks(self.ranks, path, self._own_rows(lazy=True), blocks, {**self._scalars(), **values},
                                    self.case.to_toml())
         else:
@@ -425,6 +472,7 @@ class Simulation:
             core.load_particles(**rows)
             del rows
             self.particles = ParticleArrays(core)
+            self._load_friction_state(state, mine)
         else:
             if len(state["id"]) != core.count:
                 raise ValueError("checkpoint particle count differs from the case")
