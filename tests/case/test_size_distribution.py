@@ -98,7 +98,7 @@ def test_random_packing_has_no_contact_and_stays_inside():
 
 
 @pytest.mark.parametrize("overrides, key", [
-    (["particles.diameter=2e-4"], "particles.diameter"),
+    (["particles.diameter=2.5e-4"], "particles.diameter"),  # not its Sauter mean, 2e-4
     (["particles.size_distribution.fractions=[0.5, 0.4]"], "particles.size_distribution.fractions"),
     (["particles.size_distribution.fractions=[0.5]"], "particles.size_distribution.fractions"),
     (["particles.size_distribution.diameters=[3e-4, -1e-4]"], "particles.size_distribution.diameters"),

@@ -44,7 +44,7 @@ def test_bidisperse_bed_packs_denser_than_one_size(tmp_path):
     # the bed holds the mass fractions asked for, to a particle per class
     large = d == 2.8e-4
     assert np.sum(d[large] ** 3) / np.sum(d**3) == pytest.approx(0.5, abs=2 * 2.8e-4**3 / np.sum(d**3))
-    one_size, _, _ = settled(tmp_path / "one", "particles.diameter=1.96e-4")  # the mixture's d_32
+    one_size, _, _ = settled(tmp_path / "one", "particles.diameter=1.87e-4")  # the mixture's d_32
     assert one_size == pytest.approx(0.64, abs=0.02)
     assert 0.655 < mixture < 0.70
     assert mixture - one_size > 0.015

@@ -88,7 +88,24 @@ def _slab() -> dict:
     }
 
 
+def _bidisperse() -> dict:
+    """A small 3-D bed of two sizes, 1.4e-4 and 2.8e-4 m, equal masses of each (the Sauter mean,
+    1.87e-4 m, near the paper's d_p), packed at random and fluidized at 5 U_mf of the mixture:
+    the drag takes its polydisperse form, the time step is the small particles'."""
+    return {
+        "name": "bidisperse-3d",
+        "description": "small 3-D bed of two sizes, 2:1, equal masses (about 9,400 particles) at 5 U_mf",
+        "domain": {"dimension": 3, "length": [0.016, 0.004, 0.004], "cells": [40, 10, 10], "periodic": [False, True, True]},
+        "particles": {"size_distribution": {"kind": "discrete", "diameters": [1.4e-4, 2.8e-4], "fractions": [0.5, 0.5],
+                                            "basis": "mass"},
+                      "initial": {"kind": "random", "solid_fraction": 0.25, "height": 0.006}},
+        "time": {"end_time": 0.15},
+        "output": {"snapshot_interval": 0.005, "checkpoint_interval": 0.05},
+    }
+
+
 BUILTIN = {name: _paper_case(name) for name in [*TABLE_2, *TABLE_3]}
 BUILTIN["demo-2d"] = _demo("demo-2d", 2)
 BUILTIN["demo-3d"] = _demo("demo-3d", 3)
 BUILTIN["slab-3d"] = _slab()
+BUILTIN["bidisperse-3d"] = _bidisperse()

@@ -49,10 +49,11 @@ def _resolve_diameter(sections: dict) -> SizeDistribution:
         if part["diameter"] is None:
             part["diameter"] = DEFAULT_DIAMETER
         return case_sizes(sections)
-    _require(part["diameter"] is None, "particles.diameter", part["diameter"],
-             f"must not be given with {SIZE_SECTION}.kind = '{dist['kind']}': the distribution sets the "
-             "sizes, and its Sauter mean d_32 is the nominal diameter")
     sizes = case_sizes(sections)
+    given = part["diameter"]  # a resolved case writes the Sauter mean back: that one is accepted
+    _require(given is None or abs(given - sizes.sauter_mean) <= 1e-9 * sizes.sauter_mean, "particles.diameter", given,
+             f"must not be given with {SIZE_SECTION}.kind = '{dist['kind']}': the distribution sets the "
+             f"sizes, and its Sauter mean d_32 = {sizes.sauter_mean:.6g} m is the nominal diameter")
     part["diameter"] = sizes.sauter_mean
     if dist["kind"] != "discrete":
         dist["min"], dist["max"] = sizes.smallest, sizes.largest

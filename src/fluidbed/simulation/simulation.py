@@ -258,7 +258,8 @@ class Simulation:
         if not self.ranks.root:
             return
         c, p = self.case, self.case.particles
-        m_ab = 0.5 * c.particle_mass
+        sizes = c.sizes
+        m_ab = 0.5 * math.pi / 6.0 * p.density * sizes.smallest**3  # the shortest contact: two of the smallest
         tc = contact_duration(p.stiffness, m_ab, p.restitution)
         log.info("case %s (%s): %d particles, box %s m, %s-D, integrator %s, %d threads",
                  c.name, c.source, count, [f"{x:.6g}" for x in c.box_length], c.dimension,
@@ -267,6 +268,11 @@ class Simulation:
                  "(Eq. 21); contact lasts %.3g steps; e = %g, force range %.3g d_p",
                  self.time_step, c.time.particle_cfl, c.time.velocity_scale, p.stiffness, c.collision_time,
                  c.collision_time / self.time_step, tc / self.time_step, p.restitution, p.force_range / p.diameter)
+        if sizes.largest > sizes.smallest:
+            drag = "; the drag takes Beetstra's polydisperse form" if c.gas.enabled and c.gas.drag_law == "beetstra" else ""
+            log.info("sizes %.4g to %.4g m (%s), Sauter mean d_32 = %.4g m (the d_p above); tau_col and the contact "
+                     "are the smallest pair's%s", sizes.smallest, sizes.largest, c.particles.size_distribution.kind,
+                     p.diameter, drag)
         if self._core.frictional:
             log.info("friction mu = %g (walls %g), tangential k_t = %.6g N/m, e_t = %g; rolling resistance mu_r = %g "
                      "(walls %g); the particles rotate", p.friction, p.wall_friction, p.tangential_stiffness,
