@@ -69,11 +69,9 @@ void ContactHistory::adopt(const NeighborList& list, const std::int64_t* id, ind
   list.gather_entries(partner, image);
   const std::size_t entries = partner.size();
   shear.assign(3 * entries, 0.0);
-  shear_stage.assign(3 * entries, 0.0);
-  if (rolling) {
-    roll.assign(3 * entries, 0.0);
-    roll_stage.assign(3 * entries, 0.0);
-  }
+  if (stages) shear_stage.assign(3 * entries, 0.0);
+  if (rolling) roll.assign(3 * entries, 0.0);
+  if (rolling && stages) roll_stage.assign(3 * entries, 0.0);
   touching.assign(entries, 0);
   if (!remembered_.empty()) {
     const PairSpring* first = remembered_.data();

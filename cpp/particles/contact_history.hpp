@@ -30,6 +30,7 @@ struct ContactHistory {
   std::vector<double> roll;         // 3 per entry: the rolling springs (with rolling resistance only)
   std::vector<double> roll_stage;
   std::vector<std::uint8_t> touching;  // 1 where the last evaluation found the pair in contact
+  bool stages = true;  // keep shear_stage and roll_stage (the midpoint rule; Verlet needs none)
 
   // Before a list build: the springs of the pairs in contact, keyed by id (ids in the storage
   // order the current list refers to). Skipped once after load(), whose springs it would drop.

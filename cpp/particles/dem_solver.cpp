@@ -24,6 +24,9 @@ DemSolver::DemSolver(const DemSettings& settings, ParticleStore particles, std::
   if (frictional()) {
     if (!settings_.hertz && !(t.stiffness > 0.0)) throw std::invalid_argument("tangential stiffness must be positive with friction");
     if (!(t.damping_factor >= 0.0)) throw std::invalid_argument("tangential damping must be >= 0");
+    const bool midpoint = settings_.integrator == Integrator::rk2_midpoint;
+    particles_.spring_stages = midpoint;  // velocity Verlet keeps no stage springs
+    history_.stages = midpoint;
     particles_.enable_rotation();
     const RollingSpring& r = settings_.rolling;
     if (!(r.friction >= 0.0 && r.wall_friction >= 0.0 && r.damping_ratio >= 0.0))
@@ -144,6 +147,7 @@ void DemSolver::load_particles(ParticleStore particles) {
   if (!keep_stage) particles_.release_position_stage();
   else if (particles_.position_stage.size() != particles_.velocity.size()) particles_.position_stage.assign(particles_.velocity.size(), 0.0);
   // the arrays the solver and its coupling keep, zero until the caller sets them
+  particles_.spring_stages = settings_.integrator == Integrator::rk2_midpoint;
   if (frictional()) particles_.enable_rotation();
   if (frictional() && settings_.rolling.active()) particles_.enable_rolling();
   particles_.fluid.polydisperse = polydisperse;

@@ -165,12 +165,15 @@ class DemSolver {
     }
     return laws;
   }
-  SpringSet shear_springs() {
-    return {history_.shear.data(), history_.shear_stage.data(), particles_.wall_shear.data(), particles_.wall_shear_stage.data()};
-  }
+  // Without stage arrays (velocity Verlet, which never reads or writes them) the stage slots
+  // name the step's own arrays.
+  SpringSet shear_springs() { return spring_set(history_.shear, history_.shear_stage, particles_.wall_shear, particles_.wall_shear_stage); }
   // (with rolling resistance; null arrays without it, which the kernels then never touch)
-  SpringSet rolling_springs() {
-    return {history_.roll.data(), history_.roll_stage.data(), particles_.wall_roll.data(), particles_.wall_roll_stage.data()};
+  SpringSet rolling_springs() { return spring_set(history_.roll, history_.roll_stage, particles_.wall_roll, particles_.wall_roll_stage); }
+  static SpringSet spring_set(std::vector<double>& pair, std::vector<double>& pair_stage, std::vector<double>& wall,
+                              std::vector<double>& wall_stage) {
+    return {pair.data(), pair_stage.empty() ? pair.data() : pair_stage.data(), wall.data(),
+            wall_stage.empty() ? wall.data() : wall_stage.data()};
   }
   void mark_wall_contacts();
   // The radius the contact kernels may assume for every particle (PairView), or 0.

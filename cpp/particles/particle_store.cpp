@@ -19,14 +19,16 @@ void ParticleStore::resize(index_t n) {
 
 void ParticleStore::enable_rolling() {
   rolling_enabled = true;
-  for (auto* v : {&wall_roll, &wall_roll_stage}) v->assign(wall_springs * static_cast<std::size_t>(count), 0.0);
+  wall_roll.assign(wall_springs * static_cast<std::size_t>(count), 0.0);
+  if (spring_stages) wall_roll_stage.assign(wall_springs * static_cast<std::size_t>(count), 0.0);
 }
 
 void ParticleStore::enable_rotation() {
   rotation_enabled = true;
   const auto n = static_cast<std::size_t>(count);
   for (auto* v : {&angular_velocity, &angular_velocity_stage, &torque}) v->assign(3 * n, 0.0);
-  for (auto* v : {&wall_shear, &wall_shear_stage}) v->assign(wall_springs * n, 0.0);
+  wall_shear.assign(wall_springs * n, 0.0);
+  if (spring_stages) wall_shear_stage.assign(wall_springs * n, 0.0);
   wall_contacts.assign(n, 0);
 }
 

@@ -85,6 +85,9 @@ struct ParticleStore {
   bool keyed = false;  // order_key is kept (several ranks)
   bool rotation_enabled = false;
   bool rolling_enabled = false;
+  // The walls' springs of the midpoint stage (wall_shear_stage, wall_roll_stage): the midpoint
+  // rule needs them; velocity Verlet advances each spring once per step and keeps none.
+  bool spring_stages = true;
 
   void resize(index_t n);
   void enable_fluid();

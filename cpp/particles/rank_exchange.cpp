@@ -44,11 +44,10 @@ ExchangeFields fields_of(ParticleStore& s) {
   if (s.has_rotation()) {  // a particle's spin and its walls' springs go with it
     for (auto* v : {&s.angular_velocity, &s.angular_velocity_stage, &s.torque}) f.vectors.push_back(v);
     f.wide_components = wall_springs;
-    f.wides = {&s.wall_shear, &s.wall_shear_stage};
-    if (s.rolling_enabled) {
-      f.wides.push_back(&s.wall_roll);
-      f.wides.push_back(&s.wall_roll_stage);
-    }
+    f.wides = {&s.wall_shear};
+    if (s.spring_stages) f.wides.push_back(&s.wall_shear_stage);
+    if (s.rolling_enabled) f.wides.push_back(&s.wall_roll);
+    if (s.rolling_enabled && s.spring_stages) f.wides.push_back(&s.wall_roll_stage);
     f.bytes = {&s.wall_contacts};
   }
   return f;
@@ -324,6 +323,7 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
   next.keyed = old.keyed;
   next.rotation_enabled = old.rotation_enabled;
   next.rolling_enabled = old.rolling_enabled;
+  next.spring_stages = old.spring_stages;
   next.resize(n);
   next.fluid.polydisperse = old.fluid.polydisperse;
   if (old.has_fluid()) next.enable_fluid();

@@ -75,15 +75,19 @@ def test_the_estimate_covers_what_the_core_allocates(gas):
     assert 0.6 * core <= sim.memory_bytes <= core  # covered, and not far above
 
 
-def test_the_estimate_covers_a_settled_frictional_bed():
+@pytest.mark.parametrize("integrator", ["rk2", "verlet"])  # the midpoint rule keeps the springs' stages
+def test_the_estimate_covers_a_settled_frictional_bed(integrator):
     rolling = 0.1  # friction and rolling resistance: both allowances
-    case = Case.load("demo-3d", ["gas.enabled=false", "particles.friction=0.5", f"particles.rolling_friction={rolling}"])
+    case = Case.load("demo-3d", ["gas.enabled=false", "particles.friction=0.5", f"particles.rolling_friction={rolling}",
+                                 f"time.integrator='{integrator}'"])
     n = case.particle_count
     sim = Simulation(case)
     sim.run(steps=1500, progress=False)  # settling: contacts everywhere
     assert sim._core.neighbor_entries > 4 * n
+    stages = integrator == "rk2"
     core = n * (pf.DEM_BYTES_PER_PARTICLE + pf.FRICTION_CORE_BYTES_PER_PARTICLE
-                + (pf.ROLLING_CORE_BYTES_PER_PARTICLE if rolling else 0))
+                + (pf.ROLLING_CORE_BYTES_PER_PARTICLE if rolling else 0)
+                + (pf.FRICTION_STAGE_BYTES_PER_PARTICLE + pf.ROLLING_STAGE_BYTES_PER_PARTICLE if stages else 0))
     core += pf.estimate_bytes(case, n)["domain.length"]
     assert 0.6 * core <= sim.memory_bytes <= core
     assert sum(pf.estimate_bytes(case, n).values()) > core  # with Python's copies

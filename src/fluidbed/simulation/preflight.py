@@ -29,19 +29,24 @@ GAS_BYTES_PER_PARTICLE = 8 * (12 + 5)
 PYTHON_BYTES_PER_PARTICLE = 8 * 12
 
 # With friction (docs/particles.md, "Friction and rotation"): spins, their stage and torques (9
-# doubles), the walls' springs and their stage (36), a byte of touched walls and the sweep's
-# partner sums (6 doubles); per half-list entry partner, image and touching byte (6 B), the
-# spring and its stage (48) and the flat copy of partners that keys the springs (4, and a byte
-# of margin):
-# measured 749 B per particle in all in the 3-D lattice of 3 entries per particle
-# (benchmarks/README.md), allowed for 6 entries here as for a settled bed; and Python's
-# checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring by ids: 5 numbers
-# for each of about 3 contacts).
-FRICTION_CORE_BYTES_PER_PARTICLE = 8 * 45 + 1 + 8 * 6 + 6 * (6 + 48 + 5)
+# doubles), the walls' springs (18), a byte of touched walls and the sweep's partner sums (6
+# doubles); per half-list entry partner, image and touching byte (6 B), the spring (24) and the
+# flat copy of partners that keys the springs (4, and a byte of margin); the midpoint rule
+# keeps the stage of each spring besides (18 doubles and 24 B per entry), velocity Verlet none:
+# measured 749 B per particle in all with the stages in the 3-D lattice of 3 entries per
+# particle (benchmarks/README.md), allowed for 6 entries here as for a settled bed; and
+# Python's checkpoint copies (spins, torques, wall springs: 24 numbers; a pair spring by ids:
+# 5 numbers for each of about 3 contacts). 32 B more cover the history's row starts and what
+# the items above leave out: the settled Verlet bed of tests/run/test_preflight.py measured
+# 1,035 B per particle with rolling resistance, 28 B above their sum.
+FRICTION_CORE_BYTES_PER_PARTICLE = 8 * 27 + 1 + 8 * 6 + 6 * (6 + 24 + 5) + 32
+FRICTION_STAGE_BYTES_PER_PARTICLE = 8 * 18 + 6 * 24
 FRICTION_BYTES_PER_PARTICLE = FRICTION_CORE_BYTES_PER_PARTICLE + 8 * (24 + 3 * 5)
-# With rolling resistance besides: the walls' rolling springs and stage (36 doubles), 3 more
-# partner sums, per entry the rolling spring and its stage (48 B), Python's copies (18 + 3 x 3).
-ROLLING_CORE_BYTES_PER_PARTICLE = 8 * 36 + 8 * 3 + 6 * 48
+# With rolling resistance besides: the walls' rolling springs (18 doubles), 3 more partner sums,
+# per entry the rolling spring (24 B), their stages for the midpoint rule (18 doubles and 24 B
+# per entry), Python's copies (18 + 3 x 3).
+ROLLING_CORE_BYTES_PER_PARTICLE = 8 * 18 + 8 * 3 + 6 * 24
+ROLLING_STAGE_BYTES_PER_PARTICLE = 8 * 18 + 6 * 24
 ROLLING_BYTES_PER_PARTICLE = ROLLING_CORE_BYTES_PER_PARTICLE + 8 * (18 + 3 * 3)
 
 # Per gas cell, ghost layers included [B], in doubles:
@@ -80,10 +85,11 @@ def estimate_bytes(case: Case, particle_count: int) -> dict[str, int]:
     """Bytes for the particles, the gas cells and the bins, keyed by the case key that sets each."""
     per_particle = DEM_BYTES_PER_PARTICLE + PYTHON_BYTES_PER_PARTICLE
     p = case.particles
+    midpoint = case.time.integrator == "rk2"
     if p.friction > 0.0 or p.wall_friction > 0.0:
-        per_particle += FRICTION_BYTES_PER_PARTICLE
+        per_particle += FRICTION_BYTES_PER_PARTICLE + (FRICTION_STAGE_BYTES_PER_PARTICLE if midpoint else 0)
         if p.rolling_friction > 0.0 or p.wall_rolling_friction > 0.0:
-            per_particle += ROLLING_BYTES_PER_PARTICLE
+            per_particle += ROLLING_BYTES_PER_PARTICLE + (ROLLING_STAGE_BYTES_PER_PARTICLE if midpoint else 0)
     cells = 0
     if case.gas.enabled:
         per_particle += GAS_BYTES_PER_PARTICLE
