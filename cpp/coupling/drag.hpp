@@ -47,10 +47,10 @@ FLUIDBED_INLINE double gidaspow_coefficient(double eps, double re) {
 // van der Hoef, Beetstra & Kuipers 2005): particle i of diameter d_i in a mixture of local Sauter mean
 // diameter <d> = sum d^3 / sum d^2 feels F_i = F(eps, Re_<d>) c(y_i) with y_i = d_i / <d>. Their
 // correction eps y + phi y^2 + 0.064 eps y^3 is written on the Stokes drag of <d>; on the particle's
-// own Stokes drag 3 pi mu d_i (the beta of Eq. 11) it is divided by y, which tends to 1 for an
-// isolated sphere of any size, as Stokes drag must. The fit's own value for one size, 1 + 0.064 eps,
-// is divided out, so that a bed of one size keeps the paper's Eq. 12 exactly (the fit is no closer
-// than that: 6 % in the dilute limit).
+// own Stokes drag 3 pi mu d_i (the beta of Eq. 11) it is divided by y. In the dilute limit that
+// leaves (1 + 0.064 y^2) / 1.064 of the sphere's own Stokes drag (0.955 at y = 1/2, 1.18 at y = 2):
+// the fit is for dense mixtures. The fit's own value for one size, 1 + 0.064 eps, is divided out,
+// so that a bed of one size keeps the paper's Eq. 12 exactly.
 FLUIDBED_INLINE double polydisperse_correction(double eps, double y) {
   const double phi = max_of(0.0, 1.0 - eps);
   return (eps + phi * y + 0.064 * eps * y * y) / (1.0 + 0.064 * eps);

@@ -36,7 +36,7 @@ struct FluidForce {
   // beta of particle i at interstitial slip speed `slip`.
   FLUIDBED_INLINE double beta_of(index_t i, double slip) const {
     const double diameter = 2.0 * radius[i];
-    if (mean_diameter == nullptr) return drag.beta(diameter, volume_fraction[i], slip);
+    if (mean_diameter == nullptr || !(mean_diameter[i] > 0.0)) return drag.beta(diameter, volume_fraction[i], slip);
     return drag.beta(diameter, volume_fraction[i], slip, mean_diameter[i]);
   }
 

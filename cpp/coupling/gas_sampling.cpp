@@ -147,7 +147,12 @@ void sample_mean_diameter(const GasSolver& gas, const Field& solid_volume, const
   const double* volume = solid_volume.data();
   const double* surface = solid_surface.data();
   double* out = particles.fluid.mean_diameter.data();
+  const std::uint8_t* ghost = particles.ghost.empty() ? nullptr : particles.ghost.data();
   for_each(s, [=](index_t i) {
+    if (ghost != nullptr && ghost[i]) {  // its owner samples it; its own size here
+      out[i] = 2.0 * radius[i];
+      return;
+    }
     const double x = pos[i], y = pos[s + i], z = pos[2 * s + i];
     const double area = interpolate(surface, L, cells, x, y, z);
     const double mean = interpolate(volume, L, cells, x, y, z) / area;

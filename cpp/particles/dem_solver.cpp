@@ -158,7 +158,10 @@ void DemSolver::release_particles() {
   ParticleStore empty;
   empty.keyed = particles_.keyed;
   empty.position_stage_kept = particles_.position_stage_kept;
+  empty.fluid_enabled = particles_.fluid_enabled;  // load_particles sizes the arrays again
+  empty.fluid.polydisperse = particles_.fluid.polydisperse;
   particles_ = std::move(empty);
+  exchange_->discard_plan();  // its rows named the store just freed
 }
 
 // The key of the common storage order, from the whole box's bin (at this sort) and the id.

@@ -213,6 +213,11 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
         release_contact(shear.of_wall(side, i, s));
         if (laws.rolls) release_contact(roll.of_wall(side, i, s));
       }
+      if (pass.advance_into_stage) {  // apart at x_n: a contact that begins at the midpoint starts unstretched
+        const double zero[3] = {0.0, 0.0, 0.0};
+        shear.of_wall(side, i, s).stage.store(zero);  // (a re-sort leaves another particle's there)
+        if (laws.rolls) roll.of_wall(side, i, s).stage.store(zero);
+      }
       p.wall_contacts[i] &= static_cast<std::uint8_t>(~bit);
       continue;
     }

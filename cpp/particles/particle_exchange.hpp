@@ -67,6 +67,9 @@ class ParticleExchange {
     (void)store;
     (void)history;
   }
+  // The store was replaced from outside (a restart): forget the last build's ghost plan, whose
+  // rows named the old store, until the next redistribute() makes a new one.
+  virtual void discard_plan() {}
   // The store's rows were permuted: new row r is old row order[r].
   virtual void permuted(const std::vector<std::int32_t>& order) { (void)order; }
   // Copy the owners' values of these three-component arrays into the ghost rows.

@@ -35,6 +35,9 @@ class RankExchange : public ParticleExchange {
   void redistribute(ParticleStore& store, const PermuteSkip& dead) override;
   void share_springs(const ParticleStore& store, ContactHistory& history) override;
   void permuted(const std::vector<std::int32_t>& order) override;
+  void discard_plan() override {
+    for (auto& links : links_) links.clear();
+  }
   void refresh(ParticleStore& store, std::initializer_list<std::vector<double>*> arrays) override;
   void max_all(double* values, int n) const override;
   void sum_all(double* values, int n) const override;

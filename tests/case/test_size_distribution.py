@@ -113,6 +113,28 @@ def test_bad_distributions_are_refused(overrides, key):
     assert err.value.key == key
 
 
+def test_a_class_of_no_particles_sets_no_size():
+    case = demo("particles.size_distribution.kind='discrete'", "particles.size_distribution.diameters=[2e-4, 4e-4]",
+                "particles.size_distribution.fractions=[1.0, 0.0]")
+    assert case.sizes.smallest == case.sizes.largest == 2e-4
+    assert case.particles.diameter == pytest.approx(2e-4)
+
+
+@pytest.mark.parametrize("overrides, key", [
+    (["particles.size_distribution.diameters=[2e-4]"], "particles.size_distribution.diameters"),  # kind single
+    (["particles.size_distribution.kind='normal'", "particles.size_distribution.mean=2e-4",
+      "particles.size_distribution.std=1e-5", "particles.size_distribution.median=2e-4"],
+     "particles.size_distribution.median"),
+    (["particles.size_distribution.kind='normal'", "particles.size_distribution.mean=2e-4",
+      "particles.size_distribution.std=1e-5", "particles.size_distribution.min=3e-4"],
+     "particles.size_distribution.min"),  # beyond the default max, mean + 3 std
+])
+def test_keys_that_do_not_fit_the_law_are_refused(overrides, key):
+    with pytest.raises(CaseError) as err:
+        demo(*overrides)
+    assert err.value.key == key
+
+
 def test_bad_continuous_laws_are_refused():
     with pytest.raises(CaseError) as err:
         demo("particles.size_distribution.kind='lognormal'", "particles.size_distribution.median=2e-4",

@@ -64,9 +64,10 @@ def test_a_polydisperse_bed_as_one_process(tmp_path):
     assert_same_bed(out, got, want)
 
 
-def test_a_frictional_coupled_bed_as_one_process(tmp_path):
+@pytest.mark.parametrize("integrator", ["verlet", "rk2"])
+def test_a_frictional_coupled_bed_as_one_process(tmp_path, integrator):
     """Spins and springs across the seam, with the gas."""
-    frictional = ["particles.friction=0.3", "time.integrator='verlet'"]
+    frictional = ["particles.friction=0.3", f"time.integrator='{integrator}'"]
     _, want = run(1, "demo-2d", tmp_path / "one.npz", *frictional)
     out, got = run(2, "demo-2d", tmp_path / "two.npz", *frictional)
     assert_same_bed(out, got, want)

@@ -52,6 +52,8 @@ LOW_BOX = ["domain.length=[0.009, 0.0096]", "domain.cells=[24, 24]", "particles.
     (2, "demo-2d", "verlet", "1x2x1", ["particles.friction=0.4"]),
     (3, "demo-2d", "rk2", "3x1x1", [*LOW_BOX, "particles.friction=0.4", "particles.wall_friction=0.2"]),
     (3, "demo-3d", "verlet", "auto", ["particles.friction=0.3", "particles.rolling_friction=0.05"]),
+    (4, "demo-3d", "rk2", "1x2x2", ["particles.friction=0.3"]),  # springs to the corners in two hops
+    (2, "demo-2d", "rk2", "1x2x1", ["particles.friction=0.3"]),  # a wall contact that begins at the midpoint
 ])
 def test_particles_bit_for_bit_on_several_ranks(tmp_path, ranks, case_name, integrator, blocks, overrides):
     pytest.importorskip("mpi4py")

@@ -134,6 +134,25 @@ def test_a_frictional_restart_on_any_rank_count_continues_bit_for_bit(tmp_path, 
     np.testing.assert_array_equal(got["pair_spring_ids"], want["pair_spring_ids"])  # one copy of each pair
 
 
+POLYDISPERSE = ["--set", "particles.size_distribution.kind='discrete'", "--set",
+                "particles.size_distribution.diameters=[1.5e-4, 3e-4]", "--set",
+                "particles.size_distribution.fractions=[0.75, 0.25]", "--set", "particles.initial.solid_fraction=0.1"]
+
+
+def test_a_polydisperse_coupled_restart_on_two_ranks_is_bit_for_bit(tmp_path):
+    """The restart reloads each rank's store: the polydisperse drag and its local Sauter mean
+    must come back with it."""
+    whole, half = tmp_path / "whole", tmp_path / "half"
+    args = ("run", "demo-2d", *POLYDISPERSE, "--set", "numerics.threads=1")
+    assert fluidbed(2, *args, "--steps", "100", "--out", str(whole)).returncode == 0
+    assert fluidbed(2, *args, "--steps", "50", "--out", str(half)).returncode == 0
+    done = fluidbed(2, "run", "--restart", str(half), "--steps", "50")
+    assert done.returncode == 0, done.stderr
+    got, want = final_state(half), final_state(whole)
+    for name in want:
+        np.testing.assert_array_equal(got[name], want[name], err_msg=name)
+
+
 COUPLED = ["--set", "numerics.sort_interval=1", "--set", "numerics.threads=1"]
 
 

@@ -256,7 +256,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         part["force_range"] = 0.05 * d_small
     phi = init["solid_fraction"]
     _require(0.0 < phi <= MAX_SIMPLE_CUBIC_FRACTION, "particles.initial.solid_fraction", phi,
-             f"must lie in (0, pi/6 = {MAX_SIMPLE_CUBIC_FRACTION:.4f}] for a simple-cubic lattice")
+             f"must lie in (0, pi/6 = {MAX_SIMPLE_CUBIC_FRACTION:.4f}]" +
+             (" for a simple-cubic lattice" if init["kind"] == "lattice" else ""))
     spacing = bed_lattice_spacing(sizes, phi)
     if d_large > d_small and init["kind"] == "lattice":
         densest = sizes.mean_volume / d_large**3
@@ -278,8 +279,12 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
              f"must be <= {RANDOM_MAX_SOLID_FRACTION:g} with kind = 'random' (random sequential placement jams near 0.3 in a walled box; lower it if the placement stalls)")
     if init["kind"] == "random":
         H0 = init["height"]
-        _require(d_large < H0 <= lengths[0], "particles.initial.height", H0,
-                 f"must lie in ({d_large:.6g}, Lx = {lengths[0]}] m: above the largest particle, inside the box")
+        _require(d_large + 2 * part["force_range"] < H0 <= lengths[0], "particles.initial.height", H0,
+                 f"must lie in ({d_large + 2 * part['force_range']:.6g}, Lx = {lengths[0]}] m: above the largest "
+                 "particle and its force range, inside the box")
+        count = round(phi * H0 * lengths[1] * lengths[2] / sizes.mean_volume)
+        _require(count >= 1, "particles.initial.solid_fraction", phi,
+                 f"leaves no particle in the bed region ({count} at this height): raise it or particles.initial.height")
     elif init["kind"] == "lattice":
         H0 = init["height"]
         _require(0 < H0 <= lengths[0], "particles.initial.height", H0, f"must lie in (0, Lx = {lengths[0]}] m")

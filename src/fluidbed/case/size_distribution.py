@@ -92,6 +92,8 @@ def _discrete(section: dict) -> SizeDistribution:
     _require(abs(f.sum() - 1.0) <= 1e-6, "fractions", section["fractions"],
              f"must sum to 1 (they sum to {f.sum():.8g})")
     number = f / d**3 if section["basis"] == "mass" else f
+    present = number > 0  # a class of fraction 0 holds no particle, nor sets the smallest or largest
+    d, number = d[present], number[present]
     order = np.argsort(d)
     cumulative = np.cumsum(number[order]) / number.sum()
     cumulative[-1] = 1.0
@@ -103,6 +105,8 @@ def _cutoffs(section: dict, lo: float, hi: float) -> tuple[float, float]:
     high = section["max"] if section["max"] is not None else hi
     _require(low > 0, "min", low, "must be > 0 [m] (a normal law with its default cut-off mean - 3 std "
              "reaches zero: give min)")
+    if section["max"] is None:  # the given min is what lies beyond the default max
+        _require(high > low, "min", low, f"must be < max = {high:.6g} m (the default cut-off; or give max)")
     _require(high > low, "max", high, f"must be > min = {low:.6g} m")
     return low, high
 
@@ -133,11 +137,22 @@ def _continuous(section: dict) -> SizeDistribution:
     return SizeDistribution(d, cumulative / cumulative[-1], discrete=False)
 
 
+# The keys each kind reads; any other key of the section given with it is refused.
+KIND_KEYS = {"single": (), "discrete": ("diameters", "fractions", "basis"),
+             "normal": ("mean", "std", "min", "max", "basis"),
+             "lognormal": ("median", "geometric_std", "min", "max", "basis")}
+UNSET = {"diameters": [], "fractions": [], "basis": "number", "mean": None, "std": None, "median": None,
+         "geometric_std": None, "min": None, "max": None}
+
+
 def size_distribution(section: dict, diameter: float) -> SizeDistribution:
     """The section's number distribution; kind = 'single' is every particle of `diameter`."""
     kind = section["kind"]
     _require(kind in KINDS, "kind", kind, "must be 'single', 'discrete', 'normal' or 'lognormal'")
     _require(section["basis"] in ("number", "mass"), "basis", section["basis"], "must be 'number' or 'mass'")
+    for key, unset in UNSET.items():
+        _require(key in KIND_KEYS[kind] or section[key] == unset, key, section[key],
+                 f"is not read with kind = '{kind}' (it takes {', '.join(KIND_KEYS[kind]) or 'no other key'})")
     if kind == "single":
         return SizeDistribution(np.array([diameter]), np.array([1.0]), discrete=True)
     if kind == "discrete":

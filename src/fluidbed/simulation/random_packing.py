@@ -30,16 +30,18 @@ TIER_RATIO = 0.8
 
 
 def _bounds(case: Case, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Per-particle lower and upper centre coordinates: r from the bottom, the bed height and
-    each wall; the whole edge along a periodic direction; the layer's middle in 2-D."""
+    """Per-particle lower and upper centre coordinates: out of the force range of the bottom,
+    of each wall and of the bed height (r + lambda); the whole edge along a periodic direction;
+    the layer's middle in 2-D."""
     length = np.asarray(case.box_length, dtype=float)
     height = case.particles.initial.height
+    clear = radius + case.particles.force_range  # a wall's force acts from r + lambda
     lo = np.zeros((len(radius), 3))
     hi = np.tile(length, (len(radius), 1))
-    lo[:, 0], hi[:, 0] = radius, height - radius
+    lo[:, 0], hi[:, 0] = clear, height - clear
     for axis in (1, 2):
         if not case.periodic[axis]:
-            lo[:, axis], hi[:, axis] = radius, length[axis] - radius
+            lo[:, axis], hi[:, axis] = clear, length[axis] - clear
     if case.dimension == 2:
         lo[:, 2] = hi[:, 2] = 0.5 * length[2]
     return lo, hi
@@ -87,7 +89,8 @@ def random_positions(case: Case, diameter: np.ndarray, rng: np.random.Generator)
     lo, hi = _bounds(case, radius)
     if np.any(hi < lo):
         raise CaseError("particles.initial.height", case.particles.initial.height,
-                        f"must hold the largest particle ({2 * radius.max():.6g} m) for a random packing")
+                        f"must hold the largest particle and its force range ({2 * (radius.max() + reach):.6g} m) "
+                        "for a random packing")
     position = np.empty((len(radius), 3))
     waiting = np.argsort(-radius, kind="stable")
     placed: list[int] = []
