@@ -7,10 +7,10 @@ keeps those clear of every placed particle and of the earlier proposals of the r
 at least r_a + r_b + lambda apart, out of each other's force range, and r from each wall), and
 proposes again for the rest, one tier of sizes at a time (the largest first). Such sequential addition jams: near a solid fraction of 0.38 for spheres of one size in an
 unbounded box, lower in a walled one with the force range kept clear (measured in the demo-3d
-box: one size stalls at 0.28; a 2:1 bidisperse bed by mass reaches 0.30 in 13 s for 6,112
-particles and stalls at 0.33). The case allows at most 0.3 (case/resolve.py); past the stall
-the placement stops with an error naming the solid fraction. A denser bed settles under
-gravity in the run's first moments.
+box, 4 mm deep: one size stalls just below 0.25; a 2:1 bidisperse bed by mass reaches 0.29,
+5,908 particles in 2.3 s, and stalls just below 0.30). The case allows at most 0.3
+(case/resolve.py); past a stall the placement stops with an error naming the solid fraction.
+A denser bed settles under gravity in the run's first moments.
 """
 
 from __future__ import annotations
@@ -25,6 +25,8 @@ from ..case import Case, CaseError
 # Proposals per particle before the placement gives up (the solid fraction is then too high
 # for the region and the sizes).
 MAX_PROPOSALS = 1000
+# Placed neighbours each proposal is checked against in one query (more within reach: all).
+NEAREST = 16
 # Sizes placed together: those within this ratio of the largest still waiting.
 TIER_RATIO = 0.8
 
@@ -49,19 +51,26 @@ def _bounds(case: Case, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _clear(candidate: np.ndarray, radius: np.ndarray, placed: np.ndarray, placed_radius: np.ndarray,
            reach: float, length: np.ndarray, periodic: np.ndarray) -> np.ndarray:
-    """Which candidates are at least r_a + r_b + reach from every placed centre."""
+    """Which candidates are at least r_a + r_b + reach from every placed centre: the NEAREST
+    placed centres of each, in one vectorised query; a candidate with that many within reach
+    (there may be more) is checked against all of them."""
     if len(placed) == 0:
         return np.ones(len(candidate), dtype=bool)
     boxsize = np.where(periodic, length, 4.0 * length)  # walled: no image comes near
     tree = cKDTree(np.where(periodic, np.mod(placed, length), placed), boxsize=boxsize)
     query = np.where(periodic, np.mod(candidate, length), candidate)
-    neighbours = tree.query_ball_point(query, radius + placed_radius.max() + reach)
-    ok = np.ones(len(candidate), dtype=bool)
-    for i, near in enumerate(neighbours):
-        if near:
-            delta = placed[near] - candidate[i]
-            delta -= np.where(periodic, length * np.round(delta / length), 0.0)
-            ok[i] = bool(np.all(np.linalg.norm(delta, axis=1) >= radius[i] + placed_radius[near] + reach))
+    bound = radius.max() + placed_radius.max() + reach
+    k = min(NEAREST, len(placed))
+    distance, index = tree.query(query, k=k, distance_upper_bound=bound)
+    distance, index = distance.reshape(len(candidate), k), index.reshape(len(candidate), k)
+    found = np.isfinite(distance)
+    partner_radius = placed_radius[np.where(found, index, 0)]
+    ok = np.all(~found | (distance >= radius[:, None] + partner_radius + reach), axis=1)
+    for i in np.flatnonzero(ok & found[:, -1]):
+        near = tree.query_ball_point(query[i], radius[i] + placed_radius.max() + reach)
+        delta = placed[near] - candidate[i]
+        delta -= np.where(periodic, length * np.round(delta / length), 0.0)
+        ok[i] = bool(np.all(np.linalg.norm(delta, axis=1) >= radius[i] + placed_radius[near] + reach))
     return ok
 
 
