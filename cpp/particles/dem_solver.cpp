@@ -140,26 +140,13 @@ void DemSolver::mark_wall_contacts() {
 void DemSolver::load_particles(ParticleStore particles) {
   if (particles_.keyed && particles.order_key.size() != static_cast<std::size_t>(particles.count))
     throw std::invalid_argument("on several ranks the particles need their order keys");
-  const bool keep_stage = particles_.has_position_stage();
-  const bool fluid = particles_.has_fluid(), polydisperse = particles_.fluid.polydisperse;
-  particles.keyed = particles_.keyed;
+  particles.keep_layout_of(particles_);  // the arrays the solver and its coupling keep, zero until set
   particles_ = std::move(particles);
-  if (!keep_stage) particles_.release_position_stage();
-  else if (particles_.position_stage.size() != particles_.velocity.size()) particles_.position_stage.assign(particles_.velocity.size(), 0.0);
-  // the arrays the solver and its coupling keep, zero until the caller sets them
-  particles_.spring_stages = settings_.integrator == Integrator::rk2_midpoint;
-  if (frictional()) particles_.enable_rotation();
-  if (frictional() && settings_.rolling.active()) particles_.enable_rolling();
-  particles_.fluid.polydisperse = polydisperse;
-  if (fluid) particles_.enable_fluid();
 }
 
 void DemSolver::release_particles() {
   ParticleStore empty;
-  empty.keyed = particles_.keyed;
-  empty.position_stage_kept = particles_.position_stage_kept;
-  empty.fluid_enabled = particles_.fluid_enabled;  // load_particles sizes the arrays again
-  empty.fluid.polydisperse = particles_.fluid.polydisperse;
+  empty.keep_layout_of(particles_);  // no rows, the layout load_particles gives the next store
   particles_ = std::move(empty);
   exchange_->discard_plan();  // its rows named the store just freed
 }

@@ -15,6 +15,22 @@ void ParticleStore::resize(index_t n) {
   if (keyed) order_key.assign(static_cast<std::size_t>(n), 0);
   if (rotation_enabled) enable_rotation();
   if (rolling_enabled) enable_rolling();
+  if (fluid_enabled) enable_fluid();
+}
+
+void ParticleStore::keep_layout_of(const ParticleStore& like) {
+  keyed = like.keyed;
+  rotation_enabled = like.rotation_enabled;
+  rolling_enabled = like.rolling_enabled;
+  spring_stages = like.spring_stages;
+  fluid.polydisperse = like.fluid.polydisperse;
+  const auto n = static_cast<std::size_t>(count);
+  if (!like.position_stage_kept) release_position_stage();
+  else if ((position_stage_kept = true, position_stage.size() != 3 * n)) position_stage.assign(3 * n, 0.0);
+  if (keyed && order_key.size() != n) order_key.assign(n, 0);
+  if (rotation_enabled && angular_velocity.size() != 3 * n) enable_rotation();
+  if (rolling_enabled && wall_roll.size() != wall_springs * n) enable_rolling();
+  if (like.fluid_enabled && !(fluid_enabled && fluid.volume_fraction.size() == n)) enable_fluid();
 }
 
 void ParticleStore::enable_rolling() {

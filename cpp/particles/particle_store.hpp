@@ -89,7 +89,12 @@ struct ParticleStore {
   // rule needs them; velocity Verlet advances each spring once per step and keeps none.
   bool spring_stages = true;
 
+  // Every array sized for n particles, zero (the optional ones its flags keep, fluid samples too).
   void resize(index_t n);
+  // Keep the optional arrays that `like` keeps (the integrator's stages, rotation and rolling,
+  // fluid samples, order keys): a store rebuilt outside its solver (migration, a restart) gets
+  // its solver's layout. Arrays this store lacks are made, zero.
+  void keep_layout_of(const ParticleStore& like);
   void enable_fluid();
   // Angular velocity, torque and wall springs, zero (frictional contacts).
   void enable_rotation();

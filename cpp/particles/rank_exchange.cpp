@@ -319,14 +319,8 @@ ParticleStore RankExchange::assemble(const ParticleStore& old, const ExchangeFie
                                      const std::vector<double>& arrived, const std::vector<double>& ghosts, index_t n,
                                      const PermuteSkip& dead) {
   ParticleStore next;
-  next.position_stage_kept = old.position_stage_kept;
-  next.keyed = old.keyed;
-  next.rotation_enabled = old.rotation_enabled;
-  next.rolling_enabled = old.rolling_enabled;
-  next.spring_stages = old.spring_stages;
+  next.keep_layout_of(old);
   next.resize(n);
-  next.fluid.polydisperse = old.fluid.polydisperse;
-  if (old.has_fluid()) next.enable_fluid();
   const ExchangeFields to = fields_of(next);
   const auto kept = static_cast<index_t>(keep.size());
   const std::int32_t* from = keep.data();

@@ -43,10 +43,6 @@ void CoupledStep::step() {
   };
   gas_.compute_stress_divergence();
   ParticleStore& p = particles_.particles();
-  if (settings_.polydisperse && p.fluid.mean_diameter.size() != static_cast<std::size_t>(p.count)) {
-    p.fluid.polydisperse = true;  // a store loaded from outside since (a restart): its arrays again
-    p.enable_fluid();
-  }
   sample_gas(gas_, p);
   if (settings_.polydisperse) {
     if (!sauter_current_) refresh_sauter_fields();

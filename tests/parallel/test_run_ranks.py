@@ -42,12 +42,17 @@ def final_particles(run_dir):
         return {k: f[k][...][order] for k in ("id", "position", "velocity")}
 
 
-@pytest.fixture(scope="module")
-def one_process(tmp_path_factory):
-    out = tmp_path_factory.mktemp("one") / "run"
-    done = fluidbed(1, "run", "demo-2d", *BED, "--steps", "300", "--out", str(out))
+def reference_run(tmp_path_factory, name, settings):
+    """300 steps of demo-2d on one process with these settings: the run directory."""
+    out = tmp_path_factory.mktemp(name) / "run"
+    done = fluidbed(1, "run", "demo-2d", *settings, "--steps", "300", "--out", str(out))
     assert done.returncode == 0, done.stderr
     return out
+
+
+@pytest.fixture(scope="module")
+def one_process(tmp_path_factory):
+    return reference_run(tmp_path_factory, "one", BED)
 
 
 @pytest.mark.parametrize("ranks, decomposition", [(2, None), (3, "[3, 1]")])
@@ -115,10 +120,7 @@ def final_spins(run_dir):
 
 @pytest.fixture(scope="module")
 def one_frictional(tmp_path_factory):
-    out = tmp_path_factory.mktemp("one_frictional") / "run"
-    done = fluidbed(1, "run", "demo-2d", *FRICTIONAL, "--steps", "300", "--out", str(out))
-    assert done.returncode == 0, done.stderr
-    return out
+    return reference_run(tmp_path_factory, "one_frictional", FRICTIONAL)
 
 
 @pytest.mark.parametrize("first, then", [(2, 2), (2, 1), (1, 3)])

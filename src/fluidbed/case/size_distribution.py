@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import CaseError
+from .schema import SCHEMA
 
 SECTION = "particles.size_distribution"
 KINDS = ("single", "discrete", "normal", "lognormal")
@@ -141,8 +142,8 @@ def _continuous(section: dict) -> SizeDistribution:
 KIND_KEYS = {"single": (), "discrete": ("diameters", "fractions", "basis"),
              "normal": ("mean", "std", "min", "max", "basis"),
              "lognormal": ("median", "geometric_std", "min", "max", "basis")}
-UNSET = {"diameters": [], "fractions": [], "basis": "number", "mean": None, "std": None, "median": None,
-         "geometric_std": None, "min": None, "max": None}
+UNSET = {key: SCHEMA[SECTION][key].default for key in
+         ("diameters", "fractions", "basis", "mean", "std", "median", "geometric_std", "min", "max")}
 
 
 def size_distribution(section: dict, diameter: float) -> SizeDistribution:

@@ -14,8 +14,11 @@ from .ranked_file import Share, check_parts, write_ranked
 
 FORMAT = "fluidbed-checkpoint-1"
 ARRAYS = ("position", "velocity", "force", "radius", "inverse_mass", "id")
-# Per-particle rows of a frictional run (spins, torques, the walls' springs), present only there.
-ROTATION_ARRAYS = ("angular_velocity", "torque", "wall_shear", "wall_roll")
+# Per-particle rows of a frictional run (spins, torques, the walls' springs; with rolling
+# resistance the walls' rolling springs), present only there.
+FRICTION_ARRAYS = ("angular_velocity", "torque", "wall_shear")
+ROLLING_ARRAYS = ("wall_roll",)
+ROTATION_ARRAYS = FRICTION_ARRAYS + ROLLING_ARRAYS
 SCALARS = ("time", "step", "displacement_bound", "steps_since_sort")
 # On several ranks each row also carries its place in the common storage order (ascending).
 ORDER_KEY = "order_key"

@@ -49,6 +49,21 @@ def _bounds(case: Case, radius: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
+def _tree(points: np.ndarray, length: np.ndarray, periodic: np.ndarray) -> cKDTree:
+    """A k-d tree of centres: periodic directions wrap, walled ones are padded so that no
+    image comes near."""
+    return cKDTree(_wrapped(points, length, periodic), boxsize=np.where(periodic, length, 4.0 * length))
+
+
+def _wrapped(points: np.ndarray, length: np.ndarray, periodic: np.ndarray) -> np.ndarray:
+    return np.where(periodic, np.mod(points, length), points)
+
+
+def _separation(delta: np.ndarray, length: np.ndarray, periodic: np.ndarray) -> np.ndarray:
+    """|delta| of centre differences (rows), to the nearest periodic image."""
+    return np.linalg.norm(delta - np.where(periodic, length * np.round(delta / length), 0.0), axis=1)
+
+
 def _clear(candidate: np.ndarray, radius: np.ndarray, placed: np.ndarray, placed_radius: np.ndarray,
            reach: float, length: np.ndarray, periodic: np.ndarray) -> np.ndarray:
     """Which candidates are at least r_a + r_b + reach from every placed centre: the NEAREST
@@ -56,9 +71,8 @@ def _clear(candidate: np.ndarray, radius: np.ndarray, placed: np.ndarray, placed
     (there may be more) is checked against all of them."""
     if len(placed) == 0:
         return np.ones(len(candidate), dtype=bool)
-    boxsize = np.where(periodic, length, 4.0 * length)  # walled: no image comes near
-    tree = cKDTree(np.where(periodic, np.mod(placed, length), placed), boxsize=boxsize)
-    query = np.where(periodic, np.mod(candidate, length), candidate)
+    tree = _tree(placed, length, periodic)
+    query = _wrapped(candidate, length, periodic)
     bound = radius.max() + placed_radius.max() + reach
     k = min(NEAREST, len(placed))
     distance, index = tree.query(query, k=k, distance_upper_bound=bound)
@@ -68,23 +82,19 @@ def _clear(candidate: np.ndarray, radius: np.ndarray, placed: np.ndarray, placed
     ok = np.all(~found | (distance >= radius[:, None] + partner_radius + reach), axis=1)
     for i in np.flatnonzero(ok & found[:, -1]):
         near = tree.query_ball_point(query[i], radius[i] + placed_radius.max() + reach)
-        delta = placed[near] - candidate[i]
-        delta -= np.where(periodic, length * np.round(delta / length), 0.0)
-        ok[i] = bool(np.all(np.linalg.norm(delta, axis=1) >= radius[i] + placed_radius[near] + reach))
+        separation = _separation(placed[near] - candidate[i], length, periodic)
+        ok[i] = bool(np.all(separation >= radius[i] + placed_radius[near] + reach))
     return ok
 
 
 def _clear_of_each_other(candidate: np.ndarray, radius: np.ndarray, reach: float, length: np.ndarray,
                          periodic: np.ndarray) -> np.ndarray:
     """Which candidates no earlier candidate of the round overlaps."""
-    boxsize = np.where(periodic, length, 4.0 * length)
-    tree = cKDTree(np.where(periodic, np.mod(candidate, length), candidate), boxsize=boxsize)
-    pairs = tree.query_pairs(2.0 * radius.max() + reach, output_type="ndarray")
+    pairs = _tree(candidate, length, periodic).query_pairs(2.0 * radius.max() + reach, output_type="ndarray")
     ok = np.ones(len(candidate), dtype=bool)
     if len(pairs):
-        delta = candidate[pairs[:, 0]] - candidate[pairs[:, 1]]
-        delta -= np.where(periodic, length * np.round(delta / length), 0.0)
-        close = np.linalg.norm(delta, axis=1) < radius[pairs[:, 0]] + radius[pairs[:, 1]] + reach
+        separation = _separation(candidate[pairs[:, 0]] - candidate[pairs[:, 1]], length, periodic)
+        close = separation < radius[pairs[:, 0]] + radius[pairs[:, 1]] + reach
         ok[np.maximum(pairs[close, 0], pairs[close, 1])] = False
     return ok
 

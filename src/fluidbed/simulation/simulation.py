@@ -14,12 +14,13 @@ import numpy as np
 
 from .. import _core
 from ..case import Case, CaseError
+from ..case.resolve import particle_mass
 from ..case.run_target import check_run_target
 from ..errors import RunFailure
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
 from ..analysis.resume import load_hooks, save_hooks, state_path
 from ..io.atomic import write_text_atomic
-from ..io.checkpoints import ARRAYS as CHECKPOINT_ARRAYS, ORDER_KEY, checkpoint_name, read_checkpoint_share, write_checkpoint_ranks
+from ..io.checkpoints import ARRAYS as CHECKPOINT_ARRAYS, FRICTION_ARRAYS, ORDER_KEY, ROLLING_ARRAYS, checkpoint_name, read_checkpoint_share, write_checkpoint_ranks
 from ..io.ranked_file import Share, remove_ranked
 from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
@@ -87,7 +88,6 @@ def _owned_by(case: Case, decomposition, rank: int):
 
 
 # A frictional run's checkpoint also holds these per-particle arrays (storage order).
-FRICTION_ARRAYS = ("angular_velocity", "torque", "wall_shear")
 
 # The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
 GAS_CFL_WARNING = 0.7
@@ -259,7 +259,7 @@ class Simulation:
             return
         c, p = self.case, self.case.particles
         sizes = c.sizes
-        m_ab = 0.5 * math.pi / 6.0 * p.density * sizes.smallest**3  # the shortest contact: two of the smallest
+        m_ab = 0.5 * particle_mass(sizes.smallest, p.density)  # the shortest contact: two of the smallest
         tc = contact_duration(p.stiffness, m_ab, p.restitution)
         log.info("case %s (%s): %d particles, box %s m, %s-D, integrator %s, %d threads",
                  c.name, c.source, count, [f"{x:.6g}" for x in c.box_length], c.dimension,
@@ -378,7 +378,7 @@ class Simulation:
         """The per-particle arrays of a frictional run's checkpoint (none without friction)."""
         if not self._core.frictional:
             return ()
-        return (*FRICTION_ARRAYS, "wall_roll") if self._core.rolling else FRICTION_ARRAYS
+        return (*FRICTION_ARRAYS, *ROLLING_ARRAYS) if self._core.rolling else FRICTION_ARRAYS
 
     def _own_pair_springs(self) -> dict:
         """The pair springs in contact that this rank keeps in a checkpoint: those whose lower
