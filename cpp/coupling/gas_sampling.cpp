@@ -30,8 +30,9 @@ FLUIDBED_INLINE Bracket bracket(double x, const Axis& a) {
   index_t i = static_cast<index_t>(std::floor(s));
   double t = s - static_cast<double>(i);
   if (a.wrap) {
-    i = ((i % a.period) + a.period) % a.period;
-    return {i, (i + 1) % a.period, t};
+    i %= a.period;
+    if (i < 0) i += a.period;
+    return {i, i + 1 == a.period ? 0 : i + 1, t};
   }
   if (i < a.first) return {a.first + a.shift, a.first + a.shift, 0.0};
   if (i >= a.last) return {a.last + a.shift, a.last + a.shift, 0.0};
@@ -66,18 +67,11 @@ struct Axes {
   Axis axis[3];
 };
 
-// Every field's axes: the face velocity and the stress divergence of each component, the cells.
-struct SamplingAxes {
-  Axes velocity[3], stress[3], cells;
-};
-
 // Trilinear interpolation of a field stored with Layout L (interior index (i, j, k) at
-// L.at(i, j, k)).
-FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Axes& axes, double x, double y,
-                                   double z) {
-  const double coord[3] = {x, y, z};
-  Bracket b[3];
-  for (int d = 0; d < 3; ++d) b[d] = bracket(coord[d], axes.axis[d]);
+// L.at(i, j, k)) from the brackets of the point along each direction.
+FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Bracket& bx, const Bracket& by,
+                                   const Bracket& bz) {
+  const Bracket b[3] = {bx, by, bz};
   double value = 0.0;
   for (int a = 0; a < 2; ++a)
     for (int c = 0; c < 2; ++c)
@@ -90,20 +84,26 @@ FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const A
   return value;
 }
 
+FLUIDBED_INLINE double interpolate(const double* field, const Layout& L, const Axes& axes, double x, double y,
+                                   double z) {
+  return interpolate(field, L, bracket(x, axes.axis[0]), bracket(y, axes.axis[1]), bracket(z, axes.axis[2]));
+}
+
 }  // namespace
 
+// Along each direction d the fields sit on three kinds of nodes: the cell centres (eps_f, and
+// every component other than d), the faces normal to d (u_d) and their interior ones (div(tau)_d):
+// each particle's bracket along d is found once per kind, not once per field.
 void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   if (!particles.has_fluid()) particles.enable_fluid();
   const Grid g = gas.settings().grid;
   const GridBlock& block = gas.block();
   const Layout L = gas.layout();
-  SamplingAxes axes;
+  Axis centre[3], face[3], interior_face[3];
   for (int d = 0; d < 3; ++d) {
-    axes.cells.axis[d] = axis_of(g, block, d, -1, false);
-    for (int c = 0; c < 3; ++c) {
-      axes.velocity[c].axis[d] = axis_of(g, block, d, c, false);
-      axes.stress[c].axis[d] = axis_of(g, block, d, c, true);
-    }
+    centre[d] = axis_of(g, block, d, -1, false);
+    face[d] = axis_of(g, block, d, d, false);
+    interior_face[d] = axis_of(g, block, d, d, true);
   }
   const index_t s = particles.count;
   const double* pos = particles.position.data();
@@ -122,13 +122,25 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
       out_eps[i] = 1.0;
       return;
     }
-    const double x = pos[i], y = pos[s + i], z = pos[2 * s + i];
+    const double x[3] = {pos[i], pos[s + i], pos[2 * s + i]};
+    Bracket at_centre[3], at_face[3], at_interior_face[3];
+    for (int d = 0; d < 3; ++d) {
+      at_centre[d] = bracket(x[d], centre[d]);
+      at_face[d] = bracket(x[d], face[d]);
+      at_interior_face[d] = bracket(x[d], interior_face[d]);
+    }
     const double volume = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
     for (int c = 0; c < 3; ++c) {
-      out_u[c * s + i] = interpolate(u[c], L, axes.velocity[c], x, y, z);
-      out_stress[c * s + i] = volume * interpolate(divtau[c], L, axes.stress[c], x, y, z);
+      const Bracket& bx = c == 0 ? at_face[0] : at_centre[0];
+      const Bracket& by = c == 1 ? at_face[1] : at_centre[1];
+      const Bracket& bz = c == 2 ? at_face[2] : at_centre[2];
+      out_u[c * s + i] = interpolate(u[c], L, bx, by, bz);
+      const Bracket& sx = c == 0 ? at_interior_face[0] : at_centre[0];
+      const Bracket& sy = c == 1 ? at_interior_face[1] : at_centre[1];
+      const Bracket& sz = c == 2 ? at_interior_face[2] : at_centre[2];
+      out_stress[c * s + i] = volume * interpolate(divtau[c], L, sx, sy, sz);
     }
-    out_eps[i] = interpolate(eps, L, axes.cells, x, y, z);
+    out_eps[i] = interpolate(eps, L, at_centre[0], at_centre[1], at_centre[2]);
   });
 }
 

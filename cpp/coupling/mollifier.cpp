@@ -111,8 +111,10 @@ FLUIDBED_INLINE std::int32_t locate(double x, double lo, double inverse_h, std::
   auto c = static_cast<std::int32_t>(std::floor(u));
   double f = u - c;
   if (periodic) {
-    c %= n;
-    if (c < 0) c += n;
+    if (c < 0 || c >= n) {  // a division only for the rare centre beyond the box
+      c %= n;
+      if (c < 0) c += n;
+    }
   } else if (c < 0) {
     c = 0;
     f = 0.0;
@@ -293,12 +295,17 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
 
   // Tiles for the coloured scatter: tiles of equal parity are >= 2 * reach apart, so their
   // writes never overlap. A periodic direction needs an even tile count (the last tile meets
-  // the first); the last tile absorbs the remainder.
+  // the first); the last tile absorbs the remainder. Each tile's buffer overhangs it by the
+  // reach on both sides, and the overhang is folded into the field once per tile: tiles are
+  // widened (up to 4x) while at least 8 remain along the direction, to fold less.
   std::array<int, 3> tile_count{1, 1, 1}, width{1, 1, 1};
   for (int d = 0; d < 3; ++d) {
     if (folded_[d]) continue;
     const int reach = std::max(-offset_min_[d], offset_max_[d]);
-    width[d] = std::max(1, 2 * reach);
+    for (int widen : {4, 2, 1}) {
+      width[d] = std::max(1, 2 * reach * widen);
+      if (grid.cells[d] / width[d] >= 8) break;
+    }
     auto t = static_cast<int>(grid.cells[d] / width[d]);
     if (grid.box.periodic[d] && t % 2 == 1) --t;
     tile_count[d] = t < 2 ? 1 : t;
@@ -415,28 +422,28 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
 
   // Counting sort of the particles by cell, stable in particle index: the order in which a cell
   // receives its contributions is then fixed, whatever the thread count.
-  std::vector<std::int32_t> cell_of(static_cast<std::size_t>(count));
-  std::vector<std::int32_t> member(static_cast<std::size_t>(count));
-  std::vector<index_t> cell_start(static_cast<std::size_t>(cells + 1), 0);
-  std::int32_t* cell_of_p = cell_of.data();
+  Workspace& w = workspace_;
+  w.cell_of.resize(static_cast<std::size_t>(count));
+  w.member.resize(static_cast<std::size_t>(count));
+  w.cell_start.assign(static_cast<std::size_t>(cells + 1), 0);
+  std::int32_t* cell_of = w.cell_of.data();
   for_each(count, [&](index_t p) {
     std::int32_t c[3];
     for (int d = 0; d < 3; ++d) {
       double f;
       c[d] = locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
     }
-    cell_of_p[p] = static_cast<std::int32_t>((index_t(c[0]) * n[1] + c[1]) * n[2] + c[2]);
+    cell_of[p] = static_cast<std::int32_t>((index_t(c[0]) * n[1] + c[1]) * n[2] + c[2]);
   });
-  for (index_t p = 0; p < count; ++p) ++cell_start[static_cast<std::size_t>(cell_of[p]) + 1];
+  index_t* cell_start = w.cell_start.data();
+  for (index_t p = 0; p < count; ++p) ++cell_start[cell_of[p] + 1];
   for (index_t c = 0; c < cells; ++c) cell_start[c + 1] += cell_start[c];
-  {
-    std::vector<index_t> fill(cell_start.begin(), cell_start.end() - 1);
-    for (index_t p = 0; p < count; ++p)
-      member[static_cast<std::size_t>(fill[static_cast<std::size_t>(cell_of[p])]++)] =
-          static_cast<std::int32_t>(p);
-  }
-  const std::int32_t* members = member.data();
-  const index_t* starts = cell_start.data();
+  w.fill.assign(w.cell_start.begin(), w.cell_start.end() - 1);
+  index_t* fill = w.fill.data();
+  std::int32_t* member = w.member.data();
+  for (index_t p = 0; p < count; ++p) member[fill[cell_of[p]]++] = static_cast<std::int32_t>(p);
+  const std::int32_t* members = member;
+  const index_t* starts = cell_start;
 
   // Scratch per thread, allocated here and not inside the kernel (design §3): one slot row per
   // component for each of the 8 mirror classes, the cell's stencil, and the tile's buffer.
@@ -459,8 +466,8 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const std::int32_t* unfold[3] = {unfold_map[0].data(), unfold_map[1].data(), unfold_map[2].data()};
   const index_t buffer_cells = extent[0] * extent[1] * extent[2];
   const index_t scratch_size = 8 * class_size + Components * stencil + Components * buffer_cells;
-  std::vector<double> scratch_buffer(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
-  double* scratch_all = scratch_buffer.data();
+  w.scratch.resize(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
+  double* scratch_all = w.scratch.data();
 
   // One cell (i, j, k) holding particles. A particle's weights are the table rows of the 4 or 8
   // nodes around its in-cell offset (mirrored for offsets above 1/2), combined multilinearly and

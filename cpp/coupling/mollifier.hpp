@@ -135,6 +135,15 @@ class Mollifier {
   std::array<int, 2> tile_dir_{0, 1};
   std::array<int, 2> tiles_{1, 1};
   std::array<int, 2> tile_width_{1, 1};
+
+  // The scatter's working arrays, kept between calls so that a time step allocates nothing once
+  // the particle count has been reached (a scatter is therefore not reentrant on one object).
+  struct Workspace {
+    std::vector<std::int32_t> cell_of, member;  // per particle: its cell; particles in cell order
+    std::vector<index_t> cell_start, fill;      // per cell: its first place in `member`
+    std::vector<double> scratch;                // per thread: class rows, stencil, tile buffer
+  };
+  mutable Workspace workspace_;
 };
 
 }  // namespace fluidbed
