@@ -103,9 +103,10 @@ class DemSolver {
   void advance(std::int64_t steps);
   // The same with an external force law: external.force(i, u[3], f[3]) gives the force on
   // particle i moving at u; external.record(i, f) is called once per step with the force of
-  // the step's representative stage (for the two-way coupling's exchange term).
+  // the step's representative stage (for the two-way coupling's exchange term). append keeps
+  // the step records of the calls before (a chunk of gas steps records all its particle steps).
   template <class External>
-  void advance_with(std::int64_t steps, const External& external);
+  void advance_with(std::int64_t steps, const External& external, bool append = false);
   // Re-derive lists and start-of-step quantities after the state was overwritten (restart).
   void refresh();
   // Replace the particles (a restart on several ranks: this rank's own, with their order

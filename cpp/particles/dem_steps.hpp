@@ -259,8 +259,9 @@ void DemSolver::step_verlet(const External& given, bool drifted, bool drift_next
 }
 
 template <class External>
-void DemSolver::advance_with(std::int64_t steps, const External& external) {
-  diagnostics_.clear();
+void DemSolver::advance_with(std::int64_t steps, const External& external, bool append) {
+  if (!append) diagnostics_.clear();
+  const std::size_t first_record = diagnostics_.kinetic_energy.size();
   // A failed step ends the run: its state (Verlet's fused drift included) is not continued.
   for (std::int64_t n = 0; n < steps && health_.ok(); ++n) {
     ++step;
@@ -276,7 +277,7 @@ void DemSolver::advance_with(std::int64_t steps, const External& external) {
     ++schedule_.steps_since_sort;
   }
   auto& energy = diagnostics_.kinetic_energy;
-  exchange_->sum_all(energy.data(), static_cast<int>(energy.size()));
+  exchange_->sum_all(energy.data() + first_record, static_cast<int>(energy.size() - first_record));
 }
 
 }  // namespace fluidbed

@@ -17,6 +17,8 @@ CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& 
                          const CoupledSettings& settings)
     : gas_(gas), particles_(particles), mollifier_(mollifier, gas.block()), settings_(settings) {
   if (settings_.substeps < 1) throw std::invalid_argument("substeps must be at least 1");
+  control_.nominal = settings_.substeps;
+  control_.limit = settings_.gas_cfl_limit;
   ghosted_ = Field(gas.layout(), 0.0);
   ParticleStore& p = particles_.particles();
   if (settings_.polydisperse) {
@@ -33,7 +35,7 @@ void CoupledStep::set_substeps(int substeps) {
   settings_.substeps = substeps;
 }
 
-void CoupledStep::step() {
+void CoupledStep::step(bool append) {
   if (!health().ok()) return;
   double t = omp_get_wtime();
   auto lap = [&](int part) {
@@ -53,7 +55,7 @@ void CoupledStep::step() {
   std::fill(p.fluid.drag_coefficient.begin(), p.fluid.drag_coefficient.end(), 0.0);
   const FluidForce force = FluidForce::of(p, settings_.drag, settings_.frozen_drag);
   if (settings_.frozen_drag) force.freeze(p.velocity.data());
-  particles_.advance_with(settings_.substeps, force);
+  particles_.advance_with(settings_.substeps, force, append);
   lap(1);
   if (!particles_.health().ok()) return;
   sauter_current_ = false;

@@ -10,6 +10,7 @@
 #pragma once
 #include <array>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "coupling/block_mollifier.hpp"
@@ -17,6 +18,8 @@
 #include "coupling/mollifier.hpp"
 #include "gas/gas_solver.hpp"
 #include "particles/dem_solver.hpp"
+#include "solver/coupled_record.hpp"
+#include "solver/gas_step_control.hpp"
 
 namespace fluidbed {
 
@@ -29,6 +32,8 @@ struct CoupledSettings {
   // A bed of several sizes: the drag sees each particle's diameter relative to the local Sauter
   // mean (coupling/drag.hpp), mollified with the solid volume in the same pass.
   bool polydisperse = false;
+  double bed_height_fraction = 0.99;  // the bed height of the records (analysis/bed_height.py)
+  double gas_cfl_limit = 0.0;         // time.gas_cfl_limit: 0 keeps the gas step fixed
 };
 
 class CoupledStep {
@@ -38,11 +43,22 @@ class CoupledStep {
   // (coupling/block_mollifier.hpp). Collective then.
   CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, const CoupledSettings& settings);
 
-  void step();
-  // Particle steps per gas step: the gas step is substeps * dt_p, which a run may change
-  // between gas steps (to hold the gas CFL, simulation/gas_step.py).
+  // append: keep the particles' step records of the gas steps before (advance's chunk).
+  void step(bool append = false);
+  // Whole gas steps until at least particle_steps particle steps are done, or a step fails
+  // (health()): after each, its record is kept (records()) and the gas-step control picks
+  // the next one's substeps. Collective on several blocks.
+  void advance(std::int64_t particle_steps);
+  // The record of the current state (the gas step's fields as they are now), without stepping;
+  // substeps and next_substeps are the current substeps. Collective.
+  CoupledRecord measure();
+  // The records of the gas steps advanced since the last call, handed over.
+  std::vector<CoupledRecord> take_records() { return std::exchange(records_, {}); }
+  // Particle steps per gas step: the gas step is substeps * dt_p, which the control changes
+  // between gas steps (gas_step_control.hpp); nominal() is the case's value.
   int substeps() const { return settings_.substeps; }
   void set_substeps(int substeps);
+  GasStepControl& gas_step_control() { return control_; }
   // eps_f = 1 - mollified solid volume (volume[i] of storage row i; ghost rows ignored) on the
   // block's cells (k fastest),
   // bounded below by the floor (cells raised are counted in floor_hits): the gas fraction a
@@ -57,7 +73,7 @@ class CoupledStep {
   std::array<double, 3> exchange_total{}, explicit_total{};
   double coefficient_total = 0.0;
   std::int64_t floor_hits = 0;              // cells raised to the floor, all steps so far
-  std::array<double, 4> seconds{};          // interpolation, particles, mollification, gas
+  std::array<double, 5> seconds{};          // interpolation, particles, mollification, gas, records
   // The first failed step (core/health.hpp): the particles' own check, or the gas's. A failed
   // step leaves the gas at its last good state and later calls do nothing.
   const Health& health() const { return particles_.health().ok() ? gas_health_ : particles_.health(); }
@@ -74,6 +90,11 @@ class CoupledStep {
   void refresh_sauter_fields();
   void ghosted_to_faces(Field& faces, int component) const;
   void check_gas();
+  double pressure_drop() const;
+  // Mean eps_f over the cells whose centres lie below height (all ranks; NaN when none).
+  double mean_volume_fraction_below(double height) const;
+  // Gas kinetic energy and CFL from the cell-centred velocity.
+  std::array<double, 2> gas_energy_and_cfl();
 
   GasSolver& gas_;
   DemSolver& particles_;
@@ -84,6 +105,9 @@ class CoupledStep {
   Field solid_volume_, solid_surface_;           // polydisperse: sum V_p and sum pi d^2 / 6 per volume
   bool sauter_current_ = false;                  // they hold the particles' current positions
   Health gas_health_;
+  GasStepControl control_;
+  std::vector<CoupledRecord> records_;
+  std::vector<double> heights_, cell_velocity_;  // the records' workspace, kept between steps
 };
 
 }  // namespace fluidbed

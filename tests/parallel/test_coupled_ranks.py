@@ -1,7 +1,7 @@
 """A coupled bed (particles, gas and the exchange between them) on 2 and 3 ranks against one
 process: after 20 gas steps of demo-2d (the lateral direction cut into 12 + 12 and 8 + 8 + 8
 cells) and 10 of demo-3d, every particle (matched by id) and every gas field agrees to 1e-10
-relative (measured 1e-13 to 1e-12: the FFT across ranks and the reductions add in another
+relative, and every gas step's record to 1e-9 (measured 1e-13 to 1e-12: the FFT across ranks and the reductions add in another
 order than one process). On the ranks, the momentum the gas receives
 equals the particles' explicit exchange force and the mollified solid volume the particles'
 volume, to round-off, with particles depositing across rank seams (coupled_ranks.py). And the
@@ -79,6 +79,12 @@ def assert_same_bed(out, got, want):
                 *(f"gas_superficial_velocity_{c}" for c in range(3))):
         scale = max(np.abs(want[key]).max(), 1e-300)
         assert np.abs(got[key] - want[key]).max() <= 1e-10 * scale, key
+    # every gas step's record (coupling.csv), reduced over the ranks inside the core's loop: the
+    # bed height is an order statistic over all ranks' particles, found by a bisection of counts
+    exchange = max(np.abs(want[f"diagnostic_exchange_{c}"]).max() for c in "xyz")
+    for key in (k for k in want.files if k.startswith("diagnostic_")):
+        scale = exchange if "exchange" in key else max(np.abs(want[key]).max(), 1e-300)
+        assert got[key].shape == want[key].shape and np.abs(got[key] - want[key]).max() <= 1e-9 * scale, key
     received = float(re.search(r"momentum received / given - 1: ([0-9.e+-]+)", out).group(1))
     solid = float(re.search(r"solid volume mollified / particles' - 1: ([0-9.e+-]+)", out).group(1))
     assert received < 1e-12 and solid < 1e-12, out

@@ -8,6 +8,8 @@ Workloads:
             dt = 1e-5 s, gas 1.2 kg/m^3 and 1.8e-5 Pa s entering at 0.1 m/s
   3D-slab   the 3-D bed of Table 3 at the paper's resolution on 1/36 of its lateral area:
             0.15 x 0.0125 x 0.0125 m, 384 x 32 x 32 cells, 950,616 particles, U_in = 5 U_mf
+  demo-2d   the small built-in bed (1,066 particles, 76 x 24 cells): what a gas step costs
+            beyond its particles (the fixed cost of small parameter studies)
 The time in each part of the coupled step (interpolation, particles, mollification, gas) is
 reported as a share. Under `mpirun -np N fluidbed bench coupled` the bed and the gas grid are
 decomposed (lateral cuts); the time is the slowest rank's, the shares rank 0's (the parts then
@@ -31,8 +33,8 @@ def workload_case(name: str, substeps: int, integrator: str = "rk2", overrides=(
     # the gas step fixed: a workload of whole gas steps of `substeps` particle steps each
     common = [f"time.particle_substeps={substeps}", "time.gas_cfl_limit=0", "analysis.enabled=false",
               f"time.integrator='{integrator}'"]
-    if name == "R3":
-        return Case.load("R3", [*common, *overrides])
+    if name in ("R3", "demo-2d"):
+        return Case.load(name, [*common, *overrides])
     if name == "3D-slab":
         return Case.load("3D", ["domain.length=[0.15, 0.0125, 0.0125]", "domain.cells=[384, 32, 32]", *common,
                                 *overrides])
@@ -71,13 +73,14 @@ def measure(name: str, threads: int, substeps: int, warmup: int, gas_steps: int,
     n = sim.particle_count
     steps = gas_steps * substeps
     parts = dict(sim.coupling.seconds)
-    parts["other (diagnostics, Python)"] = seconds - sum(parts.values())
+    parts["other (Python)"] = seconds - sum(parts.values())
     return {"workload": name, "integrator": integrator, "threads": threads, "ranks": ranks.size,
             "pressure_solver": sim.coupling.gas.pressure_solver, "overrides": list(overrides),
             "particles": n, "cells": sim.case.cells,
             "particle_substeps": substeps, "particle_steps": steps, "seconds": seconds,
             "particle_steps_per_second": n * steps / seconds,
             "seconds_per_particle_step": seconds / steps,
+            "seconds_per_gas_step": seconds / gas_steps,
             "seconds_per_simulated_second": seconds / (steps * sim.time_step),
             "share": {k: v / seconds for k, v in parts.items()},
             "bytes_per_particle": ranks.total(sim.memory_bytes) / n,
@@ -95,7 +98,7 @@ def _communication_seconds(sim) -> dict:
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="fluidbed bench coupled", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d", "3D-slab"])
+    parser.add_argument("--workloads", nargs="+", default=["R3", "quasi2d"], choices=["R3", "quasi2d", "3D-slab", "demo-2d"])
     parser.add_argument("--threads", nargs="+", type=int, default=[1, 2])
     parser.add_argument("--substeps", nargs="+", type=int, default=[5])
     parser.add_argument("--integrators", nargs="+", default=["rk2"], choices=["rk2", "verlet"])
@@ -117,6 +120,7 @@ def main(argv=None) -> int:
                 share = ", ".join(f"{k} {100 * v:.0f} %" for k, v in r["share"].items())
                 print(f"{name:8s} {integrator:6s} ranks {r['ranks']} thr {threads} substeps {substeps}: {r['particle_steps_per_second']:.3e} particle-steps/s, "
                       f"{r['seconds_per_particle_step']:.4f} s per particle step, "
+                      f"{1e3 * r['seconds_per_gas_step']:.3g} ms per gas step, "
                       f"{r['seconds_per_simulated_second'] / 60:.1f} min per simulated second [{share}]", flush=True)
                 if r["ranks"] > 1:
                     waits = ", ".join(f"{k} {100 * v:.1f} %" for k, v in r["communication_share"].items())

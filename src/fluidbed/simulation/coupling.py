@@ -9,8 +9,10 @@ One gas step of size particle_substeps * dt_p:
    giving eps_f^{n+1} and F_inter (Eq. 7), which the gas receives with the opposite sign;
 4. the gas advances from eps_f^n to eps_f^{n+1}.
 The coupling is first order in time, as in the paper: the gas is frozen during the substeps.
-The step runs in C++ (cpp/solver/coupled_step.hpp); this class builds it from the case and
-gives the diagnostics.
+The step runs in C++ (cpp/solver/coupled_step.hpp), chunks of gas steps per call, each gas
+step followed by its record (cpp/solver/coupled_record.hpp: pressure drop, bed height, energies,
+exchange, gas CFL) and the gas-step control (cpp/solver/gas_step_control.hpp); this class builds
+it from the case and hands the records over.
 """
 
 from __future__ import annotations
@@ -20,11 +22,11 @@ import math
 import numpy as np
 
 from .. import _core
+from ..analysis.bed_height import DEFAULT_FRACTION
 from ..gas import GasSolver
 from ..io.ranked_file import Share
 from ..parallel.fields import block_from, gather_block
 from ..parallel.ranks import Ranks
-from .gas_step import GasStepControl
 
 
 # gas.wall: the gas solver's condition at the walled lateral sides (domain.periodic false)
@@ -40,7 +42,6 @@ class TwoWayCoupling:
         self.length = tuple(case.box_length)
         self.periodic = tuple(case.periodic)
         self.time_step = t.time_step
-        self.gas_step_control = GasStepControl(t.particle_substeps, t.gas_cfl_limit)
         wall = WALL_KINDS[g.wall]
         lo = tuple("periodic" if p else k for p, k in zip(self.periodic, ("inflow", wall, wall)))
         hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", wall, wall)))
@@ -59,7 +60,8 @@ class TwoWayCoupling:
         # the step itself runs in C++ (cpp/solver/coupled_step.hpp)
         self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, t.particle_substeps, g.drag_law,
                                        g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
-                                       self.two_way, self.floor, self.polydisperse)
+                                       self.two_way, self.floor, self.polydisperse, DEFAULT_FRACTION,
+                                       t.gas_cfl_limit)
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
         self.gas.volume_fraction_next[...] = eps
@@ -77,21 +79,12 @@ class TwoWayCoupling:
     @property
     def substeps(self) -> int:
         """Particle steps per gas step now (time.particle_substeps, or fewer while the gas CFL
-        is held below time.gas_cfl_limit: gas_step.py)."""
+        is held below time.gas_cfl_limit: cpp/solver/gas_step_control.hpp)."""
         return self._step.substeps
 
     @property
     def gas_time_step(self) -> float:
         return self.substeps * self.time_step
-
-    def adapt_gas_step(self, cfl: float) -> int | None:
-        """After a gas step of this CFL: the new particle steps per gas step, or None."""
-        before = self.substeps
-        after = self.gas_step_control.after_gas_step(cfl, before)
-        if after == before:
-            return None
-        self._step.substeps = after
-        return after
 
     def particle_volumes(self) -> np.ndarray:
         return 4.0 / 3.0 * math.pi * np.asarray(self.dem.radius) ** 3
@@ -101,10 +94,21 @@ class TwoWayCoupling:
         (1 everywhere with one-way coupling)."""
         return self._step.gas_fraction(np.ascontiguousarray(self.particle_volumes()), list(self.gas.block_cells))
 
-    def step(self) -> None:
-        """One gas step: sample the gas at the particles, take the particle substeps, mollify
-        the exchange onto the gas grid, take the gas step (§3.3)."""
-        self._step.step()
+    def advance(self, particle_steps: int) -> None:
+        """Whole gas steps until at least particle_steps particle steps are done (or a step
+        fails: health): each samples the gas at the particles, takes the particle substeps,
+        mollifies the exchange onto the gas grid and takes the gas step (§3.3), then records
+        its diagnostics and lets the gas-step control choose the next one's substeps."""
+        self._step.advance(int(particle_steps))
+
+    def take_records(self) -> dict:
+        """The records of the gas steps advanced since the last call (columns of lists, the
+        names of coupling.csv but bed_weight, whose solid_volume they carry)."""
+        return self._step.take_records()
+
+    def measure(self) -> dict:
+        """The record of the current state, one row (collective)."""
+        return self._step.measure()
 
     @property
     def floor_hits(self) -> int:
@@ -136,38 +140,6 @@ class TwoWayCoupling:
 
     def reset_seconds(self) -> None:
         self._step.reset_seconds()
-
-    # diagnostics --------------------------------------------------------------------------
-    def pressure_drop(self) -> float:
-        """Mean pressure of the bottom cell row minus the top row, less the gas's own hydrostatic
-        head: compare with the bed weight per area, (rho_p - rho_f) g V_solid / A."""
-        p = self.gas.pressure
-        dx = self.length[0] / self.cells[0]
-        head = self.case.gas.density * self.case.physics.gravity * (self.length[0] - dx)
-        if not self.ranks.several:
-            return float(p[0].mean() - p[-1].mean() - head)
-        first, n = self.gas.block_first_cell[0], self.gas.block_cells[0]
-        row = self.cells[1] * self.cells[2]
-        bottom = float(p[0].sum()) if first == 0 else 0.0
-        top = float(p[-1].sum()) if first + n == self.cells[0] else 0.0
-        bottom, top = self.ranks.total(np.array([bottom, top]))
-        return float(bottom / row - top / row - head)
-
-    def gas_kinetic_energy(self, cell_velocity: np.ndarray | None = None) -> float:
-        """(all ranks); cell_velocity: the gas's cell-centred velocity when the caller has it."""
-        u = self.gas.cell_velocity() if cell_velocity is None else cell_velocity
-        eps = self.gas.volume_fraction
-        return self.ranks.total(float(0.5 * self.case.gas.density * np.sum(eps[..., None] * u**2) * self.cell_volume))
-
-    def bed_volume_fraction(self, height: float) -> float:
-        """Mean eps_f of the cells whose centres lie below the bed height (all ranks)."""
-        eps = self.gas.volume_fraction
-        first, n = self.gas.block_first_cell[0], self.gas.block_cells[0]
-        below = (first + np.arange(n) + 0.5) * self.length[0] / self.cells[0] < height
-        if not self.ranks.several:
-            return float(eps[below].mean()) if below.any() else float("nan")
-        total, count = self.ranks.total(np.array([float(eps[below].sum()), float(eps[below].size)]))
-        return float(total / count) if count else float("nan")
 
     def fields(self) -> dict:
         """This rank's block of the cell-centred fields (the whole grid on one process)."""
@@ -208,7 +180,7 @@ class TwoWayCoupling:
         return blocks, {"gas_time": gas.time, "gas_step_count": gas.step_count, **self._step_scalars()}
 
     def _step_scalars(self) -> dict:
-        return {"gas_substeps": self.substeps, "gas_calm_steps": self.gas_step_control.calm}
+        return {"gas_substeps": self.substeps, "gas_calm_steps": self._step.calm_steps}
 
     def _face_shape(self, c: int) -> tuple:
         shape = list(self.cells)
@@ -227,10 +199,10 @@ class TwoWayCoupling:
         # the gas step as the checkpoint left it (older checkpoints: the case's), within what the
         # restart's case allows: never above its particle_substeps, and fixed at them without
         # the CFL control
-        control = self.gas_step_control
-        restored = min(int(state.get("gas_substeps", control.nominal)), control.nominal)
-        self._step.substeps = restored if control.limit > 0 else control.nominal
-        control.calm = int(state.get("gas_calm_steps", 0)) if control.limit > 0 else 0
+        nominal, limit = self.case.time.particle_substeps, self.case.time.gas_cfl_limit
+        restored = min(int(state.get("gas_substeps", nominal)), nominal)
+        self._step.substeps = restored if limit > 0 else nominal
+        self._step.calm_steps = int(state.get("gas_calm_steps", 0)) if limit > 0 else 0
         gas.volume_fraction[...] = mine("gas_volume_fraction", gas.volume_fraction)
         gas.volume_fraction_next[...] = gas.volume_fraction
         gas.pressure[...] = mine("gas_pressure", gas.pressure)

@@ -26,7 +26,6 @@ from ..io.diagnostics import COLUMNS, COUPLING_COLUMNS
 from ..io.run_directory import check_run_directory, is_run, start_run_directory
 from ..io.snapshots import snapshot_info, snapshot_name, write_snapshot, write_snapshot_ranks, write_xdmf
 from ..parallel import Ranks, check_supported, decomposition_for, near_block, world
-from ..parallel.reductions import ranks_bed_height
 from ..parallel.fields import block_of
 from .coupling import TwoWayCoupling
 from .health import failure_message
@@ -679,26 +678,21 @@ class Simulation:
             self._collect(self._core.step_diagnostics())
             self._check_health(self._core.health)
             return
-        done = 0
-        while done < steps:  # whole gas steps: the last may end beyond `steps`
-            t0 = wallclock.perf_counter()
-            done += self.coupling.substeps
-            self.coupling.step()
-            self._advance_seconds = getattr(self, "_advance_seconds", 0.0) + wallclock.perf_counter() - t0
-            self._collect(self._core.step_diagnostics())
-            self._check_health(self.coupling.health)
-            self._collect_coupling()
-            self._adapt_gas_step()
+        # whole gas steps in C++, each recorded: the last may end beyond `steps`
+        t0 = wallclock.perf_counter()
+        self.coupling.advance(steps)
+        self._advance_seconds = getattr(self, "_advance_seconds", 0.0) + wallclock.perf_counter() - t0
+        self._collect(self._core.step_diagnostics())
+        self._collect_coupling(self.coupling.take_records())  # the gas steps before a failed one
+        self._check_health(self.coupling.health)
 
-    def _adapt_gas_step(self) -> None:
-        """Hold the gas CFL of the next gas step below time.gas_cfl_limit (gas_step.py)."""
-        cfl = self._coupling_rows["gas_cfl"][-1]
-        before = self.coupling.substeps
-        after = self.coupling.adapt_gas_step(cfl)
-        if after is not None and self.ranks.root:
-            why = (f"gas CFL {cfl:.3g} above time.gas_cfl_limit = {self.case.time.gas_cfl_limit:g}" if after < before
-                   else "the gas slower again")
-            log.info("t = %.6g s: %s: %d particle steps per gas step (were %d)", self.time, why, after, before)
+    def _log_gas_step_changes(self, rows: dict) -> None:
+        """The gas-step control's decisions (time.gas_cfl_limit, cpp/solver/gas_step_control.hpp)."""
+        for time, cfl, before, after in zip(rows["time"], rows["gas_cfl"], rows["substeps"], rows["next_substeps"]):
+            if after != before and self.ranks.root:
+                why = (f"gas CFL {cfl:.3g} above time.gas_cfl_limit = {self.case.time.gas_cfl_limit:g}"
+                       if after < before else "the gas slower again")
+                log.info("t = %.6g s: %s: %d particle steps per gas step (were %d)", time, why, after, before)
 
     def _check_health(self, health: tuple) -> None:
         """Stop with one line that names what went wrong (cpp/core/health.hpp); the outputs
@@ -723,43 +717,41 @@ class Simulation:
 
     def coupling_diagnostics_now(self) -> dict:
         """The coupled diagnostics of the current state (one row), without advancing."""
-        return self._coupling_row()
+        return {k: v[0] for k, v in self._coupling_columns(self.coupling.measure()).items()}
 
-    def _collect_coupling(self) -> None:
-        row = self._coupling_row()
-        for k, v in row.items():
-            self._coupling_rows.setdefault(k, []).append(v)
+    def _collect_coupling(self, records: dict) -> None:
+        if not records["step"]:
+            return
+        self._log_gas_step_changes(records)
+        self._warn_gas_cfl(records)
+        columns = self._coupling_columns(records)
+        for k, v in columns.items():
+            self._coupling_rows.setdefault(k, []).extend(v)
         if self._coupling_file is not None:
-            self._coupling_file.append(row)
+            self._coupling_file.append({k: np.asarray(v) for k, v in columns.items()})
 
-    def _coupling_row(self) -> dict:
-        c, case = self.coupling, self.case
-        height = ranks_bed_height(self.ranks, np.asarray(self.particles.position)[:, 0])
-        volume = self.ranks.total(float(np.sum(4.0 / 3.0 * np.pi * np.asarray(self.particles.radius) ** 3)))
+    def _coupling_columns(self, records: dict) -> dict:
+        """coupling.csv's columns from the core's records (cpp/solver/coupled_record.hpp)."""
+        case = self.case
         area = case.box_length[1] * case.box_length[2]
-        velocity = c.gas.cell_velocity()  # one copy for the gas energy and the gas CFL
-        return {"step": self.step, "time": self.time, "pressure_drop": c.pressure_drop(),
-               "bed_weight": (case.particles.density - case.gas.density) * case.physics.gravity * volume / area,
-               "bed_height": height, "bed_volume_fraction": c.bed_volume_fraction(height),
-               "gas_kinetic_energy": c.gas_kinetic_energy(velocity), "particle_kinetic_energy": self.kinetic_energy(),
-               "exchange_x": c.exchange_total[0], "exchange_y": c.exchange_total[1], "exchange_z": c.exchange_total[2],
-               "floor_hits": c.floor_hits, "gas_cfl": self._gas_cfl(velocity)}
+        weight = (case.particles.density - case.gas.density) * case.physics.gravity / area
+        return {k: [weight * v for v in records["solid_volume"]] if k == "bed_weight" else records[k]
+                for k in COUPLING_COLUMNS}
 
-    def _gas_cfl(self, velocity: np.ndarray) -> float:
-        """max over cells and directions of |u_g| dt_gas / dx of the interstitial gas velocity
-        (cell-centred, this rank's block; the maximum over all ranks). The gas step loses
-        stability as it nears 1; the run warns once above GAS_CFL_WARNING, with what to change."""
-        speed = np.abs(velocity.reshape(-1, 3))
-        fastest = speed.max(axis=0) if len(speed) else np.zeros(3)
-        local = float(np.max(fastest * self.time_step * self.coupling.substeps / np.asarray(self.grid.spacing)))
-        cfl = self.ranks.maximum(local)
-        if cfl > GAS_CFL_WARNING and not self._gas_cfl_warned:
-            self._gas_cfl_warned = True
-            if self.ranks.root:
-                log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
-                            "(R3 at 5 substeps blew up at 0.97); lower time.particle_substeps (now %d) or time.time_step",
-                            cfl, self.time, GAS_CFL_WARNING, self.case.time.particle_substeps)
-        return cfl
+    def _warn_gas_cfl(self, records: dict) -> None:
+        """Once, at the first gas step whose CFL (max over cells and directions of |u_g|
+        dt_gas / dx of the cell-centred interstitial gas velocity, all ranks) exceeds
+        GAS_CFL_WARNING: the gas step loses stability as it nears 1."""
+        if self._gas_cfl_warned:
+            return
+        for time, cfl in zip(records["time"], records["gas_cfl"]):
+            if cfl > GAS_CFL_WARNING:
+                self._gas_cfl_warned = True
+                if self.ranks.root:
+                    log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
+                                "(R3 at 5 substeps blew up at 0.97); lower time.particle_substeps (now %d) or "
+                                "time.time_step", cfl, time, GAS_CFL_WARNING, self.case.time.particle_substeps)
+                return
 
     def _events(self, previous: int, target: int) -> None:
         def due(k):
