@@ -195,10 +195,11 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     // that direction is the integral over the whole line, independent of where the particle sits.
     nodes_[d] = folded_[d] ? 1 : (mirrored_ ? intervals_ : 2 * intervals_) + 1;
   }
-  if (slot_total_ > mollifier_max_slots)
+  if (slot_total_ > mollifier_max_slots || slots_[2] > mollifier_line_slots)
     throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
                                 " reaches more than " + std::to_string(mollifier_max_slots) +
-                                " cells per particle; use a smaller kernel or coarser cells");
+                                " cells per particle (or " + std::to_string(mollifier_line_slots) +
+                                " along z); use a smaller kernel or coarser cells");
 
   for (int d = 0; d < 3; ++d) {
     const std::int64_t n = grid.cells[d];
@@ -293,34 +294,43 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   });
   build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 
-  // Tiles for the coloured scatter: tiles of equal parity are >= 2 * reach apart, so their
-  // writes never overlap. A periodic direction needs an even tile count (the last tile meets
-  // the first); the last tile absorbs the remainder. Each tile's buffer overhangs it by the
-  // reach on both sides, and the overhang is folded into the field once per tile: tiles are
-  // widened (up to 4x) while at least 8 remain along the direction, to fold less.
-  std::array<int, 3> tile_count{1, 1, 1}, width{1, 1, 1};
+  // Tiles for the coloured scatter, along every direction that holds two or more: tiles of
+  // equal parity along all directions are >= 2 * reach apart along one, so their writes never
+  // overlap. A periodic direction needs an even tile count (the last tile meets the first).
+  // Each tile's buffer overhangs it by the reach on both sides, and the overhang is folded into
+  // the field once per tile: tiles are widened (2x or 4x) while at least 8 remain along the
+  // direction and the buffer stays within 4096 cells (a cache's worth), directions with the
+  // most tiles first.
+  std::array<index_t, 3> width{}, margin{};
   for (int d = 0; d < 3; ++d) {
-    if (folded_[d]) continue;
-    const int reach = std::max(-offset_min_[d], offset_max_[d]);
-    for (int widen : {4, 2, 1}) {
-      width[d] = std::max(1, 2 * reach * widen);
-      if (grid.cells[d] / width[d] >= 8) break;
+    margin[d] = folded_[d] ? 0 : 2 * std::max(-offset_min_[d], offset_max_[d]);
+    width[d] = folded_[d] || grid.cells[d] < 2 * std::max<index_t>(1, margin[d]) ? grid.cells[d] : std::max<index_t>(1, margin[d]);
+  }
+  auto buffer_cells = [&](int widened, index_t candidate) {
+    index_t cells = 1;
+    for (int d = 0; d < 3; ++d) cells *= (d == widened ? candidate : width[d]) + margin[d];
+    return cells;
+  };
+  std::array<int, 3> order{0, 1, 2};
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return grid.cells[a] / width[a] > grid.cells[b] / width[b];
+  });
+  for (int d : order)
+    for (int widen : {4, 2}) {
+      const index_t candidate = margin[d] * widen;
+      if (candidate > 0 && grid.cells[d] / candidate >= 8 && buffer_cells(d, candidate) <= 4096) {
+        width[d] = candidate;
+        break;
+      }
     }
+  for (int d = 0; d < 3; ++d) {
     auto t = static_cast<int>(grid.cells[d] / width[d]);
     if (grid.box.periodic[d] && t % 2 == 1) --t;
-    tile_count[d] = t < 2 ? 1 : t;
-  }
-  // The two directions with the most tiles; on ties prefer periodic (lateral) directions, along
-  // which a bed's particles spread evenly.
-  std::array<int, 3> order{2, 1, 0};
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    if (tile_count[a] != tile_count[b]) return tile_count[a] > tile_count[b];
-    return grid.box.periodic[a] && !grid.box.periodic[b];
-  });
-  for (int k = 0; k < 2; ++k) {
-    tile_dir_[k] = order[k];
-    tiles_[k] = tile_count[order[k]];
-    tile_width_[k] = width[order[k]];
+    tiles_[d] = t < 2 ? 1 : t;
+    // tile t spans [edge[t], edge[t + 1]), the remainder spread over the tiles
+    tile_edge_[d].resize(static_cast<std::size_t>(tiles_[d] + 1));
+    for (int k = 0; k <= tiles_[d]; ++k)
+      tile_edge_[d][static_cast<std::size_t>(k)] = static_cast<std::int32_t>(k * grid.cells[d] / tiles_[d]);
   }
 }
 
@@ -413,10 +423,8 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const double node_scale = 2.0 * intervals_;
   const index_t last_interval = (mirrored_ ? intervals_ : 2 * intervals_) - 1;
   const bool mirrored = mirrored_;
-  const int tile_dir[2] = {tile_dir_[0], tile_dir_[1]};
-  const int other_dir = 3 - tile_dir_[0] - tile_dir_[1];
-  const int tiles[2] = {tiles_[0], tiles_[1]};
-  const int tile_width[2] = {tile_width_[0], tile_width_[1]};
+  const int tiles[3] = {tiles_[0], tiles_[1], tiles_[2]};
+  const std::int32_t* tile_edge[3] = {tile_edge_[0].data(), tile_edge_[1].data(), tile_edge_[2].data()};
 
   for_each(Components * cells, [&](index_t c) { out[c] = 0.0; });
 
@@ -445,18 +453,15 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const std::int32_t* members = member;
   const index_t* starts = cell_start;
 
-  // Scratch per thread, allocated here and not inside the kernel (design §3): one slot row per
-  // component for each of the 8 mirror classes, the cell's stencil, and the tile's buffer.
-  const index_t class_size = Components * slots;
-  // Tile buffer: the tile's cells and the stencil's overhang, unfolded (extent[d] cells along d);
-  // the whole extent along the untiled direction.
+  // Scratch per thread, kept by the mollifier (design §3): the cell's stencil and the tile's
+  // buffer.
+  // Tile buffer: the widest tile's cells and the stencil's overhang, unfolded (extent[d] cells
+  // along d).
   index_t extent[3];
   std::vector<std::int32_t> unfold_map[3];  // unfolded coordinate + reach -> cell in the box
   for (int d = 0; d < 3; ++d) {
-    index_t length = n[d];
-    for (int k = 0; k < 2; ++k)
-      if (tile_dir[k] == d && tiles[k] > 1)
-        length = std::max<index_t>(tile_width[k], n[d] - index_t(tiles[k] - 1) * tile_width[k]);
+    index_t length = 0;
+    for (int t = 0; t < tiles[d]; ++t) length = std::max<index_t>(length, tile_edge[d][t + 1] - tile_edge[d][t]);
     extent[d] = length + 2 * reach_[d];
     unfold_map[d].resize(static_cast<std::size_t>(n[d] + 2 * reach_[d]));
     for (index_t u = 0; u < n[d] + 2 * reach_[d]; ++u)
@@ -465,17 +470,18 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const int reach[3] = {reach_[0], reach_[1], reach_[2]};
   const std::int32_t* unfold[3] = {unfold_map[0].data(), unfold_map[1].data(), unfold_map[2].data()};
   const index_t buffer_cells = extent[0] * extent[1] * extent[2];
-  const index_t scratch_size = 8 * class_size + Components * stencil + Components * buffer_cells;
+  const index_t scratch_size = Components * stencil + Components * buffer_cells;
   w.scratch.resize(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
   double* scratch_all = w.scratch.data();
 
   // One cell (i, j, k) holding particles. A particle's weights are the table rows of the 4 or 8
   // nodes around its in-cell offset (mirrored for offsets above 1/2), combined multilinearly and
-  // normalised (Eq. 19). Particles of the cell mirrored the same way (one of 8 classes) share the
-  // slot -> cell map, so their rows are summed in slot order (contiguous axpys); each class is then
-  // mapped once onto the cell's stencil, which is added to the tile's buffer (zeroed on the
-  // tile's first occupied cell, so that empty tiles cost nothing).
-  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* scratch,
+  // normalised (Eq. 19). Whole-cell table (2-D): a slot is a stencil offset, so the cell's
+  // particles are summed on its stencil in slot order (contiguous axpys), and the stencil is
+  // added to the tile's buffer. Mirrored table (3-D): each particle's rows go straight onto the
+  // buffer, a z line of slots at a time (upwards, or downwards when mirrored along z). The
+  // buffer is zeroed on the tile's first occupied cell, so that empty tiles cost nothing.
+  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* stencil_sum,
                           double* buffer, const std::int32_t origin[3], bool& touched) {
     const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
     const index_t first = starts[cell], last = starts[cell + 1];
@@ -484,9 +490,10 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
       touched = true;
     }
-    double* class_rows = scratch;
-    double* stencil_sum = scratch + 8 * class_size;
-    unsigned used = 0;
+    // buffer cell of stencil position 0 along every direction: (c_d - origin_d)
+    double* const cell_corner = buffer + ((index_t(i - origin[0]) * extent[1] + (j - origin[1])) * extent[2] + (k - origin[2]));
+    if (!mirrored)
+      for (index_t s = 0; s < Components * slots; ++s) stencil_sum[s] = 0.0;
     for (index_t member_index = first; member_index < last; ++member_index) {
       const index_t p = members[member_index];
       int flip[3];
@@ -501,13 +508,6 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         mi = mi < last_interval ? mi : last_interval;
         m[d] = folded[d] ? 0 : mi;
         t[d] = folded[d] ? 0.0 : v - static_cast<double>(mi);
-      }
-      const int mirror_class = flip[0] * 4 + flip[1] * 2 + flip[2];
-      // Unmirrored table: the slots are the stencil, summed in place.
-      double* rows = mirrored ? class_rows + mirror_class * class_size : stencil_sum;
-      if (!(used & (1u << mirror_class))) {
-        used |= 1u << mirror_class;
-        for (index_t s = 0; s < class_size; ++s) rows[s] = 0.0;
       }
       const float* corner_row[8];
       double corner_weight[8];
@@ -529,57 +529,56 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       for (int comp = 0; comp < Components; ++comp)
         q[comp] = quantity[comp * stride + p] * inverse_norm;
       // Combine the corner rows once per slot (one store per slot and component, not one per
-      // corner); 4 corners in 2-D, 8 in 3-D.
-      const float* __restrict__ r0 = corner_row[0];
-      const float* __restrict__ r1 = corner_row[1 % corners];
-      const float* __restrict__ r2 = corner_row[2 % corners];
-      const float* __restrict__ r3 = corner_row[3 % corners];
-      const double w0 = corner_weight[0], w1 = corners > 1 ? corner_weight[1] : 0.0;
-      const double w2 = corners > 2 ? corner_weight[2] : 0.0;
-      const double w3 = corners > 3 ? corner_weight[3] : 0.0;
-      double* __restrict__ comp_rows[Components];
-      for (int comp = 0; comp < Components; ++comp) comp_rows[comp] = rows + comp * slots;
-      if (corners <= 4) {
-        for (index_t s = 0; s < slots; ++s) {
-          const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s];
-          for (int comp = 0; comp < Components; ++comp) comp_rows[comp][s] += q[comp] * v;
-        }
-      } else {
-        const float* __restrict__ r4 = corner_row[4];
-        const float* __restrict__ r5 = corner_row[5];
-        const float* __restrict__ r6 = corner_row[6];
-        const float* __restrict__ r7 = corner_row[7];
-        const double w4 = corner_weight[4], w5 = corner_weight[5], w6 = corner_weight[6],
-                     w7 = corner_weight[7];
-        for (index_t s = 0; s < slots; ++s) {
-          const double v = w0 * r0[s] + w1 * r1[s] + w2 * r2[s] + w3 * r3[s] + w4 * r4[s] +
-                           w5 * r5[s] + w6 * r6[s] + w7 * r7[s];
-          for (int comp = 0; comp < Components; ++comp) comp_rows[comp][s] += q[comp] * v;
-        }
+      // corner); 4 corners in 2-D, 8 in 3-D (the unused ones weigh 0).
+      const float* __restrict__ r[8];
+      double w[8];
+      for (int c = 0; c < 8; ++c) {
+        r[c] = corner_row[c % corners];
+        w[c] = c < corners ? corner_weight[c] : 0.0;
       }
-    }
-    if (mirrored) for (index_t o = 0; o < Components * stencil; ++o) stencil_sum[o] = 0.0;
-    for (int mirror_class = 0; mirror_class < 8 && mirrored; ++mirror_class) {
-      if (!(used & (1u << mirror_class))) continue;
-      const double* rows = class_rows + mirror_class * class_size;
-      const std::int32_t* ox = stencil_index[0] + (mirror_class >> 2) * slot[0];
-      const std::int32_t* oy = stencil_index[1] + ((mirror_class >> 1) & 1) * slot[1];
-      const std::int32_t* oz = stencil_index[2] + (mirror_class & 1) * slot[2];
+      if (!mirrored && corners <= 4) {
+        for (index_t s = 0; s < slots; ++s) {
+          const double v = w[0] * r[0][s] + w[1] * r[1][s] + w[2] * r[2][s] + w[3] * r[3][s];
+          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * slots + s] += q[comp] * v;
+        }
+        continue;
+      }
+      if (!mirrored) {
+        for (index_t s = 0; s < slots; ++s) {
+          const double v = w[0] * r[0][s] + w[1] * r[1][s] + w[2] * r[2][s] + w[3] * r[3][s] + w[4] * r[4][s] +
+                           w[5] * r[5][s] + w[6] * r[6][s] + w[7] * r[7][s];
+          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * slots + s] += q[comp] * v;
+        }
+        continue;
+      }
+      // Mirrored: slot (sx, sy, sz) of a particle mirrored by flip lands on stencil position
+      // (ox[sx], oy[sy], oz[sz]); along z the positions run by +1, or -1 when mirrored along z.
+      const std::int32_t* ox = stencil_index[0] + flip[0] * slot[0];
+      const std::int32_t* oy = stencil_index[1] + flip[1] * slot[1];
+      const std::int32_t* oz = stencil_index[2] + flip[2] * slot[2];
+      double line_weights[mollifier_line_slots];
       index_t s = 0;
       for (int sx = 0; sx < slot[0]; ++sx)
-        for (int sy = 0; sy < slot[1]; ++sy) {
-          const int base = (ox[sx] * span[1] + oy[sy]) * span[2];
-          for (int sz = 0; sz < slot[2]; ++sz, ++s)
-            for (int comp = 0; comp < Components; ++comp)
-              stencil_sum[comp * stencil + base + oz[sz]] += rows[comp * slots + s];
+        for (int sy = 0; sy < slot[1]; ++sy, s += slot[2]) {
+          for (int c = 0; c < slot[2]; ++c)
+            line_weights[c] = w[0] * r[0][s + c] + w[1] * r[1][s + c] + w[2] * r[2][s + c] + w[3] * r[3][s + c] +
+                              w[4] * r[4][s + c] + w[5] * r[5][s + c] + w[6] * r[6][s + c] + w[7] * r[7][s + c];
+          double* line = cell_corner + (index_t(ox[sx]) * extent[1] + oy[sy]) * extent[2] + oz[0];
+          for (int comp = 0; comp < Components; ++comp) {
+            double* target = line + comp * buffer_cells;
+            if (flip[2])
+              for (int c = 0; c < slot[2]; ++c) target[-c] += q[comp] * line_weights[c];
+            else
+              for (int c = 0; c < slot[2]; ++c) target[c] += q[comp] * line_weights[c];
+          }
         }
     }
-    // Onto the tile buffer: stencil position o along d is buffer cell (c_d - origin_d) + o.
-    const index_t li = i - origin[0], lj = j - origin[1], lk = k - origin[2];
+    if (mirrored) return;
+    // The stencil onto the tile buffer: stencil position o along d is buffer cell (c_d - origin_d) + o.
     if (span[2] == 1 && extent[2] == 1) {  // one cell along z (2-D): rows contiguous along y
       for (int a = 0; a < span[0]; ++a)
         for (int comp = 0; comp < Components; ++comp) {
-          double* __restrict__ line = buffer + comp * buffer_cells + (li + a) * extent[1] + lj;
+          double* __restrict__ line = cell_corner + comp * buffer_cells + a * extent[1];
           const double* __restrict__ from = stencil_sum + comp * stencil + a * span[1];
           for (int b = 0; b < span[1]; ++b) line[b] += from[b];
         }
@@ -588,46 +587,40 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
     int o = 0;
     for (int a = 0; a < span[0]; ++a)
       for (int b = 0; b < span[1]; ++b) {
-        double* line = buffer + ((li + a) * extent[1] + (lj + b)) * extent[2] + lk;
+        double* line = cell_corner + (index_t(a) * extent[1] + b) * extent[2];
         for (int c = 0; c < span[2]; ++c, ++o)
           for (int comp = 0; comp < Components; ++comp)
             line[comp * buffer_cells + c] += stencil_sum[comp * stencil + o];
       }
   };
 
-  // Four colours (parity of the tile along each tiling direction); within a colour every tile
+  // Eight colours (the parity of the tile along each direction); within a colour every tile
   // writes its own cells, so the tiles run concurrently without atomics, in any order.
   const bool parallel = count > parallel_threshold;
-  for (int colour = 0; colour < 4; ++colour) {
-    const int b0 = colour >> 1, b1 = colour & 1;
-    const index_t n0 = (tiles[0] - b0 + 1) / 2, n1 = (tiles[1] - b1 + 1) / 2;
+  for (int colour = 0; colour < 8; ++colour) {
+    const int parity[3] = {colour >> 2, (colour >> 1) & 1, colour & 1};
+    index_t per[3];
+    for (int d = 0; d < 3; ++d) per[d] = (tiles[d] - parity[d] + 1) / 2;
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
-    for (index_t tile = 0; tile < n0 * n1; ++tile) {
+    for (index_t tile = 0; tile < per[0] * per[1] * per[2]; ++tile) {
       double* scratch = scratch_all + omp_get_thread_num() * scratch_size;
-      const int t0 = static_cast<int>(2 * (tile / n1) + b0);
-      const int t1 = static_cast<int>(2 * (tile % n1) + b1);
-      const std::int32_t begin0 = t0 * tile_width[0];
-      const std::int32_t end0 = t0 == tiles[0] - 1 ? n[tile_dir[0]] : begin0 + tile_width[0];
-      const std::int32_t begin1 = t1 * tile_width[1];
-      const std::int32_t end1 = t1 == tiles[1] - 1 ? n[tile_dir[1]] : begin1 + tile_width[1];
-      double* buffer = scratch + 8 * class_size + Components * stencil;
-      std::int32_t origin[3] = {0, 0, 0};
-      origin[tile_dir[0]] = begin0;
-      origin[tile_dir[1]] = begin1;
+      const index_t index[3] = {tile / (per[1] * per[2]), (tile / per[2]) % per[1], tile % per[2]};
+      std::int32_t origin[3], end[3];
+      for (int d = 0; d < 3; ++d) {
+        const index_t t = 2 * index[d] + parity[d];
+        origin[d] = tile_edge[d][t];
+        end[d] = tile_edge[d][t + 1];
+      }
+      double* buffer = scratch + Components * stencil;
       bool touched = false;
-      std::int32_t c[3];
-      for (c[tile_dir[0]] = begin0; c[tile_dir[0]] < end0; ++c[tile_dir[0]])
-        for (c[tile_dir[1]] = begin1; c[tile_dir[1]] < end1; ++c[tile_dir[1]])
-          for (c[other_dir] = 0; c[other_dir] < n[other_dir]; ++c[other_dir])
-            deposit_cell(c[0], c[1], c[2], scratch, buffer, origin, touched);
+      for (std::int32_t i = origin[0]; i < end[0]; ++i)
+        for (std::int32_t j = origin[1]; j < end[1]; ++j)
+          for (std::int32_t k = origin[2]; k < end[2]; ++k) deposit_cell(i, j, k, scratch, buffer, origin, touched);
       if (!touched) continue;
       // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
       // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
-      std::int32_t last[3] = {end0, end1, n[other_dir]};
       index_t span_of[3];
-      span_of[tile_dir[0]] = last[0] - begin0 + 2 * reach[tile_dir[0]];
-      span_of[tile_dir[1]] = last[1] - begin1 + 2 * reach[tile_dir[1]];
-      span_of[other_dir] = last[2] + 2 * reach[other_dir];
+      for (int d = 0; d < 3; ++d) span_of[d] = end[d] - origin[d] + 2 * reach[d];
       for (index_t a = 0; a < span_of[0]; ++a) {
         const index_t ci = unfold[0][origin[0] + a];
         for (index_t b = 0; b < span_of[1]; ++b) {

@@ -49,6 +49,7 @@ struct MollifierSettings {
 // the table and the per-thread scratch would grow without bound).
 inline constexpr int mollifier_max_slots = 4096;
 inline constexpr int mollifier_max_stencil = 4096;
+inline constexpr int mollifier_line_slots = 64;  // cells along z one particle may reach
 
 class Mollifier {
  public:
@@ -130,11 +131,11 @@ class Mollifier {
   std::vector<float> table_;       // [node][slot], raw integrals (single precision)
   std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
 
-  // Colouring of the scatter: tiles along two directions, each at least 2 * reach cells wide, so
-  // that tiles of equal parity never write the same cell and run concurrently without atomics.
-  std::array<int, 2> tile_dir_{0, 1};
-  std::array<int, 2> tiles_{1, 1};
-  std::array<int, 2> tile_width_{1, 1};
+  // Colouring of the scatter: tiles along each direction (one where it is too short), each
+  // at least 2 * reach cells wide, so that tiles of equal parity never write the same cell and
+  // run concurrently without atomics; tile t along d spans [tile_edge_[d][t], tile_edge_[d][t+1]).
+  std::array<int, 3> tiles_{1, 1, 1};
+  std::array<std::vector<std::int32_t>, 3> tile_edge_;
 
   // The scatter's working arrays, kept between calls so that a time step allocates nothing once
   // the particle count has been reached (a scatter is therefore not reentrant on one object).
