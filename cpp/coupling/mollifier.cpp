@@ -195,11 +195,13 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     // that direction is the integral over the whole line, independent of where the particle sits.
     nodes_[d] = folded_[d] ? 1 : (mirrored_ ? intervals_ : 2 * intervals_) + 1;
   }
-  if (slot_total_ > mollifier_max_slots || slots_[2] > mollifier_line_slots)
+  // (the mirrored table's scatter weighs a z line of slots at a time on the stack)
+  if (slot_total_ > mollifier_max_slots || (mirrored_ && slots_[2] > mollifier_line_slots))
     throw std::invalid_argument("kernel_width " + std::to_string(kernel_width) +
                                 " reaches more than " + std::to_string(mollifier_max_slots) +
-                                " cells per particle (or " + std::to_string(mollifier_line_slots) +
-                                " along z); use a smaller kernel or coarser cells");
+                                " cells per particle (or, with the mirrored table, " +
+                                std::to_string(mollifier_line_slots) + " along z); use a smaller kernel, "
+                                "coarser cells or the whole-cell table (mirror = 0)");
 
   for (int d = 0; d < 3; ++d) {
     const std::int64_t n = grid.cells[d];

@@ -49,7 +49,7 @@ struct MollifierSettings {
 // the table and the per-thread scratch would grow without bound).
 inline constexpr int mollifier_max_slots = 4096;
 inline constexpr int mollifier_max_stencil = 4096;
-inline constexpr int mollifier_line_slots = 64;  // cells along z one particle may reach
+inline constexpr int mollifier_line_slots = 64;  // cells along z one particle may reach (mirrored table)
 
 class Mollifier {
  public:

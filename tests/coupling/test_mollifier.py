@@ -403,3 +403,17 @@ def test_rejects_bad_arguments():
     assert default.scatter(np.zeros((0, 3)), np.zeros(0)).sum() == 0.0
     with pytest.raises(ValueError, match="quantity"):
         m.scatter(np.zeros((3, 3)), np.zeros(2))
+
+
+def test_a_kernel_reaching_far_along_z_needs_the_whole_cell_table():
+    """Cells 14 times finer along z: the kernel reaches 35 cells along z (71 slots, 3,479 in
+    all). The whole-cell table takes it and conserves the volume; the mirrored table, whose 3-D
+    scatter weighs a z line of at most 64 slots at a time, refuses it with the way out."""
+    cells, length = (10, 10, 140), (0.1, 0.1, 0.1)
+    whole = _core.Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=0)
+    assert whole.slot_count == 7 * 7 * 71
+    position = np.random.default_rng(3).uniform(0.0, 0.1, (50, 3))
+    volume = np.full(50, 1e-6)
+    assert whole.scatter(position, volume).sum() * whole.cell_volume == pytest.approx(50e-6, rel=1e-12)
+    with pytest.raises(ValueError, match="along z.*mirror = 0"):
+        _core.Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=1)
