@@ -305,8 +305,8 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   // most tiles first.
   std::array<index_t, 3> width{}, margin{};
   for (int d = 0; d < 3; ++d) {
-    margin[d] = folded_[d] ? 0 : 2 * std::max(-offset_min_[d], offset_max_[d]);
-    width[d] = folded_[d] || grid.cells[d] < 2 * std::max<index_t>(1, margin[d]) ? grid.cells[d] : std::max<index_t>(1, margin[d]);
+    margin[d] = 2 * reach_[d];  // 0 where a single cell folds
+    width[d] = folded_[d] || grid.cells[d] < 2 * margin[d] ? grid.cells[d] : margin[d];
   }
   auto buffer_cells = [&](int widened, index_t candidate) {
     index_t cells = 1;
@@ -320,7 +320,7 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
   for (int d : order)
     for (int widen : {4, 2}) {
       const index_t candidate = margin[d] * widen;
-      if (candidate > 0 && grid.cells[d] / candidate >= 8 && buffer_cells(d, candidate) <= 4096) {
+      if (!folded_[d] && grid.cells[d] / candidate >= 8 && buffer_cells(d, candidate) <= 4096) {
         width[d] = candidate;
         break;
       }
@@ -331,8 +331,17 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     tiles_[d] = t < 2 ? 1 : t;
     // tile t spans [edge[t], edge[t + 1]), the remainder spread over the tiles
     tile_edge_[d].resize(static_cast<std::size_t>(tiles_[d] + 1));
-    for (int k = 0; k <= tiles_[d]; ++k)
+    index_t widest = 0;
+    for (int k = 0; k <= tiles_[d]; ++k) {
       tile_edge_[d][static_cast<std::size_t>(k)] = static_cast<std::int32_t>(k * grid.cells[d] / tiles_[d]);
+      if (k > 0) widest = std::max<index_t>(widest, tile_edge_[d][k] - tile_edge_[d][k - 1]);
+    }
+    // a tile's buffer: the widest tile and the stencil's overhang, unfolded; unfold_[d][u] is the
+    // cell in the box of unfolded coordinate u - reach (periodic image or mirror cell)
+    buffer_extent_[d] = widest + margin[d];
+    unfold_[d].resize(static_cast<std::size_t>(grid.cells[d] + margin[d]));
+    for (index_t u = 0; u < grid.cells[d] + margin[d]; ++u)
+      unfold_[d][static_cast<std::size_t>(u)] = fold_into_box(u - reach_[d], grid.cells[d], grid.box.periodic[d]);
   }
 }
 
@@ -456,21 +465,10 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const index_t* starts = cell_start;
 
   // Scratch per thread, kept by the mollifier (design §3): the cell's stencil and the tile's
-  // buffer.
-  // Tile buffer: the widest tile's cells and the stencil's overhang, unfolded (extent[d] cells
-  // along d).
-  index_t extent[3];
-  std::vector<std::int32_t> unfold_map[3];  // unfolded coordinate + reach -> cell in the box
-  for (int d = 0; d < 3; ++d) {
-    index_t length = 0;
-    for (int t = 0; t < tiles[d]; ++t) length = std::max<index_t>(length, tile_edge[d][t + 1] - tile_edge[d][t]);
-    extent[d] = length + 2 * reach_[d];
-    unfold_map[d].resize(static_cast<std::size_t>(n[d] + 2 * reach_[d]));
-    for (index_t u = 0; u < n[d] + 2 * reach_[d]; ++u)
-      unfold_map[d][static_cast<std::size_t>(u)] = fold_into_box(u - reach_[d], n[d], periodic[d]);
-  }
+  // buffer (extent[d] cells along d).
+  const index_t extent[3] = {buffer_extent_[0], buffer_extent_[1], buffer_extent_[2]};
   const int reach[3] = {reach_[0], reach_[1], reach_[2]};
-  const std::int32_t* unfold[3] = {unfold_map[0].data(), unfold_map[1].data(), unfold_map[2].data()};
+  const std::int32_t* unfold[3] = {unfold_[0].data(), unfold_[1].data(), unfold_[2].data()};
   const index_t buffer_cells = extent[0] * extent[1] * extent[2];
   const index_t scratch_size = Components * stencil + Components * buffer_cells;
   w.scratch.resize(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
@@ -495,7 +493,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
     // buffer cell of stencil position 0 along every direction: (c_d - origin_d)
     double* const cell_corner = buffer + ((index_t(i - origin[0]) * extent[1] + (j - origin[1])) * extent[2] + (k - origin[2]));
     if (!mirrored)
-      for (index_t s = 0; s < Components * slots; ++s) stencil_sum[s] = 0.0;
+      for (index_t o = 0; o < Components * stencil; ++o) stencil_sum[o] = 0.0;
     for (index_t member_index = first; member_index < last; ++member_index) {
       const index_t p = members[member_index];
       int flip[3];
@@ -538,10 +536,11 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         r[c] = corner_row[c % corners];
         w[c] = c < corners ? corner_weight[c] : 0.0;
       }
+      // Whole-cell table: slot s is stencil position s.
       if (!mirrored && corners <= 4) {
         for (index_t s = 0; s < slots; ++s) {
           const double v = w[0] * r[0][s] + w[1] * r[1][s] + w[2] * r[2][s] + w[3] * r[3][s];
-          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * slots + s] += q[comp] * v;
+          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * stencil + s] += q[comp] * v;
         }
         continue;
       }
@@ -549,7 +548,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         for (index_t s = 0; s < slots; ++s) {
           const double v = w[0] * r[0][s] + w[1] * r[1][s] + w[2] * r[2][s] + w[3] * r[3][s] + w[4] * r[4][s] +
                            w[5] * r[5][s] + w[6] * r[6][s] + w[7] * r[7][s];
-          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * slots + s] += q[comp] * v;
+          for (int comp = 0; comp < Components; ++comp) stencil_sum[comp * stencil + s] += q[comp] * v;
         }
         continue;
       }

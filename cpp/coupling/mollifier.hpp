@@ -136,6 +136,10 @@ class Mollifier {
   // run concurrently without atomics; tile t along d spans [tile_edge_[d][t], tile_edge_[d][t+1]).
   std::array<int, 3> tiles_{1, 1, 1};
   std::array<std::vector<std::int32_t>, 3> tile_edge_;
+  // A tile's buffer: buffer_extent_[d] cells along d (the widest tile and 2 * reach); buffer
+  // cell b of a tile starting at cell o is the box's cell unfold_[d][o + b].
+  std::array<index_t, 3> buffer_extent_{1, 1, 1};
+  std::array<std::vector<std::int32_t>, 3> unfold_;
 
   // The scatter's working arrays, kept between calls so that a time step allocates nothing once
   // the particle count has been reached (a scatter is therefore not reentrant on one object).

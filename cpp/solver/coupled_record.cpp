@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/field.hpp"
 #include "core/order_statistic.hpp"
 #include "core/reduce.hpp"
 #include "solver/coupled_step.hpp"
@@ -61,10 +62,7 @@ double CoupledStep::pressure_drop() const {
   const Grid& g = gas_.settings().grid;
   const double* p = gas_.pressure.data();
   auto row_sum = [&](index_t i) {
-    double sum = 0.0;
-    for (index_t j = 0; j < L.n[1]; ++j)
-      for (index_t k = 0; k < L.n[2]; ++k) sum += p[L.at(i, j, k)];
-    return sum;
+    return interior_sum(Layout::of({1, L.n[1], L.n[2]}), [&](index_t, index_t j, index_t k) { return p[L.at(i, j, k)]; });
   };
   const bool bottom = block.first_cell()[0] == 0;
   const bool top = block.first_cell()[0] + L.n[0] == g.cells[0];
@@ -80,17 +78,16 @@ double CoupledStep::mean_volume_fraction_below(double height) const {
   const Layout& L = gas_.layout();
   const Grid& g = gas_.settings().grid;
   const double* eps = gas_.volume_fraction.data();
-  double sum = 0.0, count = 0.0;
-  for (index_t i = 0; i < L.n[0]; ++i) {
-    const double centre = (static_cast<double>(block.first_cell()[0] + i) + 0.5) * g.box.length[0] /
-                          static_cast<double>(g.cells[0]);
-    if (!(centre < height)) continue;
-    for (index_t j = 0; j < L.n[1]; ++j)
-      for (index_t k = 0; k < L.n[2]; ++k) sum += eps[L.at(i, j, k)];
-    count += static_cast<double>(L.n[1] * L.n[2]);
-  }
-  sum = block.sum_all(sum);
-  count = block.sum_all(count);
+  auto below = [&](index_t i) {
+    return (static_cast<double>(block.first_cell()[0] + i) + 0.5) * g.box.length[0] / static_cast<double>(g.cells[0]) <
+           height;
+  };
+  index_t rows = 0;
+  for (index_t i = 0; i < L.n[0]; ++i) rows += below(i) ? 1 : 0;
+  const double sum = block.sum_all(interior_sum(L, [&](index_t i, index_t j, index_t k) {
+    return below(i) ? eps[L.at(i, j, k)] : 0.0;
+  }));
+  const double count = block.sum_all(static_cast<double>(rows * L.n[1] * L.n[2]));
   return count > 0 ? sum / count : std::numeric_limits<double>::quiet_NaN();
 }
 

@@ -688,8 +688,10 @@ class Simulation:
 
     def _log_gas_step_changes(self, rows: dict) -> None:
         """The gas-step control's decisions (time.gas_cfl_limit, cpp/solver/gas_step_control.hpp)."""
+        if not self.ranks.root:
+            return
         for time, cfl, before, after in zip(rows["time"], rows["gas_cfl"], rows["substeps"], rows["next_substeps"]):
-            if after != before and self.ranks.root:
+            if after != before:
                 why = (f"gas CFL {cfl:.3g} above time.gas_cfl_limit = {self.case.time.gas_cfl_limit:g}"
                        if after < before else "the gas slower again")
                 log.info("t = %.6g s: %s: %d particle steps per gas step (were %d)", time, why, after, before)
