@@ -1,7 +1,9 @@
-"""Cost of the particle -> gas mollification (Eqs. 17-19): seconds per scatter (one scalar, e.g.
-the solid volume) and per scatter3 (a vector, e.g. the interphase force), 1 and 2 threads, for
-the R3 lattice (212,552 particles on 384 x 384 x 1 cells) and a 3-D box (100^3 particles on 64^3
-cells); plus the cost of direct quadrature per particle, which the table replaces.
+"""Cost of the particle -> gas mollification (Eqs. 17-19), both kernels (`gas.mollifier`: tensor,
+the default, and the paper's radial one) timed alternately in one process, so that the machine's
+drift falls on both: seconds per scatter (one scalar, e.g. the solid volume) and per scatter5
+(the coupled step's five quantities), 1 and 2 threads, for the R3 lattice (212,552 particles on
+384 x 384 x 1 cells) and a 3-D box (100^3 particles on 64^3 cells); plus the radial kernel's
+direct quadrature per particle, which its table replaces.
 
     python benchmarks/mollify.py [--repeats 5] [--json out.json]
 """
@@ -45,34 +47,37 @@ def box_configuration(per_side=100, cells=64, length=0.02):
 
 def measure(name, geometry, position, diameter, repeats):
     dx = geometry["length"][0] / geometry["cells"][0]
-    start = time.perf_counter()
-    m = _core.Mollifier(geometry["cells"], geometry["lo"], geometry["length"],
-                        geometry["periodic"], dx)
-    construct = time.perf_counter() - start
     n = len(position)
     volume = np.pi / 6.0 * diameter**3
-    force = np.random.default_rng(1).normal(size=(n, 3))
-    quantity = np.stack([volume, volume, volume], axis=1)
-    record = dict(name=name, particles=n, cells=list(geometry["cells"]),
-                  table_intervals=m.table_intervals, stencil_slots=m.slot_count,
-                  table_megabytes=m.table_bytes / 1e6, construction_seconds=construct,
-                  threads={})
+    five = np.column_stack([volume, np.random.default_rng(1).normal(size=(n, 4))])
+    three = np.ascontiguousarray(five[:, :3])
+    record = dict(name=name, particles=n, cells=list(geometry["cells"]), kernels={})
+    kernels = {}
+    for kernel in ("tensor", "radial"):
+        start = time.perf_counter()
+        m = _core.Mollifier(geometry["cells"], geometry["lo"], geometry["length"], geometry["periodic"], dx,
+                            kernel=kernel)
+        kernels[kernel] = m
+        total = m.scatter(position, volume).sum() * m.cell_volume
+        record["kernels"][kernel] = dict(
+            construction_seconds=time.perf_counter() - start, table_megabytes=m.table_bytes / 1e6,
+            cells_per_particle=m.slot_count, threads={},
+            volume_conservation_relative_error=abs(total - volume.sum()) / volume.sum())
     previous = _core.max_threads()
     for threads in (1, 2):
         _core.set_threads(threads)
-        m.time_scatter(position, quantity, components=1, repeats=1)  # warm up
-        scatter = min(m.time_scatter(position, quantity, components=1, repeats=1)
-                      for _ in range(repeats))
-        scatter3 = min(m.time_scatter(position, force, components=3, repeats=1)
-                       for _ in range(repeats))
-        record["threads"][threads] = dict(
-            scatter_seconds=scatter, scatter3_seconds=scatter3,
-            scatter_ns_per_particle=scatter / n * 1e9, scatter3_ns_per_particle=scatter3 / n * 1e9)
+        best = {k: [np.inf, np.inf] for k in kernels}
+        for _ in range(repeats):  # alternated: the drift falls on both kernels
+            for kernel, m in kernels.items():
+                best[kernel][0] = min(best[kernel][0], m.time_scatter(position, three, 1, 1))
+                best[kernel][1] = min(best[kernel][1], m.time_scatter(position, five, 5, 1))
+        for kernel, (one, all_five) in best.items():
+            record["kernels"][kernel]["threads"][threads] = dict(
+                scatter_seconds=one, scatter5_seconds=all_five, scatter_ns_per_particle=one / n * 1e9,
+                scatter5_ns_per_particle=all_five / n * 1e9)
     _core.set_threads(previous)
     sample = position[np.random.default_rng(2).choice(n, 20, replace=False)]
-    record["direct_quadrature_seconds_per_particle"] = m.time_direct(sample)
-    total = m.scatter(position, volume).sum() * m.cell_volume
-    record["volume_conservation_relative_error"] = abs(total - volume.sum()) / volume.sum()
+    record["kernels"]["radial"]["direct_quadrature_seconds_per_particle"] = kernels["radial"].time_direct(sample)
     return record
 
 
@@ -86,17 +91,15 @@ def main():
     for build in (r3_configuration, box_configuration):
         record = measure(*build(), repeats=args.repeats)
         results["configurations"].append(record)
-        print(f"{record['name']}: {record['particles']} particles, table "
-              f"{record['table_megabytes']:.1f} MB ({record['table_intervals']} intervals, "
-              f"{record['stencil_slots']} slots), built in {record['construction_seconds']:.2f} s")
-        for threads, t in record["threads"].items():
-            print(f"  {threads} thread(s): scatter {t['scatter_seconds'] * 1e3:8.2f} ms "
-                  f"({t['scatter_ns_per_particle']:6.1f} ns/particle), scatter3 "
-                  f"{t['scatter3_seconds'] * 1e3:8.2f} ms ({t['scatter3_ns_per_particle']:6.1f} "
-                  f"ns/particle)")
-        print(f"  direct quadrature: {record['direct_quadrature_seconds_per_particle'] * 1e6:.1f} "
-              f"us/particle (one thread); volume conservation error "
-              f"{record['volume_conservation_relative_error']:.1e}")
+        print(f"{record['name']}: {record['particles']} particles")
+        for kernel, k in record["kernels"].items():
+            print(f"  {kernel}: table {k['table_megabytes']:.1f} MB, built in {k['construction_seconds']:.2f} s, "
+                  f"{k['cells_per_particle']} cells per particle, volume error {k['volume_conservation_relative_error']:.1e}")
+            for threads, t in k["threads"].items():
+                ratio = t["scatter5_seconds"] / record["kernels"]["radial"]["threads"][threads]["scatter5_seconds"]
+                print(f"    {threads} thread(s): scatter {t['scatter_seconds'] * 1e3:8.2f} ms "
+                      f"({t['scatter_ns_per_particle']:6.1f} ns/particle), scatter5 {t['scatter5_seconds'] * 1e3:8.2f} ms "
+                      f"({t['scatter5_ns_per_particle']:6.1f} ns/particle, {ratio:.2f} of radial)")
     if args.json:
         with open(args.json, "w") as f:
             json.dump(results, f, indent=2)

@@ -2,10 +2,12 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
+#include <nanobind/stl/string.h>
 #include <nanobind/stl/tuple.h>
 
 #include <chrono>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "bindings/register.hpp"
@@ -48,9 +50,16 @@ nb::ndarray<nb::numpy, double> owned(std::vector<double>&& data, std::vector<std
                                         strides.data());
 }
 
+MollifierKernel kernel_named(const std::string& name) {
+  if (name == "tensor") return MollifierKernel::tensor;
+  if (name == "radial") return MollifierKernel::radial;
+  throw std::invalid_argument("kernel must be 'tensor' or 'radial', got '" + name + "'");
+}
+
 MollifierSettings settings_from(int table_intervals, int outer_points, int outer_subintervals,
-                                int inner_points, int mirror = -1) {
+                                int inner_points, int mirror = -1, const std::string& kernel = "radial") {
   MollifierSettings s;
+  s.kernel = kernel_named(kernel);
   s.mirror = mirror;
   s.table_intervals = table_intervals;
   s.outer_points = outer_points;
@@ -70,16 +79,17 @@ void bind_coupling(nb::module_& m) {
           [](Mollifier* self, std::array<std::int64_t, 3> cells, std::array<double, 3> lo,
              std::array<double, 3> length, std::array<bool, 3> periodic, double kernel_width,
              int table_intervals, int outer_points, int outer_subintervals, int inner_points,
-             int mirror) {
+             int mirror, const std::string& kernel) {
             Grid grid{Box{lo, length, periodic}, cells};
+            const MollifierSettings settings =
+                settings_from(table_intervals, outer_points, outer_subintervals, inner_points, mirror, kernel);
             nb::gil_scoped_release release;
-            new (self) Mollifier(grid, kernel_width,
-                                 settings_from(table_intervals, outer_points, outer_subintervals,
-                                               inner_points, mirror));
+            new (self) Mollifier(grid, kernel_width, settings);
           },
           nb::arg("cells"), nb::arg("lo"), nb::arg("length"), nb::arg("periodic"),
           nb::arg("kernel_width") = 0.0, nb::arg("table_intervals") = 0, nb::arg("outer_points") = 4,
-          nb::arg("outer_subintervals") = 2, nb::arg("inner_points") = 8, nb::arg("mirror") = -1)
+          nb::arg("outer_subintervals") = 2, nb::arg("inner_points") = 8, nb::arg("mirror") = -1,
+          nb::arg("kernel") = "tensor")
       .def(
           "scatter",
           [](const Mollifier& self, Positions position, Scalars quantity) {
@@ -174,12 +184,14 @@ void bind_coupling(nb::module_& m) {
              int repeats) {
             const auto n = static_cast<index_t>(position.shape(0));
             std::vector<double> x = component_major(position, "position");
-            std::vector<double> q = component_major(quantity, "quantity");
-            std::vector<double> out(static_cast<std::size_t>(3 * self.grid().cell_count()));
+            std::vector<double> q = component_major_k(quantity, components == 5 ? 5 : 3, "quantity");
+            std::vector<double> out(static_cast<std::size_t>(5 * self.grid().cell_count()));
             nb::gil_scoped_release release;
             const auto start = std::chrono::steady_clock::now();
             for (int r = 0; r < repeats; ++r) {
-              if (components == 3)
+              if (components == 5)
+                self.scatter5(n, x.data(), n, q.data(), out.data());
+              else if (components == 3)
                 self.scatter3(n, x.data(), n, q.data(), out.data());
               else
                 self.scatter(n, x.data(), n, q.data(), out.data());
@@ -189,7 +201,7 @@ void bind_coupling(nb::module_& m) {
           },
           nb::arg("position"), nb::arg("quantity"), nb::arg("components") = 1,
           nb::arg("repeats") = 3,
-          "Seconds per scatter (components=1, quantity[:, 0]) or scatter3, layout conversion "
+          "Seconds per scatter (components=1, quantity[:, 0]), scatter3 or scatter5 (quantity (n, 5)), layout conversion "
           "excluded.")
       .def(
           "time_direct",
@@ -207,6 +219,7 @@ void bind_coupling(nb::module_& m) {
           },
           nb::arg("position"),
           "Seconds per particle to compute its weights by direct quadrature (one thread).")
+      .def_prop_ro("kernel", [](const Mollifier& self) { return self.tensor() ? "tensor" : "radial"; })
       .def_prop_ro("table_intervals", &Mollifier::table_intervals)
       .def_prop_ro("table_bytes", &Mollifier::table_bytes)
       .def_prop_ro("table_mirrored", &Mollifier::table_mirrored)

@@ -1,5 +1,7 @@
 #include "coupling/mollifier.hpp"
 
+#include "coupling/tensor_kernel.hpp"
+
 #include <omp.h>
 
 #include <algorithm>
@@ -8,6 +10,7 @@
 #include <map>
 #include <stdexcept>
 #include <string>
+#include <type_traits>
 
 namespace fluidbed {
 
@@ -126,6 +129,18 @@ FLUIDBED_INLINE std::int32_t locate(double x, double lo, double inverse_h, std::
   return c;
 }
 
+// A particle's merged weights as the lists weights() returns, cells of zero weight left out.
+void nonzero_weights(const std::map<std::int64_t, double>& merged, std::vector<std::int64_t>& cell,
+                     std::vector<double>& gamma) {
+  cell.clear();
+  gamma.clear();
+  for (const auto& [index, value] : merged) {
+    if (value == 0.0) continue;
+    cell.push_back(index);
+    gamma.push_back(value);
+  }
+}
+
 // Map a cell coordinate beyond the box into it: periodic image, or mirror cell at a wall
 // (repeated for stencils wider than the box).
 std::int32_t fold_into_box(std::int64_t m, std::int64_t n, bool periodic) {
@@ -161,16 +176,59 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
       settings.outer_subintervals < 1 || settings.table_intervals < 0)
     throw std::invalid_argument("quadrature points must lie in [1, 16], subintervals >= 1");
 
-  bool any_single = false;
   cell_volume_ = 1.0;
+  for (int d = 0; d < 3; ++d) {
+    cell_volume_ *= grid.spacing(d);
+    folded_[d] = grid.cells[d] == 1;
+  }
+  if (tensor())
+    build_tensor_lines();
+  else
+    build_radial_table();
+  build_tiles();
+}
+
+// The tensor kernel needs no table: per direction, the radius in cells and the cells a particle
+// reaches (coupling/tensor_kernel.hpp).
+void Mollifier::build_tensor_lines() {
+  const double delta_t = kernel_width_ * tensor_width_ratio;
+  mirrored_ = false;
+  intervals_ = 0;
+  slot_total_ = 1;
+  for (int d = 0; d < 3; ++d) {
+    nodes_[d] = 1;
+    slots_[d] = 1;
+    reach_[d] = 0;
+    if (!folded_[d]) {
+      tensor_radius_[d] = tensor_support * delta_t / grid_.spacing(d);
+      delta_per_cell_[d] = grid_.spacing(d) / delta_t;
+      const TensorLine line(tensor_radius_[d]);
+      slots_[d] = line.count;
+      reach_[d] = std::max(-line.lowest, line.highest);
+    }
+    span_[d] = 2 * reach_[d] + 1;
+    slot_total_ *= slots_[d];
+    if (slots_[d] > tensor_max_line || slot_total_ > mollifier_max_slots)
+      throw std::invalid_argument("kernel_width " + std::to_string(kernel_width_) + " reaches more than " +
+                                  std::to_string(tensor_max_line) + " cells along a direction (or " +
+                                  std::to_string(mollifier_max_slots) +
+                                  " cells in all) per particle; use a smaller kernel or coarser cells");
+  }
+}
+
+// The radial kernel's table of cell integrals on a lattice of in-cell offsets, and the maps of
+// its slots onto cells and onto a cell's stencil.
+void Mollifier::build_radial_table() {
+  const Grid& grid = grid_;
+  const double kernel_width = kernel_width_;
+  const MollifierSettings& settings = settings_;
+  bool any_single = false;
   slot_total_ = 1;
   for (int d = 0; d < 3; ++d) {
     const double reach = kernel_support * kernel_width / grid.spacing(d);  // in cells
-    cell_volume_ *= grid.spacing(d);
     // Cells [a, a + 1) met by the support (g - reach, g + reach) for an offset g in [0, 1/2].
     offset_min_[d] = static_cast<int>(std::floor(-reach - 1.0)) + 1;
     offset_max_[d] = static_cast<int>(std::ceil(0.5 + reach)) - 1;
-    folded_[d] = grid.cells[d] == 1;
     any_single = any_single || folded_[d];
   }
   intervals_ = settings.table_intervals > 0 ? settings.table_intervals : (any_single ? 64 : 16);
@@ -295,7 +353,10 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     table_sum[node] = sum;
   });
   build_seconds_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
 
+void Mollifier::build_tiles() {
+  const Grid& grid = grid_;
   // Tiles for the coloured scatter, along every direction that holds two or more: tiles of
   // equal parity along all directions are >= 2 * reach apart along one, so their writes never
   // overlap. A periodic direction needs an even tile count (the last tile meets the first).
@@ -338,7 +399,9 @@ Mollifier::Mollifier(const Grid& grid, double kernel_width, const MollifierSetti
     }
     // a tile's buffer: the widest tile and the stencil's overhang, unfolded; unfold_[d][u] is the
     // cell in the box of unfolded coordinate u - reach (periodic image or mirror cell)
-    buffer_extent_[d] = widest + margin[d];
+    // (+1 along the contiguous direction for the tensor kernel's lines of 8 cells, from -reach)
+    const bool contiguous = d == (folded_[2] ? 1 : 2);
+    buffer_extent_[d] = widest + margin[d] + (tensor() && contiguous && !folded_[d] ? 1 : 0);
     unfold_[d].resize(static_cast<std::size_t>(grid.cells[d] + margin[d]));
     for (index_t u = 0; u < grid.cells[d] + margin[d]; ++u)
       unfold_[d][static_cast<std::size_t>(u)] = fold_into_box(u - reach_[d], grid.cells[d], grid.box.periodic[d]);
@@ -481,15 +544,8 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // added to the tile's buffer. Mirrored table (3-D): each particle's rows go straight onto the
   // buffer, a z line of slots at a time (upwards, or downwards when mirrored along z). The
   // buffer is zeroed on the tile's first occupied cell, so that empty tiles cost nothing.
-  auto deposit_cell = [&](std::int32_t i, std::int32_t j, std::int32_t k, double* stencil_sum,
-                          double* buffer, const std::int32_t origin[3], bool& touched) {
-    const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
-    const index_t first = starts[cell], last = starts[cell + 1];
-    if (first == last) return;
-    if (!touched) {
-      for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
-      touched = true;
-    }
+  auto deposit_radial = [&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first, index_t last,
+                            double* stencil_sum, double* buffer, const std::int32_t origin[3]) {
     // buffer cell of stencil position 0 along every direction: (c_d - origin_d)
     double* const cell_corner = buffer + ((index_t(i - origin[0]) * extent[1] + (j - origin[1])) * extent[2] + (k - origin[2]));
     if (!mirrored)
@@ -595,47 +651,150 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       }
   };
 
+  // Tensor kernel: each particle's three lines of weights (exact, coupling/tensor_kernel.hpp),
+  // their product times q straight onto the tile's buffer, the contiguous direction innermost
+  // (y in 2-D, where z holds a single cell, else z).
+  const double radius[3] = {tensor_radius_[0], tensor_radius_[1], tensor_radius_[2]};
+  const double delta_per_cell[3] = {delta_per_cell_[0], delta_per_cell_[1], delta_per_cell_[2]};
+  // Tensor kernel: the buffer holds a cell's Components values together (cell-major), so that a
+  // particle's line along the contiguous direction (y where z holds a single cell, else z) is
+  // one run of line * Components doubles: the products q_comp w_c are formed once per particle
+  // and each row of the other directions adds its weight times them, in whole vector lanes.
+  auto deposit_tensor = [&](auto window_cells, std::int32_t i, std::int32_t j, std::int32_t k, index_t first_member,
+                            index_t last_member, double* buffer, const std::int32_t origin[3]) {
+    // window > 0: each line spans the 8 cells from -3 (the default kernel on cubic or square
+    // cells, reach 3), the same addresses for every particle of a cell; 0: the general case,
+    // lines of slot[d] cells from each particle's first.
+    constexpr int window = decltype(window_cells)::value;
+    const int inner = folded[2] ? 1 : 2;  // the contiguous direction
+    // buffer cell of the particle's own cell: (c_d - origin_d) + reach_d along every direction
+    const index_t own = (index_t(i - origin[0] + reach[0]) * extent[1] + (j - origin[1] + reach[1])) * extent[2] +
+                        (k - origin[2] + reach[2]);
+    for (index_t member_index = first_member; member_index < last_member; ++member_index) {
+      const index_t p = members[member_index];
+      double weight[3][tensor_max_line];
+      int first[3];
+      double norm = 1.0;
+      for (int d = 0; d < 3; ++d) {
+        if (folded[d]) {  // every image in the single cell
+          weight[d][0] = 1.0;
+          first[d] = 0;
+          continue;
+        }
+        double f;
+        locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
+        first[d] = tensor_first_cell(f, radius[d]);
+        if constexpr (window > 0)  // the window from -reach
+          norm *= tensor_cell_weights<window>(f, -reach[d], delta_per_cell[d], window, weight[d]);
+        else
+          norm *= tensor_cell_weights(f, first[d], delta_per_cell[d], slot[d], weight[d]);
+      }
+      const double inverse_norm = 1.0 / norm;  // Eq. 19: the weights sum to one exactly
+      double q[Components];
+      for (int comp = 0; comp < Components; ++comp) q[comp] = quantity[comp * stride + p] * inverse_norm;
+      // the line along the contiguous direction, q_comp w_c, and where it starts
+      const int line_cells = window > 0 ? window : slot[inner];
+      const int line_start = window > 0 ? -reach[inner] : first[inner];
+      const double* w_inner = weight[inner];
+      double line[tensor_max_line * Components];
+      for (int c = 0; c < (window > 0 ? window : line_cells); ++c)
+        for (int comp = 0; comp < Components; ++comp) line[c * Components + comp] = q[comp] * w_inner[c];
+      const int run = (window > 0 ? window : line_cells) * Components;
+      // rows: the cells the support meets along x (and y in 3-D), from the first of them
+      const int rows0 = window > 0 ? 6 : slot[0];
+      const double* w0 = weight[0] + (window > 0 ? first[0] + reach[0] : 0);
+      if (folded[2]) {  // 2-D: rows along x, the line along y
+        double* const corner = buffer + (own + index_t(first[0]) * extent[1] + line_start) * Components;
+        for (int a = 0; a < rows0; ++a) {
+          double* __restrict__ row = corner + index_t(a) * extent[1] * Components;
+          const double wa = w0[a];
+          for (int r = 0; r < run; ++r) row[r] += wa * line[r];
+        }
+        continue;
+      }
+      const int rows1 = window > 0 ? 6 : slot[1];
+      const double* w1 = weight[1] + (window > 0 ? first[1] + reach[1] : 0);
+      double* const corner = buffer + (own + (index_t(first[0]) * extent[1] + first[1]) * extent[2] + line_start) * Components;
+      for (int a = 0; a < rows0; ++a)
+        for (int b = 0; b < rows1; ++b) {
+          double* __restrict__ row = corner + (index_t(a) * extent[1] + b) * extent[2] * Components;
+          const double wab = w0[a] * w1[b];
+          for (int r = 0; r < run; ++r) row[r] += wab * line[r];
+        }
+    }
+  };
+  // The default kernel on cubic or square cells (delta = dx) meets 6 cells per direction within
+  // a reach of 3: its lines then take the fixed window of 8 (unrolled, whole vector lanes).
+  bool window_of_8 = !folded[0] && !folded[1];
+  for (int d = 0; d < 3; ++d) window_of_8 = window_of_8 && (folded[d] || (slot[d] == 6 && reach[d] == 3));
+
   // Eight colours (the parity of the tile along each direction); within a colour every tile
   // writes its own cells, so the tiles run concurrently without atomics, in any order.
   const bool parallel = count > parallel_threshold;
-  for (int colour = 0; colour < 8; ++colour) {
-    const int parity[3] = {colour >> 2, (colour >> 1) & 1, colour & 1};
-    index_t per[3];
-    for (int d = 0; d < 3; ++d) per[d] = (tiles[d] - parity[d] + 1) / 2;
+  // the buffer's layout: component-major (radial) or a cell's components together (tensor)
+  const index_t cell_stride = tensor() ? Components : 1;
+  const index_t component_stride = tensor() ? 1 : buffer_cells;
+  auto over_tiles = [&](auto&& deposit_cell) {
+    for (int colour = 0; colour < 8; ++colour) {
+      const int parity[3] = {colour >> 2, (colour >> 1) & 1, colour & 1};
+      index_t per[3];
+      for (int d = 0; d < 3; ++d) per[d] = (tiles[d] - parity[d] + 1) / 2;
 #pragma omp parallel for schedule(dynamic, 1) if (parallel)
-    for (index_t tile = 0; tile < per[0] * per[1] * per[2]; ++tile) {
-      double* scratch = scratch_all + omp_get_thread_num() * scratch_size;
-      const index_t index[3] = {tile / (per[1] * per[2]), (tile / per[2]) % per[1], tile % per[2]};
-      std::int32_t origin[3], end[3];
-      for (int d = 0; d < 3; ++d) {
-        const index_t t = 2 * index[d] + parity[d];
-        origin[d] = tile_edge[d][t];
-        end[d] = tile_edge[d][t + 1];
-      }
-      double* buffer = scratch + Components * stencil;
-      bool touched = false;
-      for (std::int32_t i = origin[0]; i < end[0]; ++i)
-        for (std::int32_t j = origin[1]; j < end[1]; ++j)
-          for (std::int32_t k = origin[2]; k < end[2]; ++k) deposit_cell(i, j, k, scratch, buffer, origin, touched);
-      if (!touched) continue;
-      // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
-      // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
-      index_t span_of[3];
-      for (int d = 0; d < 3; ++d) span_of[d] = end[d] - origin[d] + 2 * reach[d];
-      for (index_t a = 0; a < span_of[0]; ++a) {
-        const index_t ci = unfold[0][origin[0] + a];
-        for (index_t b = 0; b < span_of[1]; ++b) {
-          const index_t base = (ci * n[1] + unfold[1][origin[1] + b]) * n[2];
-          const double* line = buffer + (a * extent[1] + b) * extent[2];
-          for (index_t z = 0; z < span_of[2]; ++z) {
-            const index_t cell = base + unfold[2][origin[2] + z];
-            for (int comp = 0; comp < Components; ++comp)
-              out[comp * cells + cell] += line[comp * buffer_cells + z];
+      for (index_t tile = 0; tile < per[0] * per[1] * per[2]; ++tile) {
+        double* scratch = scratch_all + omp_get_thread_num() * scratch_size;
+        const index_t index[3] = {tile / (per[1] * per[2]), (tile / per[2]) % per[1], tile % per[2]};
+        std::int32_t origin[3], end[3];
+        for (int d = 0; d < 3; ++d) {
+          const index_t t = 2 * index[d] + parity[d];
+          origin[d] = tile_edge[d][t];
+          end[d] = tile_edge[d][t + 1];
+        }
+        double* buffer = scratch + Components * stencil;
+        bool touched = false;
+        for (std::int32_t i = origin[0]; i < end[0]; ++i)
+          for (std::int32_t j = origin[1]; j < end[1]; ++j)
+            for (std::int32_t k = origin[2]; k < end[2]; ++k) {
+              // the cell's particles, the buffer zeroed at the tile's first occupied cell
+              const index_t cell = (index_t(i) * n[1] + j) * n[2] + k;
+              if (starts[cell] == starts[cell + 1]) continue;
+              if (!touched) {
+                for (index_t b = 0; b < Components * buffer_cells; ++b) buffer[b] = 0.0;
+                touched = true;
+              }
+              deposit_cell(i, j, k, starts[cell], starts[cell + 1], scratch, buffer, origin);
+            }
+        if (!touched) continue;
+        // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
+        // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
+        index_t span_of[3];
+        for (int d = 0; d < 3; ++d) span_of[d] = end[d] - origin[d] + 2 * reach[d];
+        for (index_t a = 0; a < span_of[0]; ++a) {
+          const index_t ci = unfold[0][origin[0] + a];
+          for (index_t b = 0; b < span_of[1]; ++b) {
+            const index_t base = (ci * n[1] + unfold[1][origin[1] + b]) * n[2];
+            const index_t line = (a * extent[1] + b) * extent[2];
+            for (index_t z = 0; z < span_of[2]; ++z) {
+              const index_t cell = base + unfold[2][origin[2] + z];
+              for (int comp = 0; comp < Components; ++comp)
+                out[comp * cells + cell] += buffer[(line + z) * cell_stride + comp * component_stride];
+            }
           }
         }
       }
     }
-  }
+  };
+  if (tensor() && window_of_8)
+    over_tiles([&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first, index_t last, double*, double* buffer,
+                   const std::int32_t origin[3]) {
+      deposit_tensor(std::integral_constant<int, 8>{}, i, j, k, first, last, buffer, origin);
+    });
+  else if (tensor())
+    over_tiles([&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first, index_t last, double*, double* buffer,
+                   const std::int32_t origin[3]) {
+      deposit_tensor(std::integral_constant<int, 0>{}, i, j, k, first, last, buffer, origin);
+    });
+  else
+    over_tiles(deposit_radial);
 
   const double inverse_volume = 1.0 / cell_volume_;
   for_each(Components * cells, [&](index_t c) { out[c] *= inverse_volume; });
@@ -663,6 +822,10 @@ void Mollifier::scatter6(index_t count, const double* position, index_t stride,
 
 void Mollifier::weights(const double point[3], bool direct, const MollifierSettings* quadrature,
                         std::vector<std::int64_t>& cell, std::vector<double>& gamma) const {
+  if (tensor()) {
+    tensor_weights(point, cell, gamma);
+    return;
+  }
   std::int32_t c[3];
   int flip[3];
   double g[3];
@@ -712,13 +875,37 @@ void Mollifier::weights(const double point[3], bool direct, const MollifierSetti
         const std::int64_t k = target_[2][(flip[2] * grid_.cells[2] + c[2]) * slots_[2] + sz];
         merged[grid_.linear(i, j, k)] += row[static_cast<std::size_t>(s)] / norm;
       }
-  cell.clear();
-  gamma.clear();
-  for (const auto& [index, value] : merged) {
-    if (value == 0.0) continue;
-    cell.push_back(index);
-    gamma.push_back(value);
+  nonzero_weights(merged, cell, gamma);
+}
+
+// The tensor kernel's weights are exact: `direct` and the quadrature do not apply.
+void Mollifier::tensor_weights(const double point[3], std::vector<std::int64_t>& cell,
+                               std::vector<double>& gamma) const {
+  std::int32_t c[3];
+  int first[3];
+  double weight[3][tensor_max_line];
+  double norm = 1.0;
+  for (int d = 0; d < 3; ++d) {
+    double f;
+    c[d] = locate(point[d], grid_.box.lo[d], 1.0 / grid_.spacing(d), static_cast<std::int32_t>(grid_.cells[d]),
+                  grid_.box.periodic[d], f);
+    first[d] = 0;
+    weight[d][0] = 1.0;
+    if (folded_[d]) continue;
+    first[d] = tensor_first_cell(f, tensor_radius_[d]);
+    norm *= tensor_cell_weights(f, first[d], delta_per_cell_[d], slots_[d], weight[d]);
   }
+  std::map<std::int64_t, double> merged;
+  for (int a = 0; a < slots_[0]; ++a)
+    for (int b = 0; b < slots_[1]; ++b)
+      for (int e = 0; e < slots_[2]; ++e) {
+        std::int64_t ijk[3];
+        const int slot[3] = {a, b, e};
+        for (int d = 0; d < 3; ++d)
+          ijk[d] = fold_into_box(std::int64_t(c[d]) + first[d] + slot[d], grid_.cells[d], grid_.box.periodic[d]);
+        merged[grid_.linear(ijk[0], ijk[1], ijk[2])] += weight[0][a] * weight[1][b] * weight[2][e] / norm;
+      }
+  nonzero_weights(merged, cell, gamma);
 }
 
 }  // namespace fluidbed

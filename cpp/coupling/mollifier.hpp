@@ -1,6 +1,11 @@
 // Particle -> gas mollification (paper §3.2, Eqs. 17-19).
 //
-// A particle quantity q_p is spread over the cells around the particle with the weights
+// Two kernels (MollifierSettings::kernel). The default, `tensor`, is the product of Eq. 17's
+// spline along each direction, widened to the radial kernel's second moment
+// (coupling/tensor_kernel.hpp): its cell integrals are exact products of closed forms. `radial`
+// is the paper's kernel as written, below.
+//
+// Radial: a particle quantity q_p is spread over the cells around the particle with the weights
 //   gamma_i = int_{V_i} zeta(|x - x_p| / delta) dV / sum_j int_{V_j} zeta(|x - x_p| / delta) dV,
 // zeta the radial quartic B-spline of Eq. 17 (support |x| <= 2.5 delta). The denominator is
 // evaluated with the same quadrature as the numerator, so sum_i gamma_i = 1 to round-off for
@@ -28,7 +33,11 @@
 
 namespace fluidbed {
 
+enum class MollifierKernel { tensor, radial };
+
 struct MollifierSettings {
+  MollifierKernel kernel = MollifierKernel::tensor;
+  // The rest concerns the radial kernel's table and quadrature.
   // Table resolution: node spacing 1/(2 table_intervals) of a cell along each direction (the
   // number of intervals over half a cell); 0 picks the default (16, or 64 when a direction has a
   // single cell, as in 2-D).
@@ -84,6 +93,7 @@ class Mollifier {
   const Grid& grid() const { return grid_; }
   double kernel_width() const { return kernel_width_; }
   const MollifierSettings& settings() const { return settings_; }
+  bool tensor() const { return settings_.kernel == MollifierKernel::tensor; }
   // Cells beyond its own that a particle's weights reach along d (0 where a single cell folds).
   int reach(int d) const { return reach_[d]; }
   // An upper bound of reach(d) for a grid of this spacing, robust to its last bits.
@@ -100,6 +110,10 @@ class Mollifier {
   // (cell units, in [0, 1/2] for the mirrored table, [0, 1] otherwise), one value per stencil
   // slot, slot order (x, y, z) with z fastest.
   void cell_integrals(const double g[3], const MollifierSettings& quadrature, double* slots) const;
+  void tensor_weights(const double point[3], std::vector<std::int64_t>& cell, std::vector<double>& gamma) const;
+  void build_radial_table();
+  void build_tensor_lines();
+  void build_tiles();
   template <int Components>
   void scatter_components(index_t count, const double* position, index_t stride,
                           const double* quantity, double* out) const;
@@ -128,6 +142,9 @@ class Mollifier {
   // stencil_index_[d][flip * slots_[d] + s] is the stencil position of slot s.
   std::array<int, 3> reach_{}, span_{};
   std::array<std::vector<std::int32_t>, 3> stencil_index_;
+  // Tensor kernel: per direction the kernel's radius in cells and the spacing in units of
+  // delta_t; a particle's weights run over slots_[d] cells from its offset `first`.
+  std::array<double, 3> tensor_radius_{}, delta_per_cell_{};
   std::vector<float> table_;       // [node][slot], raw integrals (single precision)
   std::vector<double> table_sum_;  // [node]: sum over slots (the Eq. 19 denominator)
 

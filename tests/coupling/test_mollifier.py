@@ -1,6 +1,8 @@
-"""Particle -> gas mollification (Eqs. 17-19): exact normalisation, conservation, folding at
-periodic and wall boundaries, tabulation error against direct quadrature, the weights against
-an independent integration of Eq. 17, determinism."""
+"""Particle -> gas mollification with the paper's radial kernel (Eqs. 17-19, `kernel="radial"`):
+exact normalisation, conservation, folding at periodic and wall boundaries, tabulation error
+against direct quadrature, the weights against an independent integration of Eq. 17,
+determinism. The default tensor kernel: test_mollifier_tensor.py."""
+import functools
 import itertools
 
 import numpy as np
@@ -9,6 +11,8 @@ from scipy.integrate import cubature
 
 from fluidbed import Case, _core
 from fluidbed.simulation.initial import lattice_particles
+
+Mollifier = functools.partial(_core.Mollifier, kernel="radial")
 
 DX = 2.0**-10        # grid spacing [m] (~1 mm), a power of 2: cell centres and faces are exact
 LAYER = 2.297e-4     # 2-D layer thickness (one lattice spacing) [m], smaller than DX
@@ -20,12 +24,12 @@ REFERENCE = dict(direct=True, outer_points=12, outer_subintervals=6, inner_point
 
 
 def grid_3d(cells=12, **kw):
-    return _core.Mollifier((cells, cells, cells), (0.0, 0.0, 0.0), (cells * DX,) * 3,
+    return Mollifier((cells, cells, cells), (0.0, 0.0, 0.0), (cells * DX,) * 3,
                            (False, True, True), DX, **kw)
 
 
 def grid_2d(cells=16, **kw):
-    return _core.Mollifier((cells, cells, 1), (0.0, 0.0, 0.0), (cells * DX, cells * DX, LAYER),
+    return Mollifier((cells, cells, 1), (0.0, 0.0, 0.0), (cells * DX, cells * DX, LAYER),
                            (False, True, True), DX, **kw)
 
 
@@ -270,9 +274,9 @@ def test_reach_and_27_cell_fraction(mollifier_3d, mollifier_2d):
 def test_wall_folds_weights_into_mirror_cells():
     """Next to a wall, the weights equal those of the same particle in an unbounded grid with
     the cells beyond the wall added to their mirror cells."""
-    walled = _core.Mollifier((12, 8, 8), (0.0, 0.0, 0.0), (12 * DX, 8 * DX, 8 * DX),
+    walled = Mollifier((12, 8, 8), (0.0, 0.0, 0.0), (12 * DX, 8 * DX, 8 * DX),
                              (False, True, True), DX, table_intervals=4)
-    open_grid = _core.Mollifier((24, 8, 8), (-6 * DX, 0.0, 0.0), (24 * DX, 8 * DX, 8 * DX),
+    open_grid = Mollifier((24, 8, 8), (-6 * DX, 0.0, 0.0), (24 * DX, 8 * DX, 8 * DX),
                                 (True, True, True), DX, table_intervals=4)
     for x in (0.0, 0.2 * DX, 1.7 * DX, 12 * DX - 0.4 * DX, 12 * DX):
         point = np.array([x, 3.3 * DX, 4.6 * DX])
@@ -286,9 +290,9 @@ def test_wall_folds_weights_into_mirror_cells():
 
 def test_single_periodic_cell_collects_every_image():
     """2-D: one z cell thinner than dx; its weights equal a 3-D grid's summed over z."""
-    thin = _core.Mollifier((10, 10, 1), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, LAYER),
+    thin = Mollifier((10, 10, 1), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, LAYER),
                            (False, True, True), DX, table_intervals=2)
-    layered = _core.Mollifier((10, 10, 24), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, 24 * LAYER),
+    layered = Mollifier((10, 10, 24), (0.0, 0.0, 0.0), (10 * DX, 10 * DX, 24 * LAYER),
                               (False, True, True), DX, table_intervals=1)
     point = np.array([4.3 * DX, 5.8 * DX, 0.7 * LAYER])
     summed = {}
@@ -302,9 +306,9 @@ def test_single_periodic_cell_collects_every_image():
 def test_narrow_periodic_direction_wraps_repeatedly():
     """A periodic direction with fewer cells than the kernel spans still sums to one and
     matches a wide periodic grid folded by hand."""
-    narrow = _core.Mollifier((8, 8, 3), (0, 0, 0), (8 * DX, 8 * DX, 3 * DX), (False, True, True),
+    narrow = Mollifier((8, 8, 3), (0, 0, 0), (8 * DX, 8 * DX, 3 * DX), (False, True, True),
                              DX, table_intervals=4)
-    wide = _core.Mollifier((8, 8, 12), (0, 0, 0), (8 * DX, 8 * DX, 12 * DX), (False, True, True),
+    wide = Mollifier((8, 8, 12), (0, 0, 0), (8 * DX, 8 * DX, 12 * DX), (False, True, True),
                            DX, table_intervals=4)
     point = np.array([3.2 * DX, 2.9 * DX, 1.4 * DX])
     folded = {}
@@ -319,7 +323,7 @@ def test_narrow_periodic_direction_wraps_repeatedly():
 def r3():
     case = Case.load("R3")
     particles = lattice_particles(case)
-    m = _core.Mollifier(tuple(case.cells), (0.0, 0.0, 0.0), tuple(case.box_length),
+    m = Mollifier(tuple(case.cells), (0.0, 0.0, 0.0), tuple(case.box_length),
                         tuple(case.periodic), case.box_length[0] / case.cells[0])
     return case, particles, m
 
@@ -392,12 +396,12 @@ def test_result_independent_of_thread_count(which, mirror):
 
 def test_rejects_bad_arguments():
     with pytest.raises(ValueError, match="kernel_width"):
-        _core.Mollifier((4, 4, 4), (0, 0, 0), (1, 1, 1), (False, True, True), -1.0)
+        Mollifier((4, 4, 4), (0, 0, 0), (1, 1, 1), (False, True, True), -1.0)
     with pytest.raises(ValueError, match="kernel_width"):
-        _core.Mollifier((64, 64, 64), (0, 0, 0), (1, 1, 1), (False, True, True), 0.2)
+        Mollifier((64, 64, 64), (0, 0, 0), (1, 1, 1), (False, True, True), 0.2)
     m = grid_2d(cells=8, table_intervals=2)
     assert m.kernel_width == DX
-    default = _core.Mollifier((8, 8, 1), (0, 0, 0), (8 * DX, 8 * DX, LAYER), (False, True, True),
+    default = Mollifier((8, 8, 1), (0, 0, 0), (8 * DX, 8 * DX, LAYER), (False, True, True),
                               table_intervals=2)
     assert default.kernel_width == DX                 # delta = dx by default (§3.2)
     assert default.scatter(np.zeros((0, 3)), np.zeros(0)).sum() == 0.0
@@ -410,10 +414,10 @@ def test_a_kernel_reaching_far_along_z_needs_the_whole_cell_table():
     all). The whole-cell table takes it and conserves the volume; the mirrored table, whose 3-D
     scatter weighs a z line of at most 64 slots at a time, refuses it with the way out."""
     cells, length = (10, 10, 140), (0.1, 0.1, 0.1)
-    whole = _core.Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=0)
+    whole = Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=0)
     assert whole.slot_count == 7 * 7 * 71
     position = np.random.default_rng(3).uniform(0.0, 0.1, (50, 3))
     volume = np.full(50, 1e-6)
     assert whole.scatter(position, volume).sum() * whole.cell_volume == pytest.approx(50e-6, rel=1e-12)
     with pytest.raises(ValueError, match="along z.*mirror = 0"):
-        _core.Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=1)
+        Mollifier(cells, (0, 0, 0), length, (False, True, True), 0.01, table_intervals=1, mirror=1)

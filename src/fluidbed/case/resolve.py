@@ -311,6 +311,7 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
              "must be 'gas_step' or 'particle_step'")
     _require(gas["coupling"] in ("two_way", "one_way"), "gas.coupling", gas["coupling"], "must be 'two_way' or 'one_way'")
     _require(gas["wall"] in ("slip", "no_slip"), "gas.wall", gas["wall"], "must be 'slip' or 'no_slip'")
+    _require(gas["mollifier"] in ("tensor", "radial"), "gas.mollifier", gas["mollifier"], "must be 'tensor' or 'radial'")
     _require(gas["sub_iterations"] >= 1, "gas.sub_iterations", gas["sub_iterations"], "must be >= 1")
     _require(gas["pressure_solver"] in ("auto", "fft", "multigrid", "hypre"), "gas.pressure_solver",
              gas["pressure_solver"], "must be 'auto', 'fft', 'multigrid' or 'hypre' (several ranks only)")

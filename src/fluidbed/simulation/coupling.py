@@ -52,7 +52,7 @@ class TwoWayCoupling:
                              comm=self.ranks.comm if decomposition is not None else None)
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
         self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
-                                         self.length[0] / self.cells[0])
+                                         self.length[0] / self.cells[0], kernel=g.mollifier)
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
         dem.enable_fluid()
