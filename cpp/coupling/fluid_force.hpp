@@ -9,14 +9,17 @@
 
 namespace fluidbed {
 
-struct FluidForce {
+// Frozen: hold beta (drag_coefficient_now) from the start of the gas step instead of
+// re-evaluating the drag law at every stage (gas.drag_update = "gas_step"): f_drag = beta (u_f -
+// u_p) stays exact in u_p; only the weak Re dependence of beta is frozen over the gas step, like
+// the gas itself (first order, as the paper's coupling). No transcendental function is then left
+// in the particle loop, which the step kernels run as vector lanes (`vectorizable`).
+template <bool Frozen>
+struct FluidForceOf {
   static constexpr bool active = true;
+  static constexpr bool vectorizable = Frozen;
+  static constexpr bool frozen_coefficient = Frozen;
   DragModel drag;
-  // Hold beta (drag_coefficient_now) from the start of the gas step instead of re-evaluating the
-  // drag law at every stage: f_drag = beta (u_f - u_p) stays exact in u_p; only the weak Re
-  // dependence of beta is frozen over the gas step, like the gas itself (first order, as the
-  // paper's coupling), and no transcendental function is left in the particle loop.
-  bool frozen_coefficient = false;
   index_t stride;
   const double* radius;
   const double* fluid_velocity;   // 3 components, `stride` apart
@@ -27,8 +30,8 @@ struct FluidForce {
   double* drag_coefficient_now;   // beta of the latest evaluation, for record()
   const double* mean_diameter;    // local Sauter mean <d> at the particle (polydisperse), else null
 
-  static FluidForce of(ParticleStore& p, const DragModel& drag, bool frozen = false) {
-    return {drag, frozen, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
+  static FluidForceOf of(ParticleStore& p, const DragModel& drag) {
+    return {drag, p.count, p.radius.data(), p.fluid.velocity.data(), p.fluid.volume_fraction.data(),
             p.fluid.stress_force.data(), p.fluid.exchange_force.data(), p.fluid.drag_coefficient.data(),
             p.fluid.drag_coefficient_now.data(), p.fluid.polydisperse ? p.fluid.mean_diameter.data() : nullptr};
   }
@@ -41,13 +44,13 @@ struct FluidForce {
   }
 
   // The same law over the store's current arrays (after a migration replaced them).
-  FluidForce rebound(ParticleStore& p) const { return of(p, drag, frozen_coefficient); }
+  FluidForceOf rebound(ParticleStore& p) const { return of(p, drag); }
 
   FLUIDBED_INLINE void force(index_t i, const double* u, double* f) const {
     const index_t s = stride;
     const double w[3] = {fluid_velocity[i] - u[0], fluid_velocity[s + i] - u[1], fluid_velocity[2 * s + i] - u[2]};
     double beta = drag_coefficient_now[i];
-    if (!frozen_coefficient) {
+    if constexpr (!Frozen) {
       const double slip = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
       beta = beta_of(i, slip);
       drag_coefficient_now[i] = beta;
@@ -57,7 +60,7 @@ struct FluidForce {
 
   // beta of every particle at its current velocity (the start of a gas step).
   void freeze(const double* velocity) const {
-    const FluidForce self = *this;
+    const FluidForceOf self = *this;
     for_each(stride, [=](index_t i) {
       const index_t s = self.stride;
       double w2 = 0.0;
@@ -74,5 +77,8 @@ struct FluidForce {
     drag_coefficient[i] += drag_coefficient_now[i];
   }
 };
+
+using FluidForce = FluidForceOf<false>;        // the drag law at every stage
+using FrozenFluidForce = FluidForceOf<true>;   // beta held over the gas step
 
 }  // namespace fluidbed

@@ -79,6 +79,7 @@ struct ListSchedule {
 // velocity (the drag of the coupling, cpp/coupling/fluid_force.hpp). The default adds nothing.
 struct NoExternalForce {
   static constexpr bool active = false;
+  static constexpr bool vectorizable = true;  // a law whose force() the step kernels may run as vector lanes
   FLUIDBED_INLINE void force(index_t, const double*, double*) const {}
   FLUIDBED_INLINE void record(index_t, const double*) const {}
 };

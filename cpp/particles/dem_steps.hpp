@@ -134,7 +134,7 @@ void DemSolver::step_rk2(const External& given, bool first_of_advance, bool last
   const PairView half{p.position_stage, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
   using Reduction = dem_detail::StepReduction;
 
-  constexpr bool simd = !External::active;
+  constexpr bool simd = External::vectorizable;
   const auto first = sweep_contacts<Reduction>(now, neighbors_, law, box, p.force, cross_value_, first_of_advance,
                                                [=](index_t i0, int n, const ForceBatch& fb, Reduction&) {
     for_batch<simd>(n, [&](int lane) {
@@ -152,13 +152,14 @@ void DemSolver::step_rk2(const External& given, bool first_of_advance, bool last
   auto second = sweep_contacts<Reduction>(half, neighbors_, law, box, p.force, cross_value_, false,
                                           [=](index_t i0, int n, const ForceBatch& fb, Reduction& acc) {
     dem_detail::LaneSpeeds lanes;
+    ForceBatch total;  // collision and external force, stored after the vector loop
     for_batch<simd>(n, [&](int lane) {
       const index_t i = i0 + lane;
       double f[3] = {fb.f[0][lane], fb.f[1][lane], fb.f[2][lane]};
       add_external_force(external, i, p.velocity_stage, s, f, true);
       for (int d = 0; d < 3; ++d) {
         const index_t k = d * s + i;
-        if (!simd && last_of_advance) p.force[k] = f[d];
+        total.f[d][lane] = f[d];
         p.position[k] += dt * p.velocity_stage[k];
         p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
       }
@@ -166,7 +167,7 @@ void DemSolver::step_rk2(const External& given, bool first_of_advance, bool last
       lanes.frame2[lane] = dem_detail::relative_norm2(p.velocity, s, i, frame);
       lanes.v2[lane] = dem_detail::norm2(p.velocity, s, i);
     });
-    if (simd && last_of_advance) fb.store(p.force, s, i0, n);  // out of the vector loop, which a conditional store would keep scalar
+    if (last_of_advance) total.store(p.force, s, i0, n);  // out of the vector loop, which a conditional store would keep scalar
     lanes.reduce_into(acc, i0, n, true, true, p, same);
   });
   second.overlap = first.overlap;
@@ -218,7 +219,7 @@ void DemSolver::step_verlet(const External& given, bool drifted, bool drift_next
   const External external = rebound(given, particles_);
   frame = schedule_.frame_velocity;
   const PairView c{p.position, p.velocity_stage, s, p.radius, p.inverse_mass, common_radius()};
-  constexpr bool simd = !External::active;
+  constexpr bool simd = External::vectorizable;
   auto kick = sweep_contacts<Reduction>(c, neighbors_, law, box, p.force, cross_value_, false,
                                         [=](index_t i0, int n, const ForceBatch& fb, Reduction& acc) {
     dem_detail::LaneSpeeds lanes;

@@ -53,9 +53,13 @@ void CoupledStep::step(bool append) {
   lap(0);
   std::fill(p.fluid.exchange_force.begin(), p.fluid.exchange_force.end(), 0.0);
   std::fill(p.fluid.drag_coefficient.begin(), p.fluid.drag_coefficient.end(), 0.0);
-  const FluidForce force = FluidForce::of(p, settings_.drag, settings_.frozen_drag);
-  if (settings_.frozen_drag) force.freeze(p.velocity.data());
-  particles_.advance_with(settings_.substeps, force, append);
+  if (settings_.frozen_drag) {
+    const FrozenFluidForce force = FrozenFluidForce::of(p, settings_.drag);
+    force.freeze(p.velocity.data());
+    particles_.advance_with(settings_.substeps, force, append);
+  } else {
+    particles_.advance_with(settings_.substeps, FluidForce::of(p, settings_.drag), append);
+  }
   lap(1);
   if (!particles_.health().ok()) return;
   sauter_current_ = false;
