@@ -17,6 +17,7 @@ it from the case and hands the records over.
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -27,6 +28,8 @@ from ..gas import GasSolver
 from ..io.ranked_file import Share
 from ..parallel.fields import block_from, gather_block
 from ..parallel.ranks import Ranks
+
+log = logging.getLogger(__name__)
 
 
 # gas.wall: the gas solver's condition at the walled lateral sides (domain.periodic false)
@@ -53,6 +56,9 @@ class TwoWayCoupling:
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
         self.mollifier = _core.Mollifier(list(self.cells), [0.0, 0.0, 0.0], list(self.length), list(self.periodic),
                                          self.length[0] / self.cells[0], kernel=g.mollifier)
+        log.info("coupling: %s, drag %s (beta %s), mollifier %s kernel, delta = %.3g m", g.coupling, g.drag_law,
+                 "held over the gas step" if g.drag_update == "gas_step" else "at every particle stage",
+                 g.mollifier, self.length[0] / self.cells[0])
         self.floor = g.volume_fraction_floor
         self.two_way = g.coupling == "two_way"
         dem.enable_fluid()
