@@ -57,7 +57,7 @@ MollifierKernel kernel_named(const std::string& name) {
 }
 
 MollifierSettings settings_from(int table_intervals, int outer_points, int outer_subintervals,
-                                int inner_points, int mirror = -1, const std::string& kernel = "radial") {
+                                int inner_points, int mirror = -1, const std::string& kernel = "tensor") {
   MollifierSettings s;
   s.kernel = kernel_named(kernel);
   s.mirror = mirror;
@@ -218,7 +218,8 @@ void bind_coupling(nb::module_& m) {
                        .count() / static_cast<double>(n);
           },
           nb::arg("position"),
-          "Seconds per particle to compute its weights by direct quadrature (one thread).")
+          "Seconds per particle to compute its weights directly (one thread): the radial kernel's "
+          "quadrature at the exact position, or the tensor kernel's closed form (the same as its scatter's).")
       .def_prop_ro("kernel", [](const Mollifier& self) { return self.tensor() ? "tensor" : "radial"; })
       .def_prop_ro("table_intervals", &Mollifier::table_intervals)
       .def_prop_ro("table_bytes", &Mollifier::table_bytes)
