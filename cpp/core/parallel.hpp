@@ -58,5 +58,15 @@ inline double reduce_max(index_t n, Body&& body) {
 
 int max_threads();
 void set_threads(int n);
+int thread_index();  // the calling thread's index in [0, max_threads()) inside a loop, 0 outside
+
+// Run body(i, thread) for i in [0, n), the items handed out one at a time (uneven work: a tile
+// of particles), on all threads when `parallel`; `thread` indexes the caller's per-thread
+// scratch. Each output should be written by exactly one i.
+template <class Body>
+inline void for_each_uneven(index_t n, bool parallel, Body&& body) {
+#pragma omp parallel for schedule(dynamic, 1) if (parallel)
+  for (index_t i = 0; i < n; ++i) body(i, thread_index());
+}
 
 }  // namespace fluidbed

@@ -2,8 +2,6 @@
 
 #include "coupling/tensor_kernel.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -534,7 +532,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   const std::int32_t* unfold[3] = {unfold_[0].data(), unfold_[1].data(), unfold_[2].data()};
   const index_t buffer_cells = extent[0] * extent[1] * extent[2];
   const index_t scratch_size = Components * stencil + Components * buffer_cells;
-  w.scratch.resize(static_cast<std::size_t>(omp_get_max_threads() * scratch_size));
+  w.scratch.resize(static_cast<std::size_t>(max_threads() * scratch_size));
   double* scratch_all = w.scratch.data();
 
   // One cell (i, j, k) holding particles. A particle's weights are the table rows of the 4 or 8
@@ -739,9 +737,8 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       const int parity[3] = {colour >> 2, (colour >> 1) & 1, colour & 1};
       index_t per[3];
       for (int d = 0; d < 3; ++d) per[d] = (tiles[d] - parity[d] + 1) / 2;
-#pragma omp parallel for schedule(dynamic, 1) if (parallel)
-      for (index_t tile = 0; tile < per[0] * per[1] * per[2]; ++tile) {
-        double* scratch = scratch_all + omp_get_thread_num() * scratch_size;
+      for_each_uneven(per[0] * per[1] * per[2], parallel, [&](index_t tile, int thread) {
+        double* scratch = scratch_all + thread * scratch_size;
         const index_t index[3] = {tile / (per[1] * per[2]), (tile / per[2]) % per[1], tile % per[2]};
         std::int32_t origin[3], end[3];
         for (int d = 0; d < 3; ++d) {
@@ -763,7 +760,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
               }
               deposit_cell(i, j, k, starts[cell], starts[cell + 1], scratch, buffer, origin);
             }
-        if (!touched) continue;
+        if (!touched) return;
         // Flush: buffer cell b along d is the unfolded coordinate origin_d - reach_d + b, folded
         // into the box (periodic image or mirror cell) by unfold[d][origin_d + b].
         index_t span_of[3];
@@ -780,7 +777,7 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
             }
           }
         }
-      }
+      });
     }
   };
   if (tensor() && window_of_8)
