@@ -695,10 +695,11 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
       const int line_start = window > 0 ? -reach[inner] : first[inner];
       const double* w_inner = weight[inner];
       double line[tensor_max_line * Components];
-      for (int c = 0; c < (window > 0 ? window : line_cells); ++c)
+      for (int c = 0; c < line_cells; ++c)
         for (int comp = 0; comp < Components; ++comp) line[c * Components + comp] = q[comp] * w_inner[c];
-      const int run = (window > 0 ? window : line_cells) * Components;
-      // rows: the cells the support meets along x (and y in 3-D), from the first of them
+      const int run = line_cells * Components;
+      // rows: the cells the support meets along x (and y in 3-D), from the first of them (6 on the
+      // window's path, written as a constant so that the loops unroll)
       const int rows0 = window > 0 ? 6 : slot[0];
       const double* w0 = weight[0] + (window > 0 ? first[0] + reach[0] : 0);
       if (folded[2]) {  // 2-D: rows along x, the line along y

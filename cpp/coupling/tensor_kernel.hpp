@@ -21,13 +21,13 @@ inline const double tensor_width_ratio = std::sqrt(23.0 / 25.0);
 inline constexpr double tensor_support = 2.5;  // in units of delta_t
 inline constexpr int tensor_max_line = 64;     // cells along one direction one particle may reach
 
+// (x)_+ as (x + |x|) / 2, exact, and arithmetic rather than a comparison, so that it vectorises.
+FLUIDBED_INLINE double positive_part(double x) { return 0.5 * (x + std::fabs(x)); }
+
 // Z(s) = int_{-inf}^{s} zeta(|t|) dt: the truncated-power form of the B-spline's integral,
 // (1/5!) sum_j (-1)^j C(5, j) (s + 5/2 - j)_+^5, evaluated on the lower half (t = -|s|, where its
 // three terms are at most 0.8 and hardly cancel) and reflected, Z(s) = 1 - Z(-s); written
 // without branches, so that a loop over a particle's cell edges vectorises.
-// (x)_+ as (x + |x|) / 2, exact, and arithmetic rather than a comparison, so that it vectorises.
-FLUIDBED_INLINE double positive_part(double x) { return 0.5 * (x + std::fabs(x)); }
-
 FLUIDBED_INLINE double spline_cumulative(double s) {
   const double t = -std::fabs(s);
   const double a = positive_part(t + 2.5), b = positive_part(t + 1.5), c = positive_part(t + 0.5);
