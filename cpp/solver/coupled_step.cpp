@@ -65,6 +65,8 @@ void CoupledStep::step(bool append) {
   sauter_current_ = false;
   exchange_to_gas();
   lap(2);
+  // the inflow of t^{n+1}: the gas step sets its boundary faces and its outflow from it
+  if (settings_.inlet_ramp_time > 0.0) gas_.set_inflow_velocity(settings_.inflow_at(particles_.time));
   gas_.step(settings_.substeps * particles_.settings().time_step);
   lap(3);
   check_gas();

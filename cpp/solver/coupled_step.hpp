@@ -34,6 +34,13 @@ struct CoupledSettings {
   bool polydisperse = false;
   double bed_height_fraction = 0.99;  // the bed height of the records (analysis/bed_height.py)
   double gas_cfl_limit = 0.0;         // time.gas_cfl_limit: 0 keeps the gas step fixed
+  // gas.inlet_ramp_time: the inflow rises linearly from 0 to inlet_velocity over it (0: none).
+  double inlet_velocity = 0.0;
+  double inlet_ramp_time = 0.0;
+  // The inflow's superficial velocity at time t.
+  double inflow_at(double t) const {
+    return inlet_ramp_time > 0.0 && t < inlet_ramp_time ? inlet_velocity * t / inlet_ramp_time : inlet_velocity;
+  }
 };
 
 class CoupledStep {

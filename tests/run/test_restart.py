@@ -58,9 +58,12 @@ def test_results_do_not_depend_on_thread_count():
     assert np.array_equal(by_id(one, "position"), by_id(two, "position"))
 
 
-def test_coupled_restart_is_bit_for_bit(tmp_path):
-    """With the gas phase: particles and gas continue exactly (gas state in the checkpoint)."""
-    case = Case.load("demo-2d", ["output.snapshot_interval=0", "output.checkpoint_interval=0", "analysis.enabled=false"])
+@pytest.mark.parametrize("settings", [[], ["gas.inlet_ramp_time=0.01"]], ids=["full-inlet", "inside-the-ramp"])
+def test_coupled_restart_is_bit_for_bit(tmp_path, settings):
+    """With the gas phase: particles and gas continue exactly (gas state in the checkpoint),
+    also from inside an inlet ramp (300 steps of 2.1e-5 s end before its 0.01 s)."""
+    case = Case.load("demo-2d", ["output.snapshot_interval=0", "output.checkpoint_interval=0", "analysis.enabled=false",
+                                 *settings])
     whole = Simulation(case, run_dir=tmp_path / "whole")
     whole.run(steps=300, progress=False)
     first = Simulation(case, run_dir=tmp_path / "split")

@@ -35,6 +35,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "viscosity": Key("float", 1.77e-5, "dynamic viscosity mu [Pa s] (Table 1)"),
         "inlet_velocity": Key("float", None, "superficial inlet velocity U_in [m/s]; default inlet_velocity_factor * U_mf"),
         "inlet_velocity_factor": Key("float", 5.0, "U_in / U_mf with U_mf from Eq. 22 (used when inlet_velocity is absent)"),
+        "inlet_ramp_time": Key("float", 0.0, "time [s] over which the inlet velocity rises linearly from 0 to U_in at the start of a run (0: U_in from t = 0, as the paper starts)"),
         "enabled": Key("bool", True, "solve the gas phase and couple it to the particles (false: particles only)"),
         "coupling": Key("str", "two_way", "'two_way' (the paper's) or 'one_way' (the gas ignores the particles: eps_f = 1, no exchange force)"),
         "drag_law": Key("str", "beetstra", "'beetstra' (Eq. 12, the paper's), 'wen_yu' or 'gidaspow'"),
