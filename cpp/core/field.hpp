@@ -81,7 +81,7 @@ inline index_t line_start(const Layout& L, index_t line) {
 template <class Body>
 inline void for_each_interior(const Layout& L, Body&& body) {
   const index_t len = line_length(L);
-  for_each(line_count(L), [=](index_t line) {
+  for_each_run(line_count(L), len, [=](index_t line) {
     const index_t base = line_start(L, line);
     for (index_t m = 0; m < len; ++m) body(base + m);
   });

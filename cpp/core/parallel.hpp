@@ -26,6 +26,15 @@ inline void for_each(index_t n, Body&& body) {
   for (index_t i = 0; i < n; ++i) body(i);
 }
 
+// Run body(i) for i in [0, n), each i a run of about `run` cells (a grid line, a block of
+// lines): parallel once the runs together pass the threshold, however few they are (a 2-D
+// grid of 384 x 384 cells has only 384 lines).
+template <class Body>
+inline void for_each_run(index_t n, index_t run, Body&& body) {
+#pragma omp parallel for schedule(static) if (n * run > parallel_threshold)
+  for (index_t i = 0; i < n; ++i) body(i);
+}
+
 // Run body(i, j, k) over an nx * ny * nz box of cell indices, k fastest.
 template <class Body>
 inline void for_each_cell(index_t nx, index_t ny, index_t nz, Body&& body) {

@@ -41,13 +41,13 @@ inline void for_each_range(const Layout& L, const std::array<index_t, 3>& begin,
   if (L.n[2] > 1) {
     const index_t nj = end[1] - begin[1];
     const index_t k0 = begin[2], k1 = end[2];
-    for_each((end[0] - begin[0]) * nj, [=](index_t line) {
+    for_each_run((end[0] - begin[0]) * nj, k1 - k0, [=](index_t line) {
       const index_t base = L.at(begin[0] + line / nj, begin[1] + line % nj, 0);
       for (index_t k = k0; k < k1; ++k) body(base + k);
     });
   } else {
     const index_t j0 = begin[1], j1 = end[1];
-    for_each(end[0] - begin[0], [=](index_t line) {
+    for_each_run(end[0] - begin[0], j1 - j0, [=](index_t line) {
       const index_t base = L.at(begin[0] + line, 0, 0);
       for (index_t j = j0; j < j1; ++j) body(base + j);  // the y stride is 1 when nz = 1
     });
@@ -465,7 +465,7 @@ void GasSolver::whole_line_solve(const LineFactors& f, int d, double* x, const s
   const double* inv = f.inv_denominator.data();
   const double* z = f.z.data();
   double* values = lines_.values.data();
-  for_each(lines_.lines, [=](index_t line) {
+  for_each_run(lines_.lines, n, [=](index_t line) {
     double* v = values + line * n;
     v[0] *= inv[0];
     for (index_t i = 1; i < n; ++i) v[i] = (v[i] - off * v[i - 1]) * inv[i];
@@ -500,7 +500,7 @@ void GasSolver::implicit_solve(int c, int d, double* x) {
   const double* z = f.z.data();
   const int inner = L.n[2] > 1 ? 2 : 1;  // the contiguous direction (stride 1)
   if (d == inner || (a != inner && b != inner)) {
-    for_each(na * nb, [=](index_t line) {
+    for_each_run(na * nb, n, [=](index_t line) {
       double* v = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
       v[0] *= inv[0];
       for (index_t i = 1; i < n; ++i) v[i * sd] = (v[i * sd] - off * v[(i - 1) * sd]) * inv[i];
@@ -518,7 +518,7 @@ void GasSolver::implicit_solve(int c, int d, double* x) {
   const index_t nm = count[m], bm = begin[m], no = count[o], bo = begin[o], so = L.s[o];
   constexpr index_t width = 32;
   const index_t blocks = (nm + width - 1) / width;
-  for_each(no * blocks, [=](index_t task) {
+  for_each_run(no * blocks, n * width, [=](index_t task) {
     const index_t m0 = bm + (task % blocks) * width;
     const index_t w = std::min<index_t>(width, bm + nm - m0);
     double* v = x + L.offset + (bo + task / blocks) * so + m0 + first * sd;

@@ -68,7 +68,7 @@ void fft_x_factors(const PoissonSpec& spec, index_t modes, index_t first, index_
 void fft_x_sweep(std::complex<double>* spectral, index_t nx, index_t count, const double* cp, const double* inv,
                  const unsigned char* pinned, double sub) {
   constexpr index_t block = 16;
-  for_each((count + block - 1) / block, [=](index_t blk) {
+  for_each_run((count + block - 1) / block, nx * block, [=](index_t blk) {
     const index_t m0 = blk * block, m1 = m0 + block < count ? m0 + block : count;
     for (index_t m = m0; m < m1; ++m) {
       if (pinned[m]) spectral[m] = 0.0;
@@ -145,14 +145,14 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
   // -lap x = -rhs; the 1 / (ny nz) of the unnormalised transform pair is folded in here.
   const double scale = -1.0 / static_cast<double>(plane);
   const index_t len = line_length(L);
-  for_each(line_count(L), [=](index_t line) {
+  for_each_run(line_count(L), len, [=](index_t line) {
     const index_t from = line_start(L, line), to = line * len;
     for (index_t m = 0; m < len; ++m) real[to + m] = scale * (rhs[from + m] - rhs_mean);
   });
   auto* fwd = static_cast<fftw_plan>(forward_);
   auto* bwd = static_cast<fftw_plan>(backward_);
   if (fwd) {
-    for_each(nx, [=](index_t i) {
+    for_each_run(nx, plane, [=](index_t i) {
       fftw_execute_dft_r2c(fwd, real + i * plane,
                            reinterpret_cast<fftw_complex*>(spec_data + i * modes));
     });
@@ -162,14 +162,14 @@ SolveReport FftPoisson::solve(const double* rhs, double* x) {
   const double sub = nx > 1 ? -1.0 / (spec_.spacing[0] * spec_.spacing[0]) : 0.0;
   fft_x_sweep(spec_data, nx, modes, c_prime_.data(), inv_denominator_.data(), pinned_.data(), sub);
   if (bwd) {
-    for_each(nx, [=](index_t i) {
+    for_each_run(nx, plane, [=](index_t i) {
       fftw_execute_dft_c2r(bwd, reinterpret_cast<fftw_complex*>(spec_data + i * modes),
                            real + i * plane);
     });
   } else {
     for_each(nx, [=](index_t i) { real[i] = spec_data[i].real(); });
   }
-  for_each(line_count(L), [=](index_t line) {
+  for_each_run(line_count(L), len, [=](index_t line) {
     const index_t to = line_start(L, line), from = line * len;
     for (index_t m = 0; m < len; ++m) x[to + m] = real[from + m];
   });
