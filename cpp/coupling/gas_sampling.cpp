@@ -24,14 +24,25 @@ struct Axis {
   index_t period;
 };
 
+// i modulo period in [0, period): a particle lies at most a period outside the box, so one
+// add or subtract does; the division (tens of cycles, three times per particle) only beyond.
+FLUIDBED_INLINE index_t wrapped(index_t i, index_t period) {
+  if (i < 0) i += period;
+  else if (i >= period) i -= period;
+  if (i < 0 || i >= period) {
+    i %= period;
+    if (i < 0) i += period;
+  }
+  return i;
+}
+
 FLUIDBED_INLINE Bracket bracket(double x, const Axis& a) {
   if (a.first == a.last && !a.wrap) return {a.first + a.shift, a.first + a.shift, 0.0};
   const double s = (x - a.origin) / a.h - a.offset;
   index_t i = static_cast<index_t>(std::floor(s));
   double t = s - static_cast<double>(i);
   if (a.wrap) {
-    i %= a.period;
-    if (i < 0) i += a.period;
+    i = wrapped(i, a.period);
     return {i, i + 1 == a.period ? 0 : i + 1, t};
   }
   if (i < a.first) return {a.first + a.shift, a.first + a.shift, 0.0};

@@ -51,8 +51,10 @@ void CoupledStep::step(bool append) {
     sample_mean_diameter(gas_, solid_volume_, solid_surface_, p);
   }
   lap(0);
-  std::fill(p.fluid.exchange_force.begin(), p.fluid.exchange_force.end(), 0.0);
-  std::fill(p.fluid.drag_coefficient.begin(), p.fluid.drag_coefficient.end(), 0.0);
+  double* exchange = p.fluid.exchange_force.data();
+  double* coefficient = p.fluid.drag_coefficient.data();
+  for_each(static_cast<index_t>(p.fluid.exchange_force.size()), [=](index_t q) { exchange[q] = 0.0; });
+  for_each(static_cast<index_t>(p.fluid.drag_coefficient.size()), [=](index_t q) { coefficient[q] = 0.0; });
   if (settings_.frozen_drag) {
     const FrozenFluidForce force = FrozenFluidForce::of(p, settings_.drag);
     force.freeze(p.velocity.data());
