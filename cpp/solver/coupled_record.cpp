@@ -112,8 +112,11 @@ std::array<double, 2> CoupledStep::gas_energy_and_cfl() {
   const double* eps = gas_.volume_fraction.data();
   const index_t n1 = L.n[1], n2 = L.n[2];
   const Layout layout = L;
+  const index_t plane = n1 * n2;
   const auto sums = for_each_reduce<GasSums>(cells, [=](index_t c, GasSums& acc) {
-    const index_t i = c / (n1 * n2), j = (c / n2) % n1, k = c % n2;
+    // (i, j, k) of cell c with one division in 2-D and two in 3-D (they dominated this pass)
+    const index_t i = c / plane, in_plane = c - i * plane;
+    const index_t j = n2 == 1 ? in_plane : in_plane / n2, k = in_plane - j * n2;
     double u2 = 0.0;
     for (int d = 0; d < 3; ++d) {
       const double v = u[3 * c + d];
