@@ -19,6 +19,8 @@
 #   top wall at t = 0.24 s: the start of R3 is an open question, see validation/README.md);
 # - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
 # Extra --set options (and END_TIME=...) override them; give the same ones at every call.
+# Where runs/CASE holds no checkpoint but state/CASE does (validation/keep.sh), the run continues
+# from that kept state.
 set -euo pipefail
 case=${1:?case name or file}
 shift
@@ -28,6 +30,9 @@ end_time=${END_TIME:-8.0}
 settings=(--set "time.integrator='verlet'" --set output.snapshot_interval=0.05
           --set output.checkpoint_interval=0.02 --set analysis.start_time=1.0 "$@")
 python=${PYTHON:-python}
+if ! compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null && [ -d "$here/state/$(basename "$dir")" ]; then
+  "$here/keep.sh" --restore "$case"  # the state kept in the repository (keep.sh)
+fi
 if compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null; then
   exec "$python" -m fluidbed.cli run --restart "$dir" --end-time "$end_time" "$@"
 fi
