@@ -20,7 +20,7 @@
 # - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
 # Extra --set options (and END_TIME=...) override them; give the same ones at every call.
 # Where runs/CASE holds no checkpoint but state/CASE does (validation/keep.sh), the run continues
-# from that kept state.
+# from that kept state (remove state/CASE too to start the run afresh).
 set -euo pipefail
 case=${1:?case name or file}
 shift

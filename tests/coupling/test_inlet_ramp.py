@@ -22,8 +22,9 @@ def test_the_inflow_follows_the_ramp_and_continuity_carries_it_through_the_bed()
         expected = case.gas.inlet_velocity * min(1.0, sim.time / 0.004)
         assert gas.inflow_rate == pytest.approx(expected * column_area, rel=1e-12)
         assert np.allclose(gas.superficial_velocity[0][0], expected, rtol=1e-12, atol=0)
-        # gas volume: inflow = outflow + storage, to round-off, while the inflow changes
-        assert abs(gas.inflow_rate - gas.outflow_rate - gas.storage_rate) < 1e-11 * gas.inflow_rate
+        # every cell satisfies Eq. 2 (div U = -d eps/dt) to round-off while the inflow changes
+        dx = case.box_length[0] / case.cells[0]
+        assert np.abs(np.asarray(gas.continuity_residual)).max() < 1e-12 * case.gas.inlet_velocity / dx
     assert sim.time > 0.004
 
 
@@ -31,9 +32,9 @@ def test_without_the_particles_the_gas_rises_through_the_box_at_the_ramped_veloc
     """One-way coupling (eps_f = 1): continuity makes every horizontal face carry U_in t / T."""
     case = ramped_bed(0.01, "gas.coupling='one_way'")
     sim = Simulation(case)
-    sim.run(steps=sim.step_unit * 20, progress=False)
+    sim.run(steps=sim.step_unit * 50, progress=False)
     expected = case.gas.inlet_velocity * sim.time / 0.01
-    assert 0.2 < sim.time / 0.01 < 1
+    assert 0.4 < sim.time / 0.01 < 0.6
     fluxes = sim.coupling.gas.superficial_velocity[0].sum(axis=(1, 2)) / np.prod(case.cells[1:])
     assert np.allclose(fluxes, expected, rtol=1e-10, atol=0)
 

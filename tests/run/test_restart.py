@@ -58,10 +58,11 @@ def test_results_do_not_depend_on_thread_count():
     assert np.array_equal(by_id(one, "position"), by_id(two, "position"))
 
 
-@pytest.mark.parametrize("settings", [[], ["gas.inlet_ramp_time=0.01"]], ids=["full-inlet", "inside-the-ramp"])
+@pytest.mark.parametrize("settings", [[], ["gas.inlet_ramp_time=0.005"]], ids=["full-inlet", "across-the-ramp-end"])
 def test_coupled_restart_is_bit_for_bit(tmp_path, settings):
     """With the gas phase: particles and gas continue exactly (gas state in the checkpoint),
-    also from inside an inlet ramp (300 steps of 2.1e-5 s end before its 0.01 s)."""
+    also from inside an inlet ramp to past its end (150 + 150 steps of 2.1e-5 s, the split at
+    3.15 ms of its 5 ms)."""
     case = Case.load("demo-2d", ["output.snapshot_interval=0", "output.checkpoint_interval=0", "analysis.enabled=false",
                                  *settings])
     whole = Simulation(case, run_dir=tmp_path / "whole")

@@ -14,11 +14,14 @@ DX = 0.15 / 384
 STEPS = 60  # 12 gas steps
 
 
-def threaded_bed(threads):
+def threaded_bed(threads, dimension=3):
+    """dimension 2: a layer of 96 x 64 cells (96 grid lines of 64 cells: threaded by their
+    cells, for_each_run) and 5,616 particles."""
+    domain = ({"dimension": 3, "length": [96 * DX, 64 * DX, 8 * DX], "cells": [96, 64, 8]} if dimension == 3 else
+              {"dimension": 2, "length": [96 * DX, 64 * DX], "cells": [96, 64]})
     return Case.from_dict({
-        "name": "threaded-bed", "analysis": {"enabled": False},
-        "domain": {"dimension": 3, "length": [96 * DX, 64 * DX, 8 * DX], "cells": [96, 64, 8]},
-        "particles": {"initial": {"height": 0.001, "jitter": 0.5}},
+        "name": "threaded-bed", "analysis": {"enabled": False}, "domain": domain,
+        "particles": {"initial": {"height": 0.001 if dimension == 3 else 0.012, "jitter": 0.5}},
         "numerics": {"threads": threads},
         "output": {"snapshot_interval": 0, "checkpoint_interval": 0},
         "time": {"end_time": 0.0}})
