@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "bindings/register.hpp"
+#include "core/allocation_count.hpp"
 #include "core/block_halo.hpp"
 #include "core/communication_clock.hpp"
 #include "core/decomposition.hpp"
@@ -22,6 +23,8 @@ const char* side_name(SideKind k) {
 
 void bind_core(nb::module_& m) {
   m.def("max_threads", &max_threads, "Number of OpenMP threads the core uses.");
+  m.def("heap_allocations", &heap_allocations,
+        "How many times the core has allocated with operator new (std::vector growth included).");
   m.def("set_threads", &set_threads, nb::arg("n"), "Set the number of OpenMP threads.");
   m.def("grid_communication_seconds", [] { return grid_communication_seconds(); },
         "Seconds this process has spent in the grid's MPI calls (halo fills and folds, line "

@@ -6,6 +6,8 @@
 // threads. Ranges up to parallel_threshold are one block on the calling thread, as before.
 #pragma once
 #include <array>
+#include <cstddef>
+#include <vector>
 
 #include "core/parallel.hpp"
 
@@ -14,6 +16,16 @@ namespace fluidbed {
 // Blocks of a parallel reduction: enough to balance up to a few dozen threads (with T threads
 // the busiest takes ceil(256 / T) blocks), few enough that merging them costs nothing.
 inline constexpr index_t reduce_blocks = 256;
+
+// `blocks` identity records for the blocks of a sweep, kept by the calling thread between calls
+// so that a time step allocates nothing. Hand the pointer to the team: a thread_local named
+// inside a parallel region is each thread's own.
+template <class Acc>
+Acc* kept_block_records(int blocks) {
+  static thread_local std::vector<Acc> kept;
+  kept.assign(static_cast<std::size_t>(blocks), Acc{});
+  return kept.data();
+}
 
 // Acc must provide: a default value (identity), and `void merge(const Acc&)`.
 // body(i, acc) accumulates item i into acc.

@@ -14,6 +14,7 @@
 
 #include <vector>
 
+#include "core/reduce.hpp"
 #include "particles/contact_force.hpp"
 #include "particles/neighbor_list.hpp"
 
@@ -58,7 +59,7 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
   cross_value.resize(3 * list.cross_entries());
   double* cv = cross_value.data();
   const std::int32_t* rows = list.row_start.data();
-  std::vector<Acc> partial(static_cast<std::size_t>(blocks));
+  Acc* const partial = kept_block_records<Acc>(blocks);
 #pragma omp parallel num_threads(list.threads) if (list.threads > 1)
   {
     const int team = omp_get_num_threads();
@@ -75,11 +76,11 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
         pair_force<Mono>(a, list.cross_partner[k], image[list.cross_entry[k] - base], p, law, box, c, acc.overlap);
         for (int d = 0; d < 3; ++d) cv[3 * k + d] = c[d];
       }
-      partial[static_cast<std::size_t>(b)] = acc;
+      partial[b] = acc;
     }
 #pragma omp barrier
     for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc acc = partial[static_cast<std::size_t>(b)];
+      Acc acc = partial[b];
       const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
       if (clear_first)
         for (int d = 0; d < 3; ++d)
@@ -121,11 +122,11 @@ Acc sweep_contacts_as(const PairView& p, const NeighborList& list, const SpringD
         for (int d = 0; d < 3; ++d) forces.f[d][lane] = f[d];
         if (lane == sweep_batch - 1 || i + 1 == end) finish(static_cast<index_t>(i - lane), lane + 1, forces, acc);
       }
-      partial[static_cast<std::size_t>(b)] = acc;
+      partial[b] = acc;
     }
   }
   Acc total{};
-  for (const Acc& a : partial) total.merge(a);
+  for (int b = 0; b < blocks; ++b) total.merge(partial[b]);
   if constexpr (Mono) total.overlap /= 2.0 * p.common_radius;  // pair_force: the compression alone
   return total;
 }

@@ -12,6 +12,7 @@
 
 #include <vector>
 
+#include "core/reduce.hpp"
 #include "particles/frictional_contacts.hpp"
 #include "particles/neighbor_list.hpp"
 
@@ -34,7 +35,7 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
   double* cv = cross_value.data();
   std::uint8_t* touching = history.touching.data();
   const std::int32_t* rows = list.row_start.data();
-  std::vector<Acc> partial(static_cast<std::size_t>(blocks));
+  Acc* const partial = kept_block_records<Acc>(blocks);
 #pragma omp parallel num_threads(list.threads) if (list.threads > 1)
   {
     const int team = omp_get_num_threads();
@@ -48,11 +49,11 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
         evaluate_entry(p, list.cross_row[k], list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear,
                        roll, cv + static_cast<index_t>(width) * k, acc.overlap);
       }
-      partial[static_cast<std::size_t>(b)] = acc;
+      partial[b] = acc;
     }
 #pragma omp barrier
     for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc acc = partial[static_cast<std::size_t>(b)];
+      Acc acc = partial[b];
       const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
       // a partner's share of a contact: minus the force, the same n x F_t, minus the rolling torque
       auto hand_to_partner = [&](std::int32_t j, const double* c) {
@@ -108,11 +109,11 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
         add_frictional_walls(p, i, laws, box, pass, shear, roll, f, torque, acc.overlap);
         finish(static_cast<index_t>(i), f, torque, acc);
       }
-      partial[static_cast<std::size_t>(b)] = acc;
+      partial[b] = acc;
     }
   }
   Acc total{};
-  for (const Acc& a : partial) total.merge(a);
+  for (int b = 0; b < blocks; ++b) total.merge(partial[b]);
   return total;
 }
 

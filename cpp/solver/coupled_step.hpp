@@ -59,8 +59,13 @@ class CoupledStep {
   // The record of the current state (the gas step's fields as they are now), without stepping;
   // substeps and next_substeps are the current substeps. Collective.
   CoupledRecord measure();
-  // The records of the gas steps advanced since the last call, handed over.
-  std::vector<CoupledRecord> take_records() { return std::exchange(records_, {}); }
+  // The records of the gas steps advanced since the last call, copied out; the store keeps its
+  // capacity, so that the next chunk's steps do not allocate.
+  std::vector<CoupledRecord> take_records() {
+    std::vector<CoupledRecord> out(records_);
+    records_.clear();
+    return out;
+  }
   // Particle steps per gas step: the gas step is substeps * dt_p, which the control changes
   // between gas steps (gas_step_control.hpp); nominal() is the case's value.
   int substeps() const { return settings_.substeps; }
