@@ -39,6 +39,7 @@ def test_without_the_particles_the_gas_rises_through_the_box_at_the_ramped_veloc
     assert np.allclose(fluxes, expected, rtol=1e-10, atol=0)
 
 
-def test_a_negative_ramp_time_is_refused_with_its_key():
+@pytest.mark.parametrize("ramp", [-0.1, float("inf"), float("nan")])
+def test_a_ramp_time_that_is_negative_or_not_finite_is_refused_with_its_key(ramp):
     with pytest.raises(CaseError, match="gas.inlet_ramp_time"):
-        ramped_bed(-0.1)
+        ramped_bed(ramp)

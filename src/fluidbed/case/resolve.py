@@ -312,8 +312,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
     _require(gas["coupling"] in ("two_way", "one_way"), "gas.coupling", gas["coupling"], "must be 'two_way' or 'one_way'")
     _require(gas["wall"] in ("slip", "no_slip"), "gas.wall", gas["wall"], "must be 'slip' or 'no_slip'")
     _require(gas["mollifier"] in ("tensor", "radial"), "gas.mollifier", gas["mollifier"], "must be 'tensor' or 'radial'")
-    _require(gas["inlet_ramp_time"] >= 0.0, "gas.inlet_ramp_time", gas["inlet_ramp_time"],
-             "must be >= 0 s (0: the full inlet velocity from the start)")
+    _require(0.0 <= gas["inlet_ramp_time"] < math.inf, "gas.inlet_ramp_time", gas["inlet_ramp_time"],
+             "must be a finite time >= 0 s (0: the full inlet velocity from the start)")
     _require(gas["sub_iterations"] >= 1, "gas.sub_iterations", gas["sub_iterations"], "must be >= 1")
     _require(gas["pressure_solver"] in ("auto", "fft", "multigrid", "hypre"), "gas.pressure_solver",
              gas["pressure_solver"], "must be 'auto', 'fft', 'multigrid' or 'hypre' (several ranks only)")
