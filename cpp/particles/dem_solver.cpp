@@ -265,14 +265,15 @@ void DemSolver::compute_forces() {
 // The forces and torques of the current state, leaving every spring as it is.
 void DemSolver::compute_frictional_forces() {
   const ParticleView p = particles_.view();
-  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride};
+  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride, common_radius()};
   sweep_frictional<ContactReduction>(now, neighbors_, history_, frictional_laws(), block_.view(), ShearPass::read_only(),
                                      shear_springs(), rolling_springs(), frictional_accumulate_.data(), cross_value_,
-                                     [=](index_t i, const double f[3], const double torque[3], ContactReduction&) {
-                                       for (int d = 0; d < 3; ++d) {
-                                         p.force[d * p.stride + i] = f[d];
-                                         p.torque[d * p.stride + i] = torque[d];
-                                       }
+                                     [=](index_t i0, int n, const TorqueBatch& batch, ContactReduction&) {
+                                       for (int d = 0; d < 3; ++d)
+                                         for (int k = 0; k < n; ++k) {
+                                           p.force[d * p.stride + i0 + k] = batch.f[d][k];
+                                           p.torque[d * p.stride + i0 + k] = batch.torque[d][k];
+                                         }
                                      });
 }
 

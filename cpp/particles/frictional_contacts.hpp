@@ -26,6 +26,34 @@ struct RotatingView {
   const double* radius;
   const double* inverse_mass;
   index_t stride;
+  // > 0: every particle has this radius and one mass (the kernels built for it, Mono, then read
+  // neither array for a partner)
+  double common_radius = 0.0;
+};
+
+// One particle's state at the evaluation, read once: a row's particle (with its position) or a
+// touching partner (its motion alone; the separation test read its position).
+struct RotatingBody {
+  double x[3], u[3], w[3], radius, inverse_mass;
+  template <bool Mono>
+  FLUIDBED_INLINE static RotatingBody load(const RotatingView& p, index_t i) {
+    RotatingBody b = motion_of<Mono>(p, i, 0.0);
+    for (int d = 0; d < 3; ++d) b.x[d] = p.position[d * p.stride + i];
+    b.inverse_mass = p.inverse_mass[i];
+    return b;
+  }
+  // With one mass and radius (Mono) the partner's are those of the row's particle, `common_inverse_mass`.
+  template <bool Mono>
+  FLUIDBED_INLINE static RotatingBody motion_of(const RotatingView& p, index_t j, double common_inverse_mass) {
+    RotatingBody b;
+    for (int d = 0; d < 3; ++d) {
+      b.u[d] = p.velocity[d * p.stride + j];
+      b.w[d] = p.angular_velocity[d * p.stride + j];
+    }
+    b.radius = Mono ? p.common_radius : p.radius[j];
+    b.inverse_mass = Mono ? common_inverse_mass : p.inverse_mass[j];
+    return b;
+  }
 };
 
 // One kind of spring (tangential or rolling): the step's and the stage's, of the pairs (per
@@ -105,10 +133,10 @@ FLUIDBED_INLINE void rolling_torque(const ShearPass& pass, const SpringSlots& sl
 
 // The separation of a listed pair and its square, rounded the same wherever it is inlined (the
 // fused multiply-adds are spelled out, so no copy contracts its own way).
-FLUIDBED_INLINE double pair_separation(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code,
+FLUIDBED_INLINE double pair_separation(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::uint8_t code,
                                        const BoxView& box, double dx[3]) {
   const index_t s = p.stride;
-  for (int d = 0; d < 3; ++d) dx[d] = p.position[d * s + i] - p.position[d * s + j] - box.image_shift[code][d];
+  for (int d = 0; d < 3; ++d) dx[d] = a.x[d] - p.position[d * s + j] - box.image_shift[code][d];
 #ifdef __FMA__
   return std::fma(dx[0], dx[0], std::fma(dx[1], dx[1], dx[2] * dx[2]));
 #else
@@ -116,63 +144,66 @@ FLUIDBED_INLINE double pair_separation(const RotatingView& p, index_t i, std::in
 #endif
 }
 
-// The contact of a pair found touching (separation dx, d2 from pair_separation): its
-// contribution c as evaluate_entry's. Not inlined: the sweep calls it from two places (cross
-// entries and rows), and each inlined copy could contract its multiply-adds its own way; which
-// entries are cross entries depends on the thread count, so the results would too.
-__attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, index_t i, std::int32_t j, std::int32_t m,
-                                                       const double dx[3], double d2, double range,
-                                                       const FrictionalLaws& laws, const ShearPass& pass,
-                                                       const SpringSet& shear, const SpringSet& roll, double c[9],
-                                                       double& overlap);
+// The contact of a pair found touching (a the row's particle, b its partner, separation dx, d2
+// from pair_separation): its contribution c as evaluate_entry's. Not inlined: the sweep calls it
+// from two places (cross entries and rows), and each inlined copy could contract its
+// multiply-adds its own way; which entries are cross entries depends on the thread count, so
+// the results would too.
+template <bool Mono>
+__attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const RotatingBody& b, std::int32_t m,
+                                                const double dx[3], double d2, double range, const FrictionalLaws& laws,
+                                                const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
+                                                double c[9], double& overlap);
 
-// One listed pair (row i, partner j through image `code`, entry m): false when apart (a contact
-// that just ended releases its springs); else its contribution c: force on i (3), n x F_t times
-// l_i / r_i (3: torque -r w on each partner) and, with rolling resistance, the rolling torque
-// on i (3). touching[m] says which.
-FLUIDBED_INLINE bool evaluate_entry(const RotatingView& p, index_t i, std::int32_t j, std::uint8_t code, std::int32_t m,
-                                    std::uint8_t* touching, const FrictionalLaws& laws, const BoxView& box,
-                                    const ShearPass& pass, const SpringSet& shear, const SpringSet& roll, double c[9],
-                                    double& overlap) {
+// One listed pair (row particle a, partner j through image `code`, entry m): false when apart (a
+// contact that just ended releases its springs); else its contribution c: force on a (3),
+// n x F_t times l_a / r_a (3: torque -r w on each partner) and, with rolling resistance, the
+// rolling torque on a (3). touching[m] says which (written only when it changes: a byte store
+// may alias anything, and would make the compiler reload every pointer).
+template <bool Mono>
+FLUIDBED_INLINE bool evaluate_entry(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::uint8_t code,
+                                    std::int32_t m, std::uint8_t* touching, const FrictionalLaws& laws,
+                                    const BoxView& box, const ShearPass& pass, const SpringSet& shear,
+                                    const SpringSet& roll, double c[9], double& overlap) {
   double dx[3];
-  const double d2 = pair_separation(p, i, j, code, box, dx);
-  const double range = p.radius[i] + p.radius[j] + laws.normal.force_range;
+  const double d2 = pair_separation(a, p, j, code, box, dx);
+  const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
   if (!(d2 < range * range && d2 > 0.0)) {  // apart: a contact that just ended lets its springs go
     if (touching[m]) {
       release_contact(shear.of_pair(m));
       if (laws.rolls) release_contact(roll.of_pair(m));
+      touching[m] = 0;
     }
-    touching[m] = 0;
     return false;
   }
-  touching[m] = 1;
-  evaluate_contact(p, i, j, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
+  if (!touching[m]) touching[m] = 1;
+  const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
+  evaluate_contact<Mono>(a, b, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
   return true;
 }
 
-__attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, index_t i, std::int32_t j, std::int32_t m,
-                                                       const double dx[3], double d2, double range,
-                                                       const FrictionalLaws& laws, const ShearPass& pass,
-                                                       const SpringSet& shear, const SpringSet& roll, double c[9],
-                                                       double& overlap) {
+template <bool Mono>
+__attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const RotatingBody& b, std::int32_t m,
+                                                const double dx[3], double d2, double range, const FrictionalLaws& laws,
+                                                const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
+                                                double c[9], double& overlap) {
   using namespace frictional_detail;
-  const index_t s = p.stride;
   const double dist = std::sqrt(d2);
   const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
   // The contact point divides the centre line in the ratio of the radii: lever arms
   // l_a = r_a dist / (r_a + r_b) and l_b sum to dist, which conserves angular momentum
   // (orbital plus spin) exactly. Its velocity relative to b: u_a - u_b - (l_a w_a + l_b w_b) x n.
-  const double arm_per_radius = dist / (p.radius[i] + p.radius[j]);
+  const double arm_per_radius = dist / (a.radius + b.radius);
   double v[3], spin[3], spin_x_n[3];
   for (int d = 0; d < 3; ++d) {
-    v[d] = p.velocity[d * s + i] - p.velocity[d * s + j];
-    spin[d] = arm_per_radius * (p.radius[i] * p.angular_velocity[d * s + i] + p.radius[j] * p.angular_velocity[d * s + j]);
+    v[d] = a.u[d] - b.u[d];
+    spin[d] = arm_per_radius * (a.radius * a.w[d] + b.radius * b.w[d]);
   }
   cross(spin, n, spin_x_n);
   for (int d = 0; d < 3; ++d) v[d] -= spin_x_n[d];
   const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-  const double reduced_mass = laws.uniform_mass ? laws.pair_reduced_mass : 1.0 / (p.inverse_mass[i] + p.inverse_mass[j]);
-  const double effective_radius = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
+  const double reduced_mass = laws.uniform_mass ? laws.pair_reduced_mass : 1.0 / (a.inverse_mass + b.inverse_mass);
+  const double effective_radius = a.radius * b.radius / (a.radius + b.radius);
   const ContactResponse response = laws.respond(range - dist, vn, effective_radius, reduced_mass, false);
   const double fn = response.normal_force;
   double vt[3], ft[3];
@@ -184,32 +215,42 @@ __attribute__((noinline)) inline void evaluate_contact(const RotatingView& p, in
   for (int d = 3; d < 6; ++d) c[d] *= arm_per_radius;
   if (laws.rolls) {
     double relative_spin[3];
-    for (int d = 0; d < 3; ++d) relative_spin[d] = p.angular_velocity[d * s + i] - p.angular_velocity[d * s + j];
-    const double inertia_i = inertia_about_contact(p.inverse_mass[i], p.radius[i]);
-    const double inertia_j = inertia_about_contact(p.inverse_mass[j], p.radius[j]);
+    for (int d = 0; d < 3; ++d) relative_spin[d] = a.w[d] - b.w[d];
+    const double inertia_a = inertia_about_contact(a.inverse_mass, a.radius);
+    const double inertia_b = inertia_about_contact(b.inverse_mass, b.radius);
     rolling_torque(pass, roll.of_pair(m), n, relative_spin, fn, response.normal_stiffness, laws.rolling.friction,
-                   effective_radius, inertia_i * inertia_j / (inertia_i + inertia_j), laws, c + 6);
+                   effective_radius, inertia_a * inertia_b / (inertia_a + inertia_b), laws, c + 6);
   }
-  overlap = max_of(overlap, (range - dist) / (p.radius[i] + p.radius[j]));
+  overlap = max_of(overlap, (range - dist) / (a.radius + b.radius));
 }
 
-// The walls' normal, tangential and rolling forces on particle i, added to f and torque.
-FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, const FrictionalLaws& laws,
-                                          const BoxView& box, const ShearPass& pass, const SpringSet& shear,
-                                          const SpringSet& roll, double f[3], double torque[3], double& overlap) {
+// Whether a particle (state a) lies within the force range of a wall: when it does not, and
+// touched none at the last evaluation, add_frictional_walls would change nothing.
+FLUIDBED_INLINE bool near_a_wall(const RotatingBody& a, const FrictionalLaws& laws, const BoxView& box) {
+  const double range = a.radius + laws.normal.force_range;
+  bool near = false;
+  for (int d = 0; d < 3; ++d) near |= box.wall[d] && (a.x[d] - box.lo[d] < range || box.hi[d] - a.x[d] < range);
+  return near;
+}
+
+// The walls' normal, tangential and rolling forces on particle i (state a), added to f and
+// torque; `touched` (bit 2 d + side) is updated to the walls it touches now.
+FLUIDBED_INLINE void add_frictional_walls(const RotatingBody& a, index_t i, index_t s, std::uint8_t& touched,
+                                          const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass,
+                                          const SpringSet& shear, const SpringSet& roll, double f[3],
+                                          double torque[3], double& overlap) {
   using namespace frictional_detail;
-  const index_t s = p.stride;
-  const double r = p.radius[i];
-  const double mass = 1.0 / p.inverse_mass[i];
+  const double r = a.radius;
+  const double mass = 1.0 / a.inverse_mass;
   const double range = r + laws.normal.force_range;
   for (int side = 0; side < wall_sides; ++side) {
     const int d = side / 2;
     if (!box.wall[d]) continue;  // periodic: no wall, its springs stay zero
     const double outward = side % 2 == 0 ? 1.0 : -1.0;  // the wall's normal, towards the particle
-    const double gap = side % 2 == 0 ? p.position[d * s + i] - box.lo[d] : box.hi[d] - p.position[d * s + i];
+    const double gap = side % 2 == 0 ? a.x[d] - box.lo[d] : box.hi[d] - a.x[d];
     const std::uint8_t bit = static_cast<std::uint8_t>(1u << side);
     if (gap >= range) {
-      if (p.wall_contacts[i] & bit) {
+      if (touched & bit) {
         release_contact(shear.of_wall(side, i, s));
         if (laws.rolls) release_contact(roll.of_wall(side, i, s));
       }
@@ -218,18 +259,17 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
         shear.of_wall(side, i, s).stage.store(zero);  // (a re-sort leaves another particle's there)
         if (laws.rolls) roll.of_wall(side, i, s).stage.store(zero);
       }
-      p.wall_contacts[i] &= static_cast<std::uint8_t>(~bit);
+      touched &= static_cast<std::uint8_t>(~bit);
       continue;
     }
-    p.wall_contacts[i] |= bit;
+    touched |= bit;
     double n[3] = {0.0, 0.0, 0.0};
     n[d] = outward;
     // the contact point lies on the wall: lever arm = the gap
-    double v[3], spin[3], spin_x_n[3], w[3];
+    double v[3], spin[3], spin_x_n[3];
     for (int c = 0; c < 3; ++c) {
-      w[c] = p.angular_velocity[c * s + i];
-      v[c] = p.velocity[c * s + i];
-      spin[c] = gap * w[c];
+      v[c] = a.u[c];
+      spin[c] = gap * a.w[c];
     }
     cross(spin, n, spin_x_n);
     for (int c = 0; c < 3; ++c) v[c] -= spin_x_n[c];
@@ -246,8 +286,8 @@ FLUIDBED_INLINE void add_frictional_walls(const RotatingView& p, index_t i, cons
     }
     if (laws.rolls) {
       double rolling[3];
-      rolling_torque(pass, roll.of_wall(side, i, s), n, w, fn, response.normal_stiffness, laws.rolling.wall_friction, r,
-                     inertia_about_contact(p.inverse_mass[i], r), laws, rolling);
+      rolling_torque(pass, roll.of_wall(side, i, s), n, a.w, fn, response.normal_stiffness, laws.rolling.wall_friction,
+                     r, inertia_about_contact(a.inverse_mass, r), laws, rolling);
       for (int k = 0; k < 3; ++k) torque[k] += rolling[k];
     }
     overlap = max_of(overlap, (range - gap) / (2.0 * r));

@@ -29,6 +29,22 @@ FLUIDBED_INLINE void finish_rotating(index_t i, double v2, double w2, const Part
   if (!same.diameter) acc.speed2_per_diameter2 = max_of(acc.speed2_per_diameter2, v2 / (4.0 * p.radius[i] * p.radius[i]));
 }
 
+// A batch's per-particle speeds and spins, written by the vector loop and reduced after it in
+// particle order (the sums then do not depend on the vector width).
+struct RotatingLanes {
+  double travel2[sweep_batch], frame2[sweep_batch], v2[sweep_batch], w2[sweep_batch];
+  void reduce_into(StepReduction& acc, index_t first, int n, bool travel, bool frame, const ParticleView& p,
+                   const Uniformity& same) const {
+    for (int k = 0; k < n; ++k) {
+      if (p.owned(first + k)) {  // a ghost: its owner counts it
+        if (travel) acc.travel_speed2 = max_of(acc.travel_speed2, travel2[k]);
+        if (frame) acc.frame_speed2 = max_of(acc.frame_speed2, frame2[k]);
+      }
+      finish_rotating(first + k, v2[k], w2[k], p, same, acc);
+    }
+  }
+};
+
 }  // namespace dem_detail
 
 template <class External>
@@ -50,44 +66,51 @@ void DemSolver::step_frictional_rk2(const External& given) {
   using Reduction = dem_detail::StepReduction;
 
   const ShearPass first = ShearPass::midpoint_first(dt);
-  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s};
+  const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s, common_radius()};
+  constexpr bool simd = External::vectorizable;
   const ContactReduction contacts = sweep_frictional<ContactReduction>(
       now, neighbors_, history_, laws, box, first, shear, roll, frictional_accumulate_.data(), cross_value_,
-      [=](index_t i, const double f_contact[3], const double torque[3], ContactReduction&) {
-        double f[3] = {f_contact[0], f_contact[1], f_contact[2]};
-        add_external_force(external, i, p.velocity, s, f, false);
-        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-        for (int d = 0; d < 3; ++d) {
-          const index_t k = d * s + i;
-          p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
-          p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
-          p.angular_velocity_stage[k] = p.angular_velocity[k] + 0.5 * dt * torque[d] * inverse_i;
-        }
+      [=](index_t i0, int n, const TorqueBatch& batch, ContactReduction&) {
+        for_batch<simd>(n, [&](int lane) {
+          const index_t i = i0 + lane;
+          double f[3] = {batch.f[0][lane], batch.f[1][lane], batch.f[2][lane]};
+          add_external_force(external, i, p.velocity, s, f, false);
+          const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+          for (int d = 0; d < 3; ++d) {
+            const index_t k = d * s + i;
+            p.position_stage[k] = p.position[k] + 0.5 * dt * p.velocity[k];
+            p.velocity_stage[k] = p.velocity[k] + 0.5 * dt * (f[d] * p.inverse_mass[i] + g[d]);
+            p.angular_velocity_stage[k] = p.angular_velocity[k] + 0.5 * dt * batch.torque[d][lane] * inverse_i;
+          }
+        });
       });
 
   exchange_->refresh(particles_, {&particles_.position_stage, &particles_.velocity_stage, &particles_.angular_velocity_stage});
   const ShearPass second = ShearPass::midpoint_second(dt);
-  const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s, common_radius()};
   Reduction r = sweep_frictional<Reduction>(
       half, neighbors_, history_, laws, box, second, shear, roll, frictional_accumulate_.data(), cross_value_,
-      [=](index_t i, const double f_contact[3], const double torque[3], Reduction& acc) {
-        double f[3] = {f_contact[0], f_contact[1], f_contact[2]};
-        add_external_force(external, i, p.velocity_stage, s, f, true);
-        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-        for (int d = 0; d < 3; ++d) {
-          const index_t k = d * s + i;
-          p.force[k] = f[d];
-          p.torque[k] = torque[d];
-          p.position[k] += dt * p.velocity_stage[k];
-          p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
-          p.angular_velocity[k] += dt * torque[d] * inverse_i;
-        }
-        if (p.owned(i)) {  // a ghost's partial forces: its owner counts it
-          acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-          acc.frame_speed2 = max_of(acc.frame_speed2, dem_detail::relative_norm2(p.velocity, s, i, frame));
-        }
-        dem_detail::finish_rotating(i, dem_detail::norm2(p.velocity, s, i), dem_detail::norm2(p.angular_velocity, s, i), p,
-                                    same, acc);
+      [=](index_t i0, int n, const TorqueBatch& batch, Reduction& acc) {
+        dem_detail::RotatingLanes lanes;
+        for_batch<simd>(n, [&](int lane) {
+          const index_t i = i0 + lane;
+          double f[3] = {batch.f[0][lane], batch.f[1][lane], batch.f[2][lane]};
+          add_external_force(external, i, p.velocity_stage, s, f, true);
+          const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+          for (int d = 0; d < 3; ++d) {
+            const index_t k = d * s + i;
+            p.force[k] = f[d];
+            p.torque[k] = batch.torque[d][lane];
+            p.position[k] += dt * p.velocity_stage[k];
+            p.velocity[k] += dt * (f[d] * p.inverse_mass[i] + g[d]);
+            p.angular_velocity[k] += dt * batch.torque[d][lane] * inverse_i;
+          }
+          lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);
+          lanes.frame2[lane] = dem_detail::relative_norm2(p.velocity, s, i, frame);
+          lanes.v2[lane] = dem_detail::norm2(p.velocity, s, i);
+          lanes.w2[lane] = dem_detail::norm2(p.angular_velocity, s, i);
+        });
+        lanes.reduce_into(acc, i0, n, true, true, p, same);
       });
   r.overlap = contacts.overlap;  // at the step's start, as the frictionless step
   reduce_across_ranks(r);
@@ -133,34 +156,41 @@ void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool
   const Uniformity same = uniformity_;
   const SpringSet shear = shear_springs(), roll = rolling_springs();
   const ShearPass pass = ShearPass::verlet(dt);
-  const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s};
+  const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s, common_radius()};
+  constexpr bool simd = External::vectorizable;
   Reduction r = sweep_frictional<Reduction>(
       kicked, neighbors_, history_, laws, box, pass, shear, roll, frictional_accumulate_.data(), cross_value_,
-      [=](index_t i, const double f_contact[3], const double torque[3], Reduction& acc) {
-        double f[3] = {f_contact[0], f_contact[1], f_contact[2]}, v2 = 0.0, w2 = 0.0;
-        add_external_force(external, i, p.velocity_stage, s, f, true);
-        const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-        for (int d = 0; d < 3; ++d) {
-          const index_t k = d * s + i;
-          const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
-          const double angular_acceleration = torque[d] * inverse_i;
-          const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
-          const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
-          v2 += u * u;
-          w2 += w * w;
-          if (drift_next) {
-            p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
-            p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
-            p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
-          } else {
-            p.velocity[k] = u;
-            p.angular_velocity[k] = w;
-            p.force[k] = f[d];
-            p.torque[k] = torque[d];
+      [=](index_t i0, int n, const TorqueBatch& batch, Reduction& acc) {
+        dem_detail::RotatingLanes lanes;
+        for_batch<simd>(n, [&](int lane) {
+          const index_t i = i0 + lane;
+          double f[3] = {batch.f[0][lane], batch.f[1][lane], batch.f[2][lane]}, v2 = 0.0, w2 = 0.0;
+          add_external_force(external, i, p.velocity_stage, s, f, true);
+          const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+          for (int d = 0; d < 3; ++d) {
+            const index_t k = d * s + i;
+            const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+            const double angular_acceleration = batch.torque[d][lane] * inverse_i;
+            const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+            const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
+            v2 += u * u;
+            w2 += w * w;
+            if (drift_next) {
+              p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
+              p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
+              p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+            } else {
+              p.velocity[k] = u;
+              p.angular_velocity[k] = w;
+              p.force[k] = f[d];
+              p.torque[k] = batch.torque[d][lane];
+            }
           }
-        }
-        if (drift_next && p.owned(i)) acc.travel_speed2 = max_of(acc.travel_speed2, dem_detail::relative_norm2(p.velocity_stage, s, i, frame));
-        dem_detail::finish_rotating(i, v2, w2, p, same, acc);
+          lanes.v2[lane] = v2;
+          lanes.w2[lane] = w2;
+          lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);  // used after a drift
+        });
+        lanes.reduce_into(acc, i0, n, drift_next, false, p, same);
       });
   reduce_across_ranks(r);
   pending_travel2_ = r.travel_speed2;  // the fused drift's travel counts at the next step

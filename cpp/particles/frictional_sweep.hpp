@@ -10,9 +10,11 @@
 #pragma once
 #include <omp.h>
 
+#include <type_traits>
 #include <vector>
 
 #include "core/reduce.hpp"
+#include "particles/contact_sweep.hpp"
 #include "particles/frictional_contacts.hpp"
 #include "particles/neighbor_list.hpp"
 
@@ -21,15 +23,24 @@ namespace fluidbed {
 // Numbers a contact hands its partner: force (3), n x F_t l / r (3), rolling torque (3).
 FLUIDBED_INLINE int frictional_width(const FrictionalLaws& laws) { return laws.rolls ? 9 : 6; }
 
-// finish(i, f[3], torque[3], acc) receives particle i's complete contact force and torque.
-// `accumulate` (frictional_width * stride) holds the partner sums: zero on entry, zero again on
-// return. Acc is a reduction record with `overlap` and merge(); returns the merged partials.
-template <class Acc, class Finish>
-Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHistory& history, const FrictionalLaws& laws,
-                     const BoxView& box, const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
-                     double* accumulate, std::vector<double>& cross_value, Finish&& finish) {
+// The complete contact forces and torques of up to sweep_batch consecutive particles
+// (contact_sweep.hpp's ForceBatch with the torques), handed to the integrator together so that
+// its update runs as one vector loop over them.
+struct TorqueBatch {
+  double f[3][sweep_batch], torque[3][sweep_batch];  // component d on particle first + k: [d][k]
+};
+
+// finish(first, n, batch, acc) receives the complete contact forces and torques of particles
+// first to first + n - 1, once all of their rows were swept (nothing later reads them).
+// `accumulate` (frictional_width * stride, particle j's sums at frictional_width * j: one cache
+// line serves a partner) holds the partner sums: zero on entry, zero again on return. Acc is a
+// reduction record with `overlap` and merge(); returns the merged partials.
+template <class Acc, bool Mono, bool Rolls, class Finish>
+Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, ContactHistory& history,
+                        const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass, const SpringSet& shear,
+                        const SpringSet& roll, double* accumulate, std::vector<double>& cross_value, Finish&& finish) {
   const index_t s = p.stride;
-  const int width = frictional_width(laws);
+  constexpr int width = Rolls ? 9 : 6;  // frictional_width(laws)
   const int blocks = list.blocks;
   cross_value.resize(static_cast<std::size_t>(width) * list.cross_entries());
   double* cv = cross_value.data();
@@ -46,8 +57,9 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
       const std::int32_t base = list.block_entry_start(b);
       for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
         const std::int32_t m = list.cross_entry[k];
-        evaluate_entry(p, list.cross_row[k], list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear,
-                       roll, cv + static_cast<index_t>(width) * k, acc.overlap);
+        const RotatingBody a = RotatingBody::load<Mono>(p, list.cross_row[k]);
+        evaluate_entry<Mono>(a, p, list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear, roll,
+                             cv + static_cast<index_t>(width) * k, acc.overlap);
       }
       partial[b] = acc;
     }
@@ -57,12 +69,13 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
       const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
       // a partner's share of a contact: minus the force, the same n x F_t, minus the rolling torque
       auto hand_to_partner = [&](std::int32_t j, const double* c) {
+        double* sum = accumulate + static_cast<index_t>(width) * j;
         for (int d = 0; d < 3; ++d) {
-          accumulate[d * s + j] -= c[d];
-          accumulate[(3 + d) * s + j] += c[3 + d];
+          sum[d] -= c[d];
+          sum[3 + d] += c[3 + d];
         }
-        if (width == 9)
-          for (int d = 0; d < 3; ++d) accumulate[(6 + d) * s + j] -= c[6 + d];
+        if constexpr (Rolls)
+          for (int d = 0; d < 3; ++d) sum[6 + d] -= c[6 + d];
       };
       for (std::int32_t q = list.incoming_start[b]; q < list.incoming_start[b + 1]; ++q) {
         const std::int32_t k = list.incoming[q];
@@ -72,24 +85,24 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
       const std::int32_t* partner = list.block_partner[b].data();
       const std::uint8_t* image = list.block_image[b].data();
       const std::int32_t base = list.block_entry_start(b);
+      TorqueBatch batch;
       for (std::int32_t i = first; i < end; ++i) {
+        const RotatingBody a = RotatingBody::load<Mono>(p, i);
+        double* sum = accumulate + static_cast<index_t>(width) * i;
         double f[3], w[3], rolling[3] = {0.0, 0.0, 0.0};
         for (int d = 0; d < 3; ++d) {
-          f[d] = accumulate[d * s + i];
-          w[d] = accumulate[(3 + d) * s + i];
-          accumulate[d * s + i] = accumulate[(3 + d) * s + i] = 0.0;
+          f[d] = sum[d];
+          w[d] = sum[3 + d];
         }
-        if (width == 9)
-          for (int d = 0; d < 3; ++d) {
-            rolling[d] = accumulate[(6 + d) * s + i];
-            accumulate[(6 + d) * s + i] = 0.0;
-          }
+        if constexpr (Rolls)
+          for (int d = 0; d < 3; ++d) rolling[d] = sum[6 + d];
+        for (int c = 0; c < width; ++c) sum[c] = 0.0;
         auto add = [&](const double* c) {
           for (int d = 0; d < 3; ++d) {
             f[d] += c[d];
             w[d] += c[3 + d];
           }
-          if (width == 9)
+          if constexpr (Rolls)
             for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
         };
         for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
@@ -100,14 +113,25 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
             continue;
           }
           double c[9];
-          if (!evaluate_entry(p, i, j, image[m - base], m, touching, laws, box, pass, shear, roll, c, acc.overlap)) continue;
+          if (!evaluate_entry<Mono>(a, p, j, image[m - base], m, touching, laws, box, pass, shear, roll, c, acc.overlap))
+            continue;
           add(c);
           hand_to_partner(j, c);
         }
         double torque[3];
-        for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - p.radius[i] * w[d];  // both partners: -r (n x F_t) l / r
-        add_frictional_walls(p, i, laws, box, pass, shear, roll, f, torque, acc.overlap);
-        finish(static_cast<index_t>(i), f, torque, acc);
+        for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - a.radius * w[d];  // both partners: -r (n x F_t) l / r
+        const std::uint8_t touched_before = p.wall_contacts[i];
+        if (touched_before != 0 || pass.advance_into_stage || near_a_wall(a, laws, box)) {
+          std::uint8_t touched = touched_before;
+          add_frictional_walls(a, i, s, touched, laws, box, pass, shear, roll, f, torque, acc.overlap);
+          if (touched != touched_before) p.wall_contacts[i] = touched;
+        }
+        const int lane = static_cast<int>((i - first) % sweep_batch);
+        for (int d = 0; d < 3; ++d) {
+          batch.f[d][lane] = f[d];
+          batch.torque[d][lane] = torque[d];
+        }
+        if (lane == sweep_batch - 1 || i + 1 == end) finish(static_cast<index_t>(i - lane), lane + 1, batch, acc);
       }
       partial[b] = acc;
     }
@@ -115,6 +139,22 @@ Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHis
   Acc total{};
   for (int b = 0; b < blocks; ++b) total.merge(partial[b]);
   return total;
+}
+
+// The sweep, built for one radius and mass (p.common_radius with uniform-mass laws) or for any.
+template <class Acc, class Finish>
+Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHistory& history, const FrictionalLaws& laws,
+                     const BoxView& box, const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
+                     double* accumulate, std::vector<double>& cross_value, Finish&& finish) {
+  const bool mono = p.common_radius > 0.0 && laws.uniform_mass;
+  auto as = [&](auto mono_tag, auto rolls_tag) {
+    return sweep_frictional_as<Acc, decltype(mono_tag)::value, decltype(rolls_tag)::value>(
+        p, list, history, laws, box, pass, shear, roll, accumulate, cross_value, finish);
+  };
+  using yes = std::true_type;
+  using no = std::false_type;
+  if (laws.rolls) return mono ? as(yes{}, yes{}) : as(no{}, yes{});
+  return mono ? as(yes{}, no{}) : as(no{}, no{});
 }
 
 }  // namespace fluidbed
