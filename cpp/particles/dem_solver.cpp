@@ -238,6 +238,7 @@ void DemSolver::build_lists(bool allow_sort, const std::vector<double>* frame_fr
   if (frictional()) {
     history_.adopt(neighbors_, particles_.id.data(), p.count, settings_.rolling.active());
     frictional_accumulate_.assign(static_cast<std::size_t>(frictional_width(frictional_laws()) * p.count), 0.0);
+    frictional_received_.assign(static_cast<std::size_t>(p.count), 0);
   }
   if (frame_from_velocity != nullptr) set_list_frame(frame_from_velocity->data());
   schedule_.displacement_bound = 0.0;
@@ -267,7 +268,7 @@ void DemSolver::compute_frictional_forces() {
   const ParticleView p = particles_.view();
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, p.stride, common_radius()};
   sweep_frictional<ContactReduction>(now, neighbors_, history_, frictional_laws(), block_.view(), ShearPass::read_only(),
-                                     shear_springs(), rolling_springs(), frictional_accumulate_.data(), cross_value_,
+                                     shear_springs(), rolling_springs(), partner_sums(), cross_value_,
                                      [=](index_t i0, int n, const TorqueBatch& batch, ContactReduction&) {
                                        for (int d = 0; d < 3; ++d)
                                          for (int k = 0; k < n; ++k) {
@@ -327,7 +328,8 @@ double DemSolver::kinetic_energy() const {
 
 std::size_t DemSolver::memory_bytes() const {
   return particles_.memory_bytes() + bins_.memory_bytes() + neighbors_.memory_bytes() +
-         (cross_value_.capacity() + frictional_accumulate_.capacity()) * sizeof(double) + history_.memory_bytes();
+         (cross_value_.capacity() + frictional_accumulate_.capacity()) * sizeof(double) + frictional_received_.capacity() +
+         history_.memory_bytes();
 }
 
 }  // namespace fluidbed

@@ -208,6 +208,8 @@ class DemSolver {
   std::vector<double> cross_value_;  // pair forces of the list's cross entries (scratch)
   ContactHistory history_;           // frictional contacts: the pairs' tangential springs
   std::vector<double> frictional_accumulate_;  // the frictional sweep's partner sums (zero between sweeps)
+  std::vector<std::uint8_t> frictional_received_;  // whether a particle has any there (zero between sweeps)
+  PartnerSums partner_sums() { return {frictional_accumulate_.data(), frictional_received_.data()}; }
 };
 
 }  // namespace fluidbed

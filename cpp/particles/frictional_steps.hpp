@@ -69,7 +69,7 @@ void DemSolver::step_frictional_rk2(const External& given) {
   const RotatingView now{p.wall_contacts, p.position, p.velocity, p.angular_velocity, p.radius, p.inverse_mass, s, common_radius()};
   constexpr bool simd = External::vectorizable;
   const ContactReduction contacts = sweep_frictional<ContactReduction>(
-      now, neighbors_, history_, laws, box, first, shear, roll, frictional_accumulate_.data(), cross_value_,
+      now, neighbors_, history_, laws, box, first, shear, roll, partner_sums(), cross_value_,
       [=](index_t i0, int n, const TorqueBatch& batch, ContactReduction&) {
         for_batch<simd>(n, [&](int lane) {
           const index_t i = i0 + lane;
@@ -89,7 +89,7 @@ void DemSolver::step_frictional_rk2(const External& given) {
   const ShearPass second = ShearPass::midpoint_second(dt);
   const RotatingView half{p.wall_contacts, p.position_stage, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s, common_radius()};
   Reduction r = sweep_frictional<Reduction>(
-      half, neighbors_, history_, laws, box, second, shear, roll, frictional_accumulate_.data(), cross_value_,
+      half, neighbors_, history_, laws, box, second, shear, roll, partner_sums(), cross_value_,
       [=](index_t i0, int n, const TorqueBatch& batch, Reduction& acc) {
         dem_detail::RotatingLanes lanes;
         for_batch<simd>(n, [&](int lane) {
@@ -159,37 +159,46 @@ void DemSolver::step_frictional_verlet(const External& given, bool drifted, bool
   const RotatingView kicked{p.wall_contacts, p.position, p.velocity_stage, p.angular_velocity_stage, p.radius, p.inverse_mass, s, common_radius()};
   constexpr bool simd = External::vectorizable;
   Reduction r = sweep_frictional<Reduction>(
-      kicked, neighbors_, history_, laws, box, pass, shear, roll, frictional_accumulate_.data(), cross_value_,
+      kicked, neighbors_, history_, laws, box, pass, shear, roll, partner_sums(), cross_value_,
       [=](index_t i0, int n, const TorqueBatch& batch, Reduction& acc) {
         dem_detail::RotatingLanes lanes;
-        for_batch<simd>(n, [&](int lane) {
-          const index_t i = i0 + lane;
-          double f[3] = {batch.f[0][lane], batch.f[1][lane], batch.f[2][lane]}, v2 = 0.0, w2 = 0.0;
-          add_external_force(external, i, p.velocity_stage, s, f, true);
-          const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
-          for (int d = 0; d < 3; ++d) {
-            const index_t k = d * s + i;
-            const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
-            const double angular_acceleration = batch.torque[d][lane] * inverse_i;
-            const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
-            const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
-            v2 += u * u;
-            w2 += w * w;
-            if (drift_next) {
-              p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
-              p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
-              p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
-            } else {
-              p.velocity[k] = u;
-              p.angular_velocity[k] = w;
-              p.force[k] = f[d];
-              p.torque[k] = batch.torque[d][lane];
+        // The kick to u_{n+1}, w_{n+1} of each particle of the batch, then complete(k, u, w, a, alpha,
+        // f_d, torque_d) for each component (k = d * s + i): the next drift, or the stores of the
+        // last step (two loops, so that neither holds a branch and both run as vector lanes).
+        auto kick_batch = [&](auto&& complete) {
+          for_batch<simd>(n, [&](int lane) {
+            const index_t i = i0 + lane;
+            double f[3] = {batch.f[0][lane], batch.f[1][lane], batch.f[2][lane]}, v2 = 0.0, w2 = 0.0;
+            add_external_force(external, i, p.velocity_stage, s, f, true);
+            const double inverse_i = inverse_inertia(p.inverse_mass[i], p.radius[i]);
+            for (int d = 0; d < 3; ++d) {
+              const index_t k = d * s + i;
+              const double acceleration = dem_detail::acceleration_of(f[d], p.inverse_mass[i], g[d]);
+              const double angular_acceleration = batch.torque[d][lane] * inverse_i;
+              const double u = dem_detail::half_kick(p.velocity_stage[k], acceleration, dt);
+              const double w = dem_detail::half_kick(p.angular_velocity_stage[k], angular_acceleration, dt);
+              v2 += u * u;
+              w2 += w * w;
+              complete(k, u, w, acceleration, angular_acceleration, f[d], batch.torque[d][lane]);
             }
-          }
-          lanes.v2[lane] = v2;
-          lanes.w2[lane] = w2;
-          lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);  // used after a drift
-        });
+            lanes.v2[lane] = v2;
+            lanes.w2[lane] = w2;
+            lanes.travel2[lane] = dem_detail::relative_norm2(p.velocity_stage, s, i, frame);  // used after a drift
+          });
+        };
+        if (drift_next)
+          kick_batch([&](index_t k, double u, double w, double acceleration, double angular_acceleration, double, double) {
+            p.velocity_stage[k] = dem_detail::half_kick(u, acceleration, dt);
+            p.angular_velocity_stage[k] = dem_detail::half_kick(w, angular_acceleration, dt);
+            p.position[k] = dem_detail::multiply_add(dt, p.velocity_stage[k], p.position[k]);
+          });
+        else
+          kick_batch([&](index_t k, double u, double w, double, double, double force, double torque) {
+            p.velocity[k] = u;
+            p.angular_velocity[k] = w;
+            p.force[k] = force;
+            p.torque[k] = torque;
+          });
         lanes.reduce_into(acc, i0, n, drift_next, false, p, same);
       });
   reduce_across_ranks(r);

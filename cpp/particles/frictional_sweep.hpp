@@ -30,15 +30,23 @@ struct TorqueBatch {
   double f[3][sweep_batch], torque[3][sweep_batch];  // component d on particle first + k: [d][k]
 };
 
+// The sweep's partner sums: frictional_width numbers per particle (particle j's at
+// frictional_width * j, one cache line) and a byte per particle saying whether a partner handed
+// it any. A particle that received nothing reads and writes none of its line, which then stays
+// clean: in a bed's dilute parts, most particles (zero between sweeps, both).
+struct PartnerSums {
+  double* sum;
+  std::uint8_t* received;
+};
+
 // finish(first, n, batch, acc) receives the complete contact forces and torques of particles
 // first to first + n - 1, once all of their rows were swept (nothing later reads them).
-// `accumulate` (frictional_width * stride, particle j's sums at frictional_width * j: one cache
-// line serves a partner) holds the partner sums: zero on entry, zero again on return. Acc is a
-// reduction record with `overlap` and merge(); returns the merged partials.
+// `partners` holds the partner sums: zero on entry, zero again on return. Acc is a reduction
+// record with `overlap` and merge(); returns the merged partials.
 template <class Acc, bool Mono, bool Rolls, class Finish>
 Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, ContactHistory& history,
                         const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass, const SpringSet& shear,
-                        const SpringSet& roll, double* accumulate, std::vector<double>& cross_value, Finish&& finish) {
+                        const SpringSet& roll, PartnerSums partners, std::vector<double>& cross_value, Finish&& finish) {
   const index_t s = p.stride;
   constexpr int width = Rolls ? 9 : 6;  // frictional_width(laws)
   const int blocks = list.blocks;
@@ -69,7 +77,8 @@ Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, Contact
       const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
       // a partner's share of a contact: minus the force, the same n x F_t, minus the rolling torque
       auto hand_to_partner = [&](std::int32_t j, const double* c) {
-        double* sum = accumulate + static_cast<index_t>(width) * j;
+        double* sum = partners.sum + static_cast<index_t>(width) * j;
+        partners.received[j] = 1;
         for (int d = 0; d < 3; ++d) {
           sum[d] -= c[d];
           sum[3 + d] += c[3 + d];
@@ -88,15 +97,18 @@ Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, Contact
       TorqueBatch batch;
       for (std::int32_t i = first; i < end; ++i) {
         const RotatingBody a = RotatingBody::load<Mono>(p, i);
-        double* sum = accumulate + static_cast<index_t>(width) * i;
-        double f[3], w[3], rolling[3] = {0.0, 0.0, 0.0};
-        for (int d = 0; d < 3; ++d) {
-          f[d] = sum[d];
-          w[d] = sum[3 + d];
+        double f[3] = {0.0, 0.0, 0.0}, w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
+        if (partners.received[i]) {
+          double* sum = partners.sum + static_cast<index_t>(width) * i;
+          for (int d = 0; d < 3; ++d) {
+            f[d] = sum[d];
+            w[d] = sum[3 + d];
+          }
+          if constexpr (Rolls)
+            for (int d = 0; d < 3; ++d) rolling[d] = sum[6 + d];
+          for (int c = 0; c < width; ++c) sum[c] = 0.0;
+          partners.received[i] = 0;
         }
-        if constexpr (Rolls)
-          for (int d = 0; d < 3; ++d) rolling[d] = sum[6 + d];
-        for (int c = 0; c < width; ++c) sum[c] = 0.0;
         auto add = [&](const double* c) {
           for (int d = 0; d < 3; ++d) {
             f[d] += c[d];
@@ -145,11 +157,11 @@ Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, Contact
 template <class Acc, class Finish>
 Acc sweep_frictional(const RotatingView& p, const NeighborList& list, ContactHistory& history, const FrictionalLaws& laws,
                      const BoxView& box, const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
-                     double* accumulate, std::vector<double>& cross_value, Finish&& finish) {
+                     PartnerSums partners, std::vector<double>& cross_value, Finish&& finish) {
   const bool mono = p.common_radius > 0.0 && laws.uniform_mass;
   auto as = [&](auto mono_tag, auto rolls_tag) {
     return sweep_frictional_as<Acc, decltype(mono_tag)::value, decltype(rolls_tag)::value>(
-        p, list, history, laws, box, pass, shear, roll, accumulate, cross_value, finish);
+        p, list, history, laws, box, pass, shear, roll, partners, cross_value, finish);
   };
   using yes = std::true_type;
   using no = std::false_type;
