@@ -44,10 +44,11 @@ struct PartnerSums {
 // `partners` holds the partner sums: zero on entry, zero again on return. Acc is a reduction
 // record with `overlap` and merge(); returns the merged partials.
 template <class Acc, bool Mono, bool Rolls, class Finish>
-Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, ContactHistory& history,
-                        const FrictionalLaws& laws, const BoxView& box, const ShearPass& pass, const SpringSet& shear,
-                        const SpringSet& roll, PartnerSums partners, std::vector<double>& cross_value, Finish&& finish) {
-  const index_t s = p.stride;
+Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, ContactHistory& history,
+                        const FrictionalLaws& given_laws, const BoxView& given_box, const ShearPass& given_pass,
+                        const SpringSet& given_shear, const SpringSet& given_roll, PartnerSums partners,
+                        std::vector<double>& cross_value, Finish&& finish) {
+  const index_t s = view.stride;
   constexpr int width = Rolls ? 9 : 6;  // frictional_width(laws)
   const int blocks = list.blocks;
   cross_value.resize(static_cast<std::size_t>(width) * list.cross_entries());
@@ -57,6 +58,13 @@ Acc sweep_frictional_as(const RotatingView& p, const NeighborList& list, Contact
   Acc* const partial = kept_block_records<Acc>(blocks);
 #pragma omp parallel num_threads(list.threads) if (list.threads > 1)
   {
+    // Each thread's own copies: no store of the sweep (a byte may alias anything) can then
+    // change them, so the compiler keeps them in registers instead of reloading them per pair.
+    const RotatingView p = view;
+    const FrictionalLaws laws = given_laws;
+    const BoxView box = given_box;
+    const ShearPass pass = given_pass;
+    const SpringSet shear = given_shear, roll = given_roll;
     const int team = omp_get_num_threads();
     // Cross entries first: pairs whose partner is swept by a later block.
     for (int b = omp_get_thread_num(); b < blocks; b += team) {

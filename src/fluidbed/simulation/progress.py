@@ -27,14 +27,18 @@ class Progress:
         self.t_start = wallclock.perf_counter()
         self.last_print = -1e30
 
+    def fraction(self, step: int) -> float:
+        """The share of the whole run done at `step`: a restarted run counts from t = 0, as its
+        time does; only the rate and the ETA come from this session's steps."""
+        return min(1.0, step / self.end_step) if self.end_step > 0 else 1.0
+
     def line(self, step: int) -> str:
         elapsed = wallclock.perf_counter() - self.t_start
         done = step - self.start_step
-        total = max(1, self.end_step - self.start_step)
         rate = done / elapsed if elapsed > 0 else 0.0
         eta = (self.end_step - step) / rate if rate > 0 else float("inf")
         return (f"t = {step * self.dt:.6g} / {self.end_step * self.dt:.6g} s  step {step}  "
-                f"{100.0 * done / total:5.1f} %  {rate:.3g} steps/s  "
+                f"{100.0 * self.fraction(step):5.1f} %  {rate:.3g} steps/s  "
                 f"{rate * self.particles:.3g} particle-steps/s  ETA {_clock(eta)}")
 
     def update(self, step: int, force: bool = False) -> None:
@@ -43,7 +47,7 @@ class Progress:
         now = wallclock.perf_counter()
         if self.tty:
             if force or now - self.last_print > 0.2:
-                frac = (step - self.start_step) / max(1, self.end_step - self.start_step)
+                frac = self.fraction(step)
                 bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
                 self.stream.write(f"\r[{bar}] {self.line(step)}")
                 self.stream.flush()
