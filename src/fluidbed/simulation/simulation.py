@@ -171,6 +171,7 @@ class Simulation:
         self.stopped: str | None = None  # why the last run() stopped before its end (request_stop)
         self._stop_reason: str | None = None
         self._gas_cfl_warned = False
+        self._overlap_warned = False
 
     @property
     def particle_count(self) -> int:
@@ -713,9 +714,26 @@ class Simulation:
             self._diag_file.append(rows)
         exceeded = int(np.count_nonzero(rec["max_cfl"] > self.case.time.particle_cfl))
         if exceeded and self.cfl_exceeded_steps == 0 and self.ranks.root:
-            log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step",
-                        rec["max_cfl"].max(), self.case.time.particle_cfl, self.time)
+            log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step, or raise "
+                        "time.velocity_scale = %g m/s that the default time step comes from",
+                        rec["max_cfl"].max(), self.case.time.particle_cfl, self.time, self.case.time.velocity_scale)
         self.cfl_exceeded_steps += exceeded
+        self._warn_of_large_overlaps(rec)
+
+    def _warn_of_large_overlaps(self, rec: dict) -> None:
+        """Once per run, when a compression passes half of where the health check stops the run:
+        the springs are too soft for the impacts, which a user can still fix from a checkpoint."""
+        limit = self.case.numerics.max_overlap_ratio
+        if self._overlap_warned or not len(rec["max_overlap_ratio"]) or not self.ranks.root:
+            return
+        largest = float(np.max(rec["max_overlap_ratio"]))
+        if largest > 0.5 * limit:
+            self._overlap_warned = True
+            log.warning("a contact compressed by %.3g of its contact diameter at t = %.6g s, over half of "
+                        "numerics.max_overlap_ratio = %g where the run stops: the springs are soft for these impacts; "
+                        "raise time.velocity_scale = %g m/s (a shorter time step and, through tau_col = "
+                        "time.collision_time_ratio dt, stiffer springs) or set particles.stiffness",
+                        largest, self.time, limit, self.case.time.velocity_scale)
 
     def coupling_diagnostics_now(self) -> dict:
         """The coupled diagnostics of the current state (one row), without advancing."""
