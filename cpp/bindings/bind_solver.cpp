@@ -54,7 +54,7 @@ void bind_solver(nb::module_& m) {
           [](CoupledStep* self, GasSolver& gas, DemSolver& particles, const Mollifier& mollifier, int substeps,
              const std::string& drag_law, const std::string& reynolds, double gas_density, double gas_viscosity,
              bool frozen_drag, bool two_way, double volume_fraction_floor, bool polydisperse,
-             double bed_height_fraction, double gas_cfl_limit, double inlet_velocity, double inlet_ramp_time) {
+             double bed_height_fraction, double gas_cfl_limit, double inlet_ramp_time) {
             CoupledSettings s;
             s.substeps = substeps;
             s.drag = drag_model(drag_law, reynolds, gas_density, gas_viscosity);
@@ -64,7 +64,6 @@ void bind_solver(nb::module_& m) {
             s.polydisperse = polydisperse;
             s.bed_height_fraction = bed_height_fraction;
             s.gas_cfl_limit = gas_cfl_limit;
-            s.inlet_velocity = inlet_velocity;
             s.inlet_ramp_time = inlet_ramp_time;
             nb::gil_scoped_release release;  // collective on several ranks
             new (self) CoupledStep(gas, particles, mollifier, s);
@@ -73,7 +72,7 @@ void bind_solver(nb::module_& m) {
           nb::arg("reynolds"), nb::arg("gas_density"), nb::arg("gas_viscosity"), nb::arg("frozen_drag"),
           nb::arg("two_way"), nb::arg("volume_fraction_floor"), nb::arg("polydisperse") = false,
           nb::arg("bed_height_fraction") = 0.99, nb::arg("gas_cfl_limit") = 0.0,
-          nb::arg("inlet_velocity") = 0.0, nb::arg("inlet_ramp_time") = 0.0, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
+          nb::arg("inlet_ramp_time") = 0.0, nb::keep_alive<1, 2>(), nb::keep_alive<1, 3>(),
           nb::keep_alive<1, 4>())
       .def("step", [](CoupledStep& s) { s.step(); }, nb::call_guard<nb::gil_scoped_release>(),
            "One gas step, without a record or the gas-step control (see advance).")

@@ -216,6 +216,12 @@ GasSolver::GasSolver(const GasSettings& settings, std::unique_ptr<GridBlock> blo
 
 GasSolver::~GasSolver() = default;
 
+void GasSolver::begin_inflow(double velocity) {
+  set_inflow_velocity(velocity);
+  set_boundary_faces();
+  refresh();
+}
+
 bool GasSolver::rank_fft_applies() const {
 #ifdef FLUIDBED_WITH_MPI
   return RankFftPoisson::supports(pressure_spec_, block_->decomposition());

@@ -69,6 +69,8 @@ class GasSolver {
   void refresh();
   // The inflow's superficial velocity from the next step on (an inlet ramp, CoupledStep).
   void set_inflow_velocity(double velocity) { settings_.inflow_velocity = velocity; }
+  // The same at once: the inflow faces take it now (a ramp's start, before any step reads them).
+  void begin_inflow(double velocity);
   // Interstitial velocity averaged to cell centres, out[(i*n1 + j)*n2 + k)*3 + c].
   void cell_velocity(double* out) const;
   // div(tau) = -grad p + div(sigma) [N/m^3] on the interior faces (zero on boundary faces), from

@@ -18,6 +18,9 @@ CoupledStep::CoupledStep(GasSolver& gas, DemSolver& particles, const Mollifier& 
     : gas_(gas), particles_(particles), mollifier_(mollifier, gas.block()), settings_(settings) {
   if (settings_.substeps < 1) throw std::invalid_argument("substeps must be at least 1");
   control_.nominal = settings_.substeps;
+  // A ramp starts from the inflow of the particles' time (0 at t = 0), on the boundary faces too.
+  inlet_velocity_ = gas.settings().inflow_velocity;
+  if (settings_.inlet_ramp_time > 0.0) gas.begin_inflow(settings_.inflow_at(particles.time, inlet_velocity_));
   control_.limit = settings_.gas_cfl_limit;
   ghosted_ = Field(gas.layout(), 0.0);
   ParticleStore& p = particles_.particles();
@@ -68,7 +71,7 @@ void CoupledStep::step(bool append) {
   exchange_to_gas();
   lap(2);
   // the inflow of t^{n+1}: the gas step sets its boundary faces and its outflow from it
-  if (settings_.inlet_ramp_time > 0.0) gas_.set_inflow_velocity(settings_.inflow_at(particles_.time));
+  if (settings_.inlet_ramp_time > 0.0) gas_.set_inflow_velocity(settings_.inflow_at(particles_.time, inlet_velocity_));
   gas_.step(settings_.substeps * particles_.settings().time_step);
   lap(3);
   check_gas();

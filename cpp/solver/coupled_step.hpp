@@ -34,12 +34,12 @@ struct CoupledSettings {
   bool polydisperse = false;
   double bed_height_fraction = 0.99;  // the bed height of the records (analysis/bed_height.py)
   double gas_cfl_limit = 0.0;         // time.gas_cfl_limit: 0 keeps the gas step fixed
-  // gas.inlet_ramp_time: the inflow rises linearly from 0 to inlet_velocity over it (0: none).
-  double inlet_velocity = 0.0;
+  // gas.inlet_ramp_time: the inflow rises linearly from 0 to the gas's own inflow velocity
+  // (GasSettings::inflow_velocity, U_in) over it (0: none).
   double inlet_ramp_time = 0.0;
-  // The inflow's superficial velocity at time t.
-  double inflow_at(double t) const {
-    return inlet_ramp_time > 0.0 && t < inlet_ramp_time ? inlet_velocity * t / inlet_ramp_time : inlet_velocity;
+  // The inflow's superficial velocity at time t, towards U_in = `target`.
+  double inflow_at(double t, double target) const {
+    return inlet_ramp_time > 0.0 && t < inlet_ramp_time ? target * t / inlet_ramp_time : target;
   }
 };
 
@@ -112,6 +112,7 @@ class CoupledStep {
   DemSolver& particles_;
   BlockMollifier mollifier_;
   CoupledSettings settings_;
+  double inlet_velocity_ = 0.0;  // U_in, the ramp's target: the gas's inflow when the step was built
   std::vector<double> quantity_, fields_, eps_;  // scratch: 5 x particles, 5 x cells, cells
   Field ghosted_;                                // a cell field with the block's ghost layer
   Field solid_volume_, solid_surface_;           // polydisperse: sum V_p and sum pi d^2 / 6 per volume

@@ -50,7 +50,7 @@ class TwoWayCoupling:
         hi = tuple("periodic" if p else k for p, k in zip(self.periodic, ("outflow", wall, wall)))
         self.gas = GasSolver(cells=self.cells, length=self.length, boundary_lo=lo, boundary_hi=hi,
                              density=g.density, viscosity=g.viscosity, gravity=(-case.physics.gravity, 0.0, 0.0),
-                             inflow_velocity=0.0 if g.inlet_ramp_time > 0 else g.inlet_velocity, sub_iterations=g.sub_iterations,
+                             inflow_velocity=g.inlet_velocity, sub_iterations=g.sub_iterations,
                              pressure_solver=g.pressure_solver, decomposition=decomposition,
                              comm=self.ranks.comm if decomposition is not None else None)
         self.cell_volume = float(np.prod(np.array(self.length) / np.array(self.cells)))
@@ -67,7 +67,7 @@ class TwoWayCoupling:
         self._step = _core.CoupledStep(self.gas._core, dem, self.mollifier, t.particle_substeps, g.drag_law,
                                        g.drag_reynolds, g.density, g.viscosity, g.drag_update == "gas_step",
                                        self.two_way, self.floor, self.polydisperse, DEFAULT_FRACTION,
-                                       t.gas_cfl_limit, g.inlet_velocity, g.inlet_ramp_time)
+                                       t.gas_cfl_limit, g.inlet_ramp_time)
         eps = self.gas_fraction()
         self.gas.volume_fraction[...] = eps
         self.gas.volume_fraction_next[...] = eps
