@@ -25,7 +25,8 @@ def test_soft_springs_warn_before_the_run_stops(caplog):
     assert 0.25 < sim.diagnostics["max_overlap_ratio"].max() < 0.5
     assert sim.diagnostics["max_cfl"].max() < 0.1
     (message,) = overlap_warnings(caplog)  # once
-    assert "numerics.max_overlap_ratio = 0.5" in message and "time.velocity_scale = 1 m/s" in message
+    assert "numerics.max_overlap_ratio = 0.5" in message and "particles.stiffness" in message
+    assert "time.velocity_scale" in message and "(now 1 m/s)" in message
 
 
 def test_the_named_fix_removes_the_warning(caplog):

@@ -714,8 +714,8 @@ class Simulation:
             self._diag_file.append(rows)
         exceeded = int(np.count_nonzero(rec["max_cfl"] > self.case.time.particle_cfl))
         if exceeded and self.cfl_exceeded_steps == 0 and self.ranks.root:
-            log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step, or raise "
-                        "time.velocity_scale = %g m/s that the default time step comes from",
+            log.warning("CFL_p = %.3g exceeds the limit %g at t = %.6g s (Eq. 20): reduce time.time_step (in a case "
+                        "file that leaves it to its default: raise time.velocity_scale = %g m/s)",
                         rec["max_cfl"].max(), self.case.time.particle_cfl, self.time, self.case.time.velocity_scale)
         self.cfl_exceeded_steps += exceeded
         self._warn_of_large_overlaps(rec)
@@ -730,10 +730,12 @@ class Simulation:
         if largest > 0.5 * limit:
             self._overlap_warned = True
             log.warning("a contact compressed by %.3g of its contact diameter at t = %.6g s, over half of "
-                        "numerics.max_overlap_ratio = %g where the run stops: the springs are soft for these impacts; "
-                        "raise time.velocity_scale = %g m/s (a shorter time step and, through tau_col = "
-                        "time.collision_time_ratio dt, stiffer springs) or set particles.stiffness",
-                        largest, self.time, limit, self.case.time.velocity_scale)
+                        "numerics.max_overlap_ratio = %g where the run stops: the springs are soft for these impacts. "
+                        "Raise particles.stiffness (now %.4g N/m) with a time.time_step (now %.4g s) that resolves it "
+                        "(Eq. 21); a case file that leaves both to their defaults does this through time.velocity_scale "
+                        "(now %g m/s); a restart keeps the run's values unless they are set",
+                        largest, self.time, limit, self.case.particles.stiffness, self.case.time.time_step,
+                        self.case.time.velocity_scale)
 
     def coupling_diagnostics_now(self) -> dict:
         """The coupled diagnostics of the current state (one row), without advancing."""
