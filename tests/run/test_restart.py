@@ -80,3 +80,23 @@ def test_coupled_restart_is_bit_for_bit(tmp_path, settings):
     assert np.array_equal(second.coupling.gas.pressure, whole.coupling.gas.pressure)
     whole.close()
     second.close()
+
+
+def test_a_restart_refuses_another_time_step_and_takes_a_stiffer_spring(tmp_path):
+    # The time of a step is step x dt: another dt would re-date the whole run, so it is refused
+    # before any work, with the run's own value; a stiffer spring at the same dt is taken.
+    from fluidbed.case import CaseError
+
+    case = shaken_bed("verlet")
+    first = Simulation(case, run_dir=tmp_path / "run")
+    first.run(steps=50, progress=False)
+    first.close()
+    t, dt, k = first.time, first.time_step, case.particles.stiffness
+    with pytest.raises(CaseError) as refused:
+        Simulation.restart(tmp_path / "run", overrides=[f"time.time_step={dt / 2.5}"])
+    assert "time.time_step" in str(refused.value) and repr(dt) in str(refused.value)
+    stiffer = Simulation.restart(tmp_path / "run", overrides=[f"particles.stiffness={2.5 * k}"])
+    assert stiffer.time == t and stiffer.case.particles.stiffness == 2.5 * k
+    stiffer.run(steps=10, progress=False)
+    assert stiffer.time == pytest.approx(t + 10 * dt, rel=1e-12)
+    stiffer.close()

@@ -511,7 +511,7 @@ class Simulation:
             for why in passed_over:
                 log.warning("skipping a checkpoint that cannot be restarted from (the file is kept): %s", why)
         case = Case.from_dict(tomllib.loads(case_toml), f"checkpoint {path}")
-        case = case.with_overrides(overrides) if overrides else case
+        case = _with_restart_overrides(case, overrides) if overrides else case
         check_supported(case, ranks)
         sim = cls.__new__(cls)
         sim.ranks = ranks
@@ -899,3 +899,17 @@ class Simulation:
             log.removeHandler(handler)
             handler.close()
             self._log_handler = None
+
+
+def _with_restart_overrides(case, overrides):
+    """The run's case with a restart's overrides. The time step must stay the run's: a restart
+    goes on counting the checkpoint's steps, and the time of a step is step * dt, so another dt
+    would re-date the run (its time, its end and every interval)."""
+    changed = case.with_overrides(overrides)
+    before, after = case.time.time_step, changed.time.time_step
+    if not math.isclose(before, after, rel_tol=1e-12, abs_tol=0.0):
+        raise CaseError("time.time_step", after, f"a restart keeps the run's own time step ({before!r} s), since "
+                        "the time of a step is step x dt. To go on with another time step, start "
+                        "a new run from a snapshot (particles.initial.kind = 'file'); to stiffen the contacts, "
+                        "particles.stiffness may change on restart, up to tau_col = 3 dt (Eq. 21)")
+    return changed
