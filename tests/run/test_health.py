@@ -25,6 +25,7 @@ def test_a_particle_thrown_at_a_wall_stops_the_run(tmp_path):
     assert step < 10
     assert f"particle {sim.particles.id[np.argmin(sim.particles.position[:, 0])]}" in message
     assert "into the wall at x = 0 m" in message and "CFL_p" in message
+    assert "raise particles.stiffness" in message  # a compression does not shrink with dt alone
     # nothing non-finite or failed was saved: only the initial snapshot, no checkpoint
     assert not (tmp_path / "run" / "checkpoints").exists()
 

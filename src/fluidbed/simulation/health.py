@@ -12,7 +12,7 @@ from .pair_search import pairs_within
 def failure_message(sim, issue: str, step: int, value: float) -> str:
     where = {"particle_not_finite": _non_finite_particle, "overlap": _largest_overlap,
              "gas_not_finite": _non_finite_cell}[issue](sim, value)
-    return f"run stopped at step {step} (t = {step * sim.time_step:.6g} s): {where}; {likely_cause(sim)}"
+    return f"run stopped at step {step} (t = {step * sim.time_step:.6g} s): {where}; {likely_cause(sim, issue)}"
 
 
 def _particle(sim, i: int) -> str:
@@ -91,13 +91,16 @@ GAS_CFL_FAILURE = 0.9
 RECENT_GAS_STEPS = 50
 
 
-def likely_cause(sim) -> str:
+def likely_cause(sim, issue: str = "") -> str:
     """The usual suspects, with their numbers: the gas CFL measured in the gas steps before the
     failure (first when it exceeded GAS_CFL_FAILURE: the particles' speeds then follow from the
     gas), the time step against the collision time (Eq. 21), the particles' CFL (Eq. 20), the
     gas CFL of the inlet flow."""
     case = sim.case
     causes = []
+    if issue == "overlap":  # v sqrt(m_ab / k) whatever dt: a shorter step alone does not help
+        causes.append(f"springs too soft for the impacts: raise particles.stiffness (now {case.particles.stiffness:.4g} "
+                      "N/m; up to tau_col = 3 dt, Eq. 21, on a restart, which keeps time.time_step)")
     recent = _recent_gas_cfl(sim)
     if recent > GAS_CFL_FAILURE:
         causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
