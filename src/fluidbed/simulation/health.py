@@ -98,9 +98,6 @@ def likely_cause(sim, issue: str = "") -> str:
     gas CFL of the inlet flow."""
     case = sim.case
     causes = []
-    if issue == "overlap":  # v sqrt(m_ab / k) whatever dt: a shorter step alone does not help
-        causes.append(f"springs too soft for the impacts: raise particles.stiffness (now {case.particles.stiffness:.4g} "
-                      "N/m; up to tau_col = 3 dt, Eq. 21, on a restart, which keeps time.time_step)")
     recent = _recent_gas_cfl(sim)
     if recent > GAS_CFL_FAILURE:
         causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
@@ -115,6 +112,9 @@ def likely_cause(sim, issue: str = "") -> str:
     if len(good) and good.max() > case.time.particle_cfl:
         causes.append(f"particles moved up to {good.max():.3g} d_p per step (CFL_p limit {case.time.particle_cfl:g}, "
                       "Eq. 20): lower time.time_step")
+    if issue == "overlap":  # v sqrt(m_ab / k) whatever dt: a shorter step alone does not help
+        causes.append(f"springs too soft for the impacts: raise particles.stiffness (now {case.particles.stiffness:.4g} "
+                      "N/m; up to tau_col = 3 dt, Eq. 21, on a restart, which keeps time.time_step)")
     if sim.coupling is not None:
         gas_cfl = case.gas.inlet_velocity * sim.coupling.gas_time_step / min(sim.grid.spacing)
         if gas_cfl > 0.5:
