@@ -155,39 +155,11 @@ __attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const Rot
                                                 const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
                                                 double c[9], double& overlap);
 
-// The force range of a listed pair (row particle a, partner j) and whether its separation d2
-// lies within it.
-template <bool Mono>
-FLUIDBED_INLINE double pair_range(const RotatingBody& a, const RotatingView& p, std::int32_t j, const FrictionalLaws& laws) {
-  return a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
-}
-FLUIDBED_INLINE bool within(double d2, double range) { return d2 < range * range && d2 > 0.0; }
-
-// A listed pair found apart: a contact that just ended lets its springs go. touching[m] is
-// written only when it changes: a byte store may alias anything, and would make the compiler
-// reload every pointer.
-FLUIDBED_INLINE void end_contact(std::int32_t m, std::uint8_t* touching, const FrictionalLaws& laws,
-                                 const SpringSet& shear, const SpringSet& roll) {
-  if (!touching[m]) return;
-  release_contact(shear.of_pair(m));
-  if (laws.rolls) release_contact(roll.of_pair(m));
-  touching[m] = 0;
-}
-
-// A listed pair found within range (separation dx, d2): touching, and its contribution c.
-template <bool Mono>
-FLUIDBED_INLINE void begin_contact(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::int32_t m,
-                                   const double dx[3], double d2, double range, std::uint8_t* touching,
-                                   const FrictionalLaws& laws, const ShearPass& pass, const SpringSet& shear,
-                                   const SpringSet& roll, double c[9], double& overlap) {
-  if (!touching[m]) touching[m] = 1;
-  const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
-  evaluate_contact<Mono>(a, b, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
-}
-
-// One listed pair (row particle a, partner j through image `code`, entry m): false when apart;
-// else its contribution c: force on a (3), n x F_t times l_a / r_a (3: torque -r w on each
-// partner) and, with rolling resistance, the rolling torque on a (3). touching[m] says which.
+// One listed pair (row particle a, partner j through image `code`, entry m): false when apart (a
+// contact that just ended releases its springs); else its contribution c: force on a (3),
+// n x F_t times l_a / r_a (3: torque -r w on each partner) and, with rolling resistance, the
+// rolling torque on a (3). touching[m] says which; it is written only when it changes: a byte
+// store may alias anything, and would make the compiler reload every pointer.
 template <bool Mono>
 FLUIDBED_INLINE bool evaluate_entry(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::uint8_t code,
                                     std::int32_t m, std::uint8_t* touching, const FrictionalLaws& laws,
@@ -195,12 +167,18 @@ FLUIDBED_INLINE bool evaluate_entry(const RotatingBody& a, const RotatingView& p
                                     const SpringSet& roll, double c[9], double& overlap) {
   double dx[3];
   const double d2 = pair_separation(a, p, j, code, box, dx);
-  const double range = pair_range<Mono>(a, p, j, laws);
-  if (!within(d2, range)) {
-    end_contact(m, touching, laws, shear, roll);
+  const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
+  if (!(d2 < range * range && d2 > 0.0)) {
+    if (touching[m]) {
+      release_contact(shear.of_pair(m));
+      if (laws.rolls) release_contact(roll.of_pair(m));
+      touching[m] = 0;
+    }
     return false;
   }
-  begin_contact<Mono>(a, p, j, m, dx, d2, range, touching, laws, pass, shear, roll, c, overlap);
+  if (!touching[m]) touching[m] = 1;
+  const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
+  evaluate_contact<Mono>(a, b, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
   return true;
 }
 
