@@ -71,3 +71,30 @@ def test_particle_only_run(tmp_path):
 def test_bad_trigger():
     with pytest.raises(ValueError, match="every_steps"):
         BedHeightHook(0)
+
+
+def test_tracers_are_emitted_from_the_statistics_start(tmp_path):
+    """The tracers' budget goes to the statistics: none is emitted before start_time, and the
+    residence times taken from it keep only those emitted after it."""
+    sim, grid = fake_run.fake_sim(tmp_path)
+    start = 0.055  # between the 6th and 7th of 30 calls 0.01 s apart
+    hook = [h for h in standard_hooks(every_steps=1, start_time=start) if isinstance(h, ResidenceTimeHook)]
+    drive(sim, grid, hook, calls=30)
+    tr = dict(np.load(tmp_path / storage.ANALYSIS_FOLDER / storage.TRACERS_FILE))
+    emitted = tr["emission_time"]
+    assert len(emitted) == 24 * hook[0].tracers_per_call and emitted.min() >= start
+    t, _ = residence_times(tr, 0.03, emitted_after=0.125)  # arrived 0.1 s after their emission
+    assert 0 < len(t) < len(residence_times(tr, 0.03)[0])
+    np.testing.assert_allclose(t, 0.03 / fake_run.GAS_SPEED, rtol=1e-5)
+
+
+def test_a_kept_tracer_hook_from_before_the_start_time_emits_from_zero(tmp_path):
+    """A hook pickled before it had a start time (a checkpoint's) goes on emitting as it did."""
+    import pickle
+
+    hook = ResidenceTimeHook(1)
+    state = dict(hook.__dict__)
+    del state["start_time"]
+    old = ResidenceTimeHook.__new__(ResidenceTimeHook)
+    old.__setstate__(state)
+    assert pickle.loads(pickle.dumps(old)).start_time == 0.0

@@ -94,9 +94,8 @@ def interpolate(grid: Grid, field_values: np.ndarray, points: np.ndarray) -> np.
         n = grid.cells[a]
         s = (points[:, a] - grid.lo[a]) / grid.spacing[a] - 0.5
         if n == 1:
-            i0 = np.zeros(len(points), dtype=np.intp)
-            corner_index.append((i0, i0))
-            corner_weight.append((np.ones(len(points)), np.zeros(len(points))))
+            corner_index.append((np.zeros(len(points), dtype=np.intp),))
+            corner_weight.append((np.ones(len(points)),))
             continue
         if grid.periodic[a]:
             f0 = np.floor(s)
@@ -114,13 +113,16 @@ def interpolate(grid: Grid, field_values: np.ndarray, points: np.ndarray) -> np.
 
 
 def corner_sum(values: np.ndarray, corner_index, corner_weight) -> np.ndarray:
-    """Sum over the 8 corners of weight * value: corner_index and corner_weight hold, per
-    axis, the (low, high) cell index and weight of each point."""
-    out = np.zeros((len(corner_weight[0][0]),) + values.shape[3:])
-    for cx in (0, 1):
-        for cy in (0, 1):
-            for cz in (0, 1):
+    """Sum over the corners of weight * value: corner_index and corner_weight hold, per axis,
+    the (low, high) cell index and weight of each point, or only the low one along an axis of
+    one cell (weight 1: the high corner's weight 0 would add nothing)."""
+    nx, ny, nz = values.shape[:3]
+    rows = values.reshape((nx * ny * nz, -1))  # a cell's components side by side
+    out = np.zeros((len(corner_weight[0][0]), rows.shape[1]))
+    for cx in range(len(corner_index[0])):
+        for cy in range(len(corner_index[1])):
+            line = corner_index[0][cx] * ny + corner_index[1][cy]
+            for cz in range(len(corner_index[2])):
                 w = corner_weight[0][cx] * corner_weight[1][cy] * corner_weight[2][cz]
-                v = values[corner_index[0][cx], corner_index[1][cy], corner_index[2][cz]]
-                out += w.reshape((-1,) + (1,) * (v.ndim - 1)) * v
-    return out
+                out += w[:, None] * np.take(rows, line * nz + corner_index[2][cz], axis=0)
+    return out.reshape((len(out),) + values.shape[3:])

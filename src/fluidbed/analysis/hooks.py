@@ -212,15 +212,18 @@ class ProfileStatisticsHook(_AnalysisHook):
 class ResidenceTimeHook(_AnalysisHook):
     """Massless tracers from the inlet (§5.3) -> analysis/tracers.npz.
 
-    Every call emits ``tracers_per_call`` tracers and advances all of them over the time since
-    the previous call (Heun, the velocity linear in time between the two calls' fields when
-    ``time_interpolation`` is on: it keeps one copy of the velocity and eps_f fields).
+    Every call from ``start_time`` on emits ``tracers_per_call`` tracers (so that the
+    ``max_tracers`` are spent on the statistics, not on the start-up transient), and every call
+    advances the live ones over the time since the previous call (Heun, the velocity linear in
+    time between the two calls' fields when ``time_interpolation`` is on: it keeps one copy of
+    the velocity and eps_f fields).
     """
 
     def __init__(self, every_steps: int = 10, tracers_per_call: int = 20, levels=None,
                  seed: int = 0, max_tracers: int = DEFAULT_MAX_TRACERS,
-                 time_interpolation: bool = True, write_every: int = 100):
+                 time_interpolation: bool = True, write_every: int = 100, start_time: float = 0.0):
         super().__init__(every_steps, write_every)
+        self.start_time = float(start_time)
         self.tracers_per_call = tracers_per_call
         self.levels, self.seed, self.max_tracers = levels, seed, max_tracers
         self.time_interpolation = time_interpolation
@@ -238,9 +241,13 @@ class ResidenceTimeHook(_AnalysisHook):
         if self._previous is not None:
             t0, u0, e0 = self._previous
             self.cloud.advance(t0, sim.time, u, eps, u0, e0, view=view)
-        self.cloud.emit(sim.time, u, self.tracers_per_call, eps, view=view)
+        if sim.time >= self.start_time:
+            self.cloud.emit(sim.time, u, self.tracers_per_call, eps, view=view)
         keep = self.time_interpolation
         self._previous = (sim.time, np.array(u) if keep else None, np.array(eps) if keep else None)
+
+    def __setstate__(self, state):
+        self.__dict__.update({"start_time": 0.0, **state})  # kept before start_time: from t = 0
 
     def gathered(self, sim):
         """The tracers of every rank and the whole grid of the fields kept from the last call,
@@ -352,4 +359,4 @@ class BubbleHook(_AnalysisHook):
 def standard_hooks(every_steps: int = 10, start_time: float = 0.0) -> list:
     """All the paper's on-the-fly analyses with their defaults."""
     return [BedHeightHook(every_steps), ProfileStatisticsHook(every_steps, start_time),
-            ResidenceTimeHook(every_steps), BubbleHook(every_steps)]
+            ResidenceTimeHook(every_steps, start_time=start_time), BubbleHook(every_steps)]

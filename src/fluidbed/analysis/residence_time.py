@@ -126,12 +126,6 @@ class TracerCloud:
         return {"row": np.arange(first, first + count), "born": np.full(count, float(time)),
                 "position": position, "highest": np.zeros(count), "integral": np.zeros(count)}
 
-    def _sample(self, view, field_old, field_new, alpha, points):
-        new = view.interpolate(field_new, points)
-        if field_old is None or alpha >= 1.0:
-            return new
-        return (1.0 - alpha) * view.interpolate(field_old, points) + alpha * new
-
     def advance(self, t0: float, t1: float, velocity_new, volume_fraction_new=None,
                 velocity_old=None, volume_fraction_old=None, view=None) -> None:
         """Move the live tracers from t0 to t1; fields given at t1 (and optionally at t0), as
@@ -146,8 +140,9 @@ class TracerCloud:
         cells_per_time = view.maximum(max(np.abs(f[..., a]).max() / g.spacing[a]
                                           for f in fields for a in range(3) if g.cells[a] > 1))
         substeps = max(1, int(np.ceil(cells_per_time * (t1 - t0) / self.cfl)))
-        u_new, u_old = view.ghosted(velocity_new), _ghosted(view, velocity_old)
-        e_new, e_old = _ghosted(view, volume_fraction_new), _ghosted(view, volume_fraction_old)
+        # the new and old fields side by side, so that one set of corner weights serves both
+        velocity = _side_by_side(view, velocity_new, velocity_old)
+        eps = _side_by_side(view, volume_fraction_new, volume_fraction_old)
         h = (t1 - t0) / substeps
         bottom = g.lo[0]
         crossings = []
@@ -155,13 +150,14 @@ class TracerCloud:
             a0, a1 = s / substeps, (s + 1) / substeps
             tau0 = t0 + s * h
             x = self.live["position"]
-            k1 = self._sample(view, u_old, u_new, a0, x)
-            k2 = self._sample(view, u_old, u_new, a1, x + h * k1)
+            at_x = view.corners(x)
+            k1 = _in_time(view.interpolate(velocity, x, at_x), a0, 3)
+            k2 = _in_time(view.interpolate(velocity, x + h * k1), a1, 3)
             x_new = x + 0.5 * h * (k1 + k2)
             x_new[:, 0] = bottom + np.abs(x_new[:, 0] - bottom)  # reflect at the inlet plane
-            if e_new is not None:
-                e0 = self._sample(view, e_old, e_new, a0, x)
-                e1 = self._sample(view, e_old, e_new, a1, x_new)
+            if eps is not None:
+                e0 = _in_time(view.interpolate(eps, x, at_x), a0, 1)[:, 0]
+                e1 = _in_time(view.interpolate(eps, x_new), a1, 1)[:, 0]
             else:
                 e0 = e1 = np.ones(len(x))
             crossings.append(self._crossings(x[:, 0] - bottom, x_new[:, 0] - bottom, tau0, h, e0, e1))
@@ -238,25 +234,45 @@ def _no_tracers() -> dict:
             "highest": np.zeros(0), "integral": np.zeros(0)}
 
 
-def _ghosted(view, field):
-    return None if field is None else view.ghosted(field)
+def _side_by_side(view, new, old):
+    """The ghosted block of a field at t1 with its components, then those at t0 if given:
+    (..., width) or (..., 2 width); None without a field."""
+    if new is None:
+        return None
+    blocks = [view.ghosted(f) for f in (new, old) if f is not None]
+    return np.concatenate([b.reshape(b.shape[:3] + (-1,)) for b in blocks], axis=-1)
 
 
-def residence_times(results: dict, height: float, emitted_before: float | None = None
-                    ) -> tuple[np.ndarray, np.ndarray]:
+def _in_time(values, alpha: float, width: int):
+    """The field at the fraction alpha of the interval, linear between t0 and t1, from the
+    values interpolated side by side (``_side_by_side``): those at t1 when t0's are absent."""
+    new = values[:, :width]
+    if values.shape[1] == width or alpha >= 1.0:
+        return new
+    return (1.0 - alpha) * values[:, width:] + alpha * new
+
+
+def residence_times(results: dict, height: float, emitted_before: float | None = None,
+                    emitted_after: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """t_res to reach ``height`` (from the bottom) and <eps>_t of Eq. 23, per arrived tracer.
 
     Between two recorded levels the arrival time and the path integral are interpolated
     linearly in height. emitted_before: keep only the tracers emitted before this time; tracers
     emitted near the end of a run have not all arrived, and keeping them would bias the
-    distribution towards short times.
+    distribution towards short times. emitted_after: keep only the tracers emitted from this
+    time on (the statistics' start: a tracer emitted in the start-up transient crossed another
+    bed).
     """
     levels = np.asarray(results["levels"])
     arrival = np.asarray(results["arrival_time"], dtype=float)
     integral = np.asarray(results["path_integral"], dtype=float)
+    emission = np.asarray(results["emission_time"])
+    keep = np.ones(len(emission), dtype=bool)
     if emitted_before is not None:
-        early = np.asarray(results["emission_time"]) < emitted_before
-        arrival, integral = arrival[early], integral[early]
+        keep &= emission < emitted_before
+    if emitted_after is not None:
+        keep &= emission >= emitted_after
+    arrival, integral = arrival[keep], integral[keep]
     if arrival.size == 0:
         return np.zeros(0), np.zeros(0)
     k = int(np.clip(np.searchsorted(levels, height, side="left"), 0, len(levels) - 1))

@@ -96,19 +96,24 @@ class BlockView:
                 lo[axis], hi[axis] = -1, -2
                 field[tuple(lo)] = field[tuple(hi)]
 
-    def interpolate(self, ghosted: np.ndarray, points: np.ndarray) -> np.ndarray:
+    def interpolate(self, ghosted: np.ndarray, points: np.ndarray, corners=None) -> np.ndarray:
         """Trilinear interpolation of a ghosted block at points of the block (or within half a
         cell of it): fluidbed.analysis.grid.interpolate on the block, the same weights and
-        cell values."""
+        cell values. corners: those of the points (``corners``), to interpolate several fields
+        at the same points."""
+        return corner_sum(np.asarray(ghosted), *(corners or self.corners(points)))
+
+    def corners(self, points: np.ndarray) -> tuple[list, list]:
+        """The corner cells of the ghosted block and their weights for each point, per axis
+        (``corner_sum``'s arguments)."""
         g = self.grid
         points = np.asarray(points, dtype=float).reshape(-1, 3)
         index, weight = [], []
         for a in range(3):
             n = g.cells[a]
             if n == 1:
-                zero = np.zeros(len(points), dtype=np.intp)
-                index.append((zero, zero))
-                weight.append((np.ones(len(points)), np.zeros(len(points))))
+                index.append((np.zeros(len(points), dtype=np.intp),))
+                weight.append((np.ones(len(points)),))
                 continue
             s = (points[:, a] - g.lo[a]) / g.spacing[a] - 0.5
             if g.periodic[a]:
@@ -124,7 +129,7 @@ class BlockView:
             i0 = np.clip(i0 + self.ghost[a], 0, self.cells[a] + 2 * self.ghost[a] - 2)
             index.append((i0, i0 + 1))
             weight.append((1.0 - frac, frac))
-        return corner_sum(np.asarray(ghosted), index, weight)
+        return index, weight
 
     def gather_field(self, block: np.ndarray) -> np.ndarray | None:
         """The whole field on rank 0 (None elsewhere); the block itself on one process."""

@@ -44,14 +44,16 @@ def residence_time_sample(run, summary) -> dict | None:
     height = summary["bed_height"]["mean"]
     bulk = bulk_residence_time(height, run.params.inlet_velocity)
     emission = np.asarray(run.tracers["emission_time"])
+    emission = emission[emission >= run.start_time]
     if emission.size == 0:
         return None
     last = emission.max() - CENSORING_BULK_TIMES * bulk
     if (emission < last).sum() < 10:
         last = None  # a short run: keep everything, and say so
-    bed, path_eps = residence_times(run.tracers, height, emitted_before=last)
+    window = {"emitted_before": last, "emitted_after": run.start_time}
+    bed, path_eps = residence_times(run.tracers, height, **window)
     top_height = float(np.asarray(run.tracers["levels"])[-1])
-    top, _ = residence_times(run.tracers, top_height, emitted_before=last)
+    top, _ = residence_times(run.tracers, top_height, **window)
     return {"bed": bed, "path_eps": path_eps, "top": top, "bulk_time": bulk,
             "censored": last is not None}
 
