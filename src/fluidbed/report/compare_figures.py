@@ -72,17 +72,20 @@ def fig5_profiles(runs, out_dir: Path) -> str | None:
     return _save(fig, out_dir, "compare_fig05_profiles.png")
 
 
+def _diameters_after_start(run) -> np.ndarray:
+    """D_e / H0 of the bubbles found from the statistics' start on."""
+    t = np.asarray(run.bubbles["time"])
+    return np.asarray(run.bubbles["equivalent_diameter"])[t >= run.start_time] / run.params.initial_bed_height
+
+
 def fig17_diameters(runs, out_dir: Path) -> str | None:
-    with_bubbles = [(run, row) for run, summary, row in runs
-                    if run.bubbles is not None and len(run.bubbles["equivalent_diameter"]) >= 5]
+    with_bubbles = [(run, row, _diameters_after_start(run)) for run, summary, row in runs
+                    if run.bubbles is not None]
+    with_bubbles = [(run, row, d) for run, row, d in with_bubbles if len(d) >= 5]
     if not with_bubbles:
         return None
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    for run, row in with_bubbles:
-        t = np.asarray(run.bubbles["time"])
-        d = np.asarray(run.bubbles["equivalent_diameter"])[t >= run.start_time] / run.params.initial_bed_height
-        if len(d) < 5:
-            continue
+    for run, row, d in with_bubbles:
         density, edges = np.histogram(d, bins=min(30, max(5, len(d) // 5)), density=True)
         ax.plot(0.5 * (edges[1:] + edges[:-1]), density, "-", lw=1,
                 label=f"{row['case']} ({row['inlet_factor']:.3g} $U_{{mf}}$)")

@@ -13,8 +13,8 @@ from ..analysis.grid import Grid, interpolate
 from ..analysis.residence_time import TracerCloud
 from ..analysis.statistics import GasProfileAccumulator, ParticleProfileAccumulator
 from ..analysis.tracking import BubbleTracker, tracks_from_arrays
-from .run_data import (CaseParameters, case_parameters, read_case, read_hook_outputs,
-                       read_snapshot, snapshot_paths)
+from .run_data import (CaseParameters, case_parameters, grid_from_case, read_case,
+                       read_hook_outputs, read_snapshot, snapshot_paths)
 
 #: Tracers released per snapshot when residence times are recomputed from snapshots.
 SNAPSHOT_TRACERS = 200
@@ -47,7 +47,8 @@ def _unprefix(arrays: dict, prefix: str) -> dict | None:
 
 
 def analyse_run(run_dir, start_time: float = 0.0) -> RunAnalysis:
-    params = case_parameters(read_case(run_dir))
+    case = read_case(run_dir)
+    params = case_parameters(case)
     hooks = read_hook_outputs(run_dir)
     paths = snapshot_paths(run_dir)
     bed = BedHeightSeries()
@@ -102,6 +103,8 @@ def analyse_run(run_dir, start_time: float = 0.0) -> RunAnalysis:
                 previous = (snap.time, u, eps)
         particles.add(snap.time, snap.position, snap.velocity, eps_p)
     result.snapshot_times = np.asarray(times)
+    if result.grid is None:  # statistics kept without snapshots (validation/results/)
+        result.grid = grid_from_case(case, params.periodic)
 
     if "bed_height" in hooks and len(hooks["bed_height"]["time"]):
         bed.times = list(hooks["bed_height"]["time"])

@@ -106,6 +106,20 @@ def read_case(run_dir) -> dict:
     return {}
 
 
+def grid_from_case(case: dict, periodic=None) -> Grid | None:
+    """The gas grid a case describes (its domain's length and cells, from the origin), for a
+    directory that keeps a run's statistics without its snapshots; None without a domain."""
+    length, cells = _get(case, "domain.length", None), _get(case, "domain.cells", None)
+    if length is None or cells is None or not _get(case, "gas.enabled", True):
+        return None
+    dimension = int(_get(case, "domain.dimension", len(cells)))
+    length, cells = list(length), list(cells)
+    if dimension == 2:
+        length, cells = length[:2] + [float(_get(case, "domain.thickness", 1.0))], cells[:2] + [1]
+    return Grid(lo=(0.0, 0.0, 0.0), length=length, cells=cells,
+                periodic=periodic if periodic is not None else (False, True, True))
+
+
 def read_hook_outputs(run_dir) -> dict:
     """Whatever the analysis hooks wrote, keyed by file name without extension."""
     folder = Path(run_dir) / storage.ANALYSIS_FOLDER

@@ -94,7 +94,7 @@ def summarise(run) -> dict:
             "std_diameter": float(d.std()) if d.size else float("nan"),
             "diameter_error": batch_mean_in_time(t[sel], d, run.start_time, end)["error"],
             "found": int(d.size), "searches": int(search.size)}
-        if run.grid is not None and run.tracks:
-            out["rise"] = rise_velocities(filter_tracks(run.tracks, min_points=3, min_net_rise=0.0),
-                                          run.grid)
+        tracks = [t for t in run.tracks if len(t) and t.times[0] >= run.start_time]
+        if run.grid is not None and tracks:
+            out["rise"] = rise_velocities(filter_tracks(tracks, min_points=3, min_net_rise=0.0), run.grid)
     return out
