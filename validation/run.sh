@@ -11,9 +11,11 @@
 #   simulated second of R3 on 2 cores, against 19 for rk2, benchmarks/README.md);
 # - 8 s of simulated time: about 1 s of start-up transient, then 25 flow-through times
 #   L_x / U_in of R3 (0.27 s each), what the paper needed in 2-D; statistics from 1 s on;
-# - the case's 5 particle steps per gas step, with the gas CFL held below 0.5
-#   (time.gas_cfl_limit, docs/gas.md). R3 started from its lattice lifts as a plug, and the
-#   gas in the gap below it reaches 3.6 m/s at t = 0.2 s. At a fixed gas step of 5 substeps
+# - 3 sub-iterations of the gas step (gas.sub_iterations; the paper's 2 let noise in fast gas
+#   grow from a CFL of about 0.35, docs/gas.md), and the case's 5 particle steps per gas step
+#   with the gas CFL held below 0.8, the default with 3 (time.gas_cfl_limit). R3 started from
+#   its lattice lifts as a plug, and the gas in the gap below it reaches 3.6 m/s at t = 0.2 s.
+#   At a fixed gas step of 5 substeps
 #   that is a gas CFL of 0.97, and the gas step blew up at t = 0.21 s. The control takes fewer
 #   substeps while the gas is that fast. (In the 2 H0 box of Table 2 the plug still reaches the
 #   top wall at t = 0.24 s: the start of R3 is an open question, see validation/README.md);
@@ -27,7 +29,7 @@ shift
 here=$(cd "$(dirname "$0")" && pwd)
 dir="$here/runs/$(basename "$case" .toml)"
 end_time=${END_TIME:-8.0}
-settings=(--set "time.integrator='verlet'" --set output.snapshot_interval=0.05
+settings=(--set "time.integrator='verlet'" --set gas.sub_iterations=3 --set output.snapshot_interval=0.05
           --set output.checkpoint_interval=0.02 --set analysis.start_time=1.0 "$@")
 python=${PYTHON:-python}
 if ! compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null && [ -d "$here/state/$(basename "$dir")" ]; then

@@ -1,7 +1,8 @@
 """The per-gas-step gas CFL (coupling.csv, gas_cfl: max |u_g| dt_gas / dx of the interstitial
 velocity) and its warning. Mass conservation puts the superficial velocity U_in in the
-freeboard, where eps_f = 1, so the gas CFL is at least U_in dt_gas / dx; above 0.7 the run warns
-once, naming time.particle_substeps."""
+freeboard, where eps_f = 1, so the gas CFL is at least U_in dt_gas / dx. Above the range its
+sub-iterations hold stable (0.5 with the default 2, 0.8 with 3: tests/gas/test_convective_stability.py),
+where the control cannot cut the gas step further, the run warns once, naming the remedies."""
 
 import logging
 
@@ -21,6 +22,13 @@ def test_the_gas_cfl_is_at_least_that_of_the_inlet_flow_and_warns_above_its_limi
     assert len(cfl) == 3 and inlet > 0.7
     assert np.all(cfl >= inlet * (1 - 1e-9)), (cfl, inlet)
     assert caplog.text.count("gas CFL =") == 1 and "lower time.particle_substeps (now 40)" in caplog.text
+    assert "raise gas.sub_iterations to 3" in caplog.text
+
+
+def test_the_default_gas_cfl_limit_is_the_range_the_sub_iterations_keep_stable():
+    assert Case.load("demo-2d").time.gas_cfl_limit == 0.5  # 2 sub-iterations
+    assert Case.load("demo-2d", ["gas.sub_iterations=3"]).time.gas_cfl_limit == 0.8
+    assert Case.load("demo-2d", ["gas.sub_iterations=3", "time.gas_cfl_limit=0.5"]).time.gas_cfl_limit == 0.5
 
 
 def test_a_failure_after_a_fast_gas_names_the_gas_step_first():
@@ -44,7 +52,7 @@ def test_a_failure_after_a_fast_gas_names_the_gas_step_first():
 
 
 def test_the_gas_step_is_cut_to_hold_the_gas_cfl_and_the_run_goes_on():
-    """The same 160 particle steps per gas step with time.gas_cfl_limit = 0.5 (the default):
+    """The same 160 particle steps per gas step under the default time.gas_cfl_limit (0.5):
     after the first gas step (CFL above 8) the gas step is cut, every later gas CFL stays near
     the limit, and the run that blew up at a fixed gas step reaches its end. The particle step
     itself is unchanged."""
@@ -55,9 +63,10 @@ def test_the_gas_step_is_cut_to_hold_the_gas_cfl_and_the_run_goes_on():
     gas_steps = np.diff(np.concatenate([[0], sim.coupling_diagnostics["step"]]))
     assert sim.step >= 160 * 30 and sim.time_step == case.time.time_step
     assert gas_steps[0] == 160 and cfl[0] > 1.0  # the case's gas step, too fast
-    assert gas_steps[1:].max() < 160 and np.all(cfl[1:] < 1.2 * 0.5), cfl.max()
+    limit = case.time.gas_cfl_limit
+    assert gas_steps[1:].max() < 160 and np.all(cfl[1:] < 1.2 * limit), cfl.max()
     # each cut scales the substeps by limit / CFL of the gas step before
-    assert gas_steps[1] == int(160 * 0.5 / cfl[0])
+    assert gas_steps[1] == int(160 * limit / cfl[0])
 
 
 def test_a_restart_continues_the_cut_gas_step_bit_for_bit(tmp_path):

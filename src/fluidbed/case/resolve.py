@@ -25,6 +25,16 @@ PARTICLE_FILE_SUFFIXES = (".npz", ".csv", ".h5", ".hdf5")
 MIN_COLLISION_TIME_RATIO = 3.0
 
 
+def default_gas_cfl_limit(sub_iterations: int) -> float:
+    """The gas CFL the gas step is held below unless the case says (time.gas_cfl_limit), from
+    the range its explicit convection, iterated `sub_iterations` times, stays stable in
+    (tests/gas/test_convective_stability.py, docs/gas.md). Two make Heun's scheme: noise in a
+    gas-only flow outgrows the paper's grid viscosity from a CFL of about 0.35, while in a bed
+    the drag damps it and runs went on at up to 0.54 (validation/README.md): 0.5. Three damp
+    the noise up to 1.0 for equal speeds along two directions: 0.8."""
+    return 0.5 if sub_iterations <= 2 else 0.8
+
+
 def lattice_spacing(diameter: float, solid_fraction: float) -> float:
     """Simple-cubic spacing s with (pi/6) d^3 / s^3 = solid fraction."""
     return diameter * (math.pi / (6.0 * solid_fraction)) ** (1.0 / 3.0)
@@ -299,6 +309,8 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
                  "particles.initial.file", init["file"], f"must name an existing {', '.join(PARTICLE_FILE_SUFFIXES)} file")
         init["file"] = str(path.resolve())
 
+    if time["gas_cfl_limit"] is None:
+        time["gas_cfl_limit"] = default_gas_cfl_limit(gas["sub_iterations"])
     _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
     _require(time["particle_substeps"] >= 1, "time.particle_substeps", time["particle_substeps"], "must be >= 1")
     _require(0.0 <= time["gas_cfl_limit"] < 1.0, "time.gas_cfl_limit", time["gas_cfl_limit"],

@@ -92,8 +92,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity_scale": Key("float", 1.0, "largest particle speed expected [m/s], sets the default time step"),
         "collision_time_ratio": Key("float", 5.0, "tau_col / dt used to derive the stiffness (Eq. 21: dt <= tau_col / 5)"),
         "particle_substeps": Key("int", 5, "particle steps per gas step (the gas step is particle_substeps * time_step)"),
-        "gas_cfl_limit": Key("float", 0.5, "largest gas CFL |u_g| dt_gas / dx: above it the run takes fewer particle "
-                             "steps per gas step, and gives them back once the gas is slower; 0 keeps the gas step fixed"),
+        "gas_cfl_limit": Key("float", None, "largest gas CFL |u_g| dt_gas / dx: above it the run takes fewer particle "
+                             "steps per gas step, and gives them back once the gas is slower; 0 keeps the gas step fixed; "
+                             "default the range gas.sub_iterations hold stable: 0.5 with 2, 0.8 with 3 or more"),
         "integrator": Key("str", "rk2", "'rk2' (the paper's 2nd-order Runge-Kutta, midpoint) or 'verlet' (velocity Verlet)"),
     },
     "physics": {

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..case.resolve import default_gas_cfl_limit
 from .pair_search import pairs_within
 
 
@@ -84,25 +85,26 @@ def _non_finite_cell(sim, _value) -> str:
     return "a sum over the gas cells became non-finite"
 
 
-#: A gas CFL (max |u_g| dt_gas / dx) above this in the gas steps before a failure names the gas
-#: step as the cause: the explicit convection of the gas step is stable below about 1.
-GAS_CFL_FAILURE = 0.9
-#: The gas steps before the failure that are looked at.
+#: The gas steps before the failure that are looked at: a gas CFL (max |u_g| dt_gas / dx) above
+#: the range that gas.sub_iterations hold stable (case.resolve.default_gas_cfl_limit) names the
+#: gas step as the cause.
 RECENT_GAS_STEPS = 50
 
 
 def likely_cause(sim, issue: str = "") -> str:
     """The usual suspects, with their numbers: the gas CFL measured in the gas steps before the
-    failure (first when it exceeded GAS_CFL_FAILURE: the particles' speeds then follow from the
-    gas), the time step against the collision time (Eq. 21), the particles' CFL (Eq. 20), the
+    failure (first when it exceeded the stable range of the gas step's sub-iterations: the
+    particles' speeds then follow from the gas), the time step against the collision time (Eq. 21), the particles' CFL (Eq. 20), the
     gas CFL of the inlet flow."""
     case = sim.case
     causes = []
-    recent = _recent_gas_cfl(sim)
-    if recent > GAS_CFL_FAILURE:
+    recent, stable = _recent_gas_cfl(sim), default_gas_cfl_limit(case.gas.sub_iterations)
+    if recent > stable:
+        more = " or raise gas.sub_iterations to 3" if case.gas.sub_iterations <= 2 else ""
         causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
-                      f"coupling.csv; the gas step is stable below about 1), and the particles' speeds follow "
-                      f"from the gas: lower time.particle_substeps (now {sim.case.time.particle_substeps}) or time.time_step")
+                      f"coupling.csv; {case.gas.sub_iterations} sub-iterations hold it stable below {stable:g}), and "
+                      f"the particles' speeds follow from the gas: lower time.particle_substeps (now "
+                      f"{case.time.particle_substeps}) or time.time_step{more}")
     ratio = case.collision_time / sim.time_step
     if ratio < case.time.collision_time_ratio:
         causes.append(f"the time step is tau_col / {ratio:.3g}, the paper asks for tau_col / 5 (Eq. 21): "

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _core
 from ..case import Case, CaseError
-from ..case.resolve import particle_mass
+from ..case.resolve import particle_mass, default_gas_cfl_limit
 from ..case.run_target import check_run_target
 from ..errors import RunFailure
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
@@ -87,9 +87,6 @@ def _owned_by(case: Case, decomposition, rank: int):
 
 
 # A frictional run's checkpoint also holds these per-particle arrays (storage order).
-
-# The gas CFL above which a run warns (once): the gas step blew up near 1 in R3's start-up.
-GAS_CFL_WARNING = 0.7
 
 
 def _sorted_springs(springs: dict) -> dict:
@@ -762,18 +759,32 @@ class Simulation:
 
     def _warn_gas_cfl(self, records: dict) -> None:
         """Once, at the first gas step whose CFL (max over cells and directions of |u_g|
-        dt_gas / dx of the cell-centred interstitial gas velocity, all ranks) exceeds
-        GAS_CFL_WARNING: the gas step loses stability as it nears 1."""
+        dt_gas / dx of the cell-centred interstitial gas velocity, all ranks) exceeds the range
+        its sub-iterations keep stable (case.resolve.default_gas_cfl_limit) where the control
+        cannot cut the gas step further (one particle step per gas step, or the control off)."""
         if self._gas_cfl_warned:
             return
-        for time, cfl in zip(records["time"], records["gas_cfl"]):
-            if cfl > GAS_CFL_WARNING:
+        stable = default_gas_cfl_limit(self.case.gas.sub_iterations)
+        control = self.case.time.gas_cfl_limit > 0
+        for time, cfl, substeps in zip(records["time"], records["gas_cfl"], records["substeps"]):
+            if cfl > stable and (substeps == 1 or not control):
                 self._gas_cfl_warned = True
                 if self.ranks.root:
-                    log.warning("gas CFL = %.3g at t = %.6g s exceeds %g: the gas step loses stability near 1 "
-                                "(R3 at 5 substeps blew up at 0.97); lower time.particle_substeps (now %d) or "
-                                "time.time_step", cfl, time, GAS_CFL_WARNING, self.case.time.particle_substeps)
+                    log.warning("gas CFL = %.3g at t = %.6g s, at %d particle steps per gas step, exceeds the %g "
+                                "that gas.sub_iterations = %d hold stable (docs/gas.md): %s", cfl, time, substeps,
+                                stable, self.case.gas.sub_iterations, self._gas_cfl_remedy())
                 return
+
+    def _gas_cfl_remedy(self) -> str:
+        t = self.case.time
+        remedies = []
+        if t.gas_cfl_limit <= 0:
+            remedies.append(f"lower time.particle_substeps (now {t.particle_substeps}) or set time.gas_cfl_limit "
+                            "(now 0: the gas step is fixed)")
+        if self.case.gas.sub_iterations <= 2:
+            remedies.append(f"raise gas.sub_iterations to 3 (stable to {default_gas_cfl_limit(3):g})")
+        remedies.append("lower time.time_step")
+        return ", or ".join(remedies)
 
     def _events(self, previous: int, target: int) -> None:
         def due(k):
