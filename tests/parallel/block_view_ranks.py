@@ -6,6 +6,8 @@ prints 'ok <rank> tracers <n>' (an AssertionError otherwise). Checks:
 - interpolate at the rank's points equals analysis.grid.interpolate on the whole field, bit for
   bit; owner agrees with the decomposition's owner_of_cell;
 - sum_on_root, quantile;
+- the ranks of the adjacent blocks (where a tracer's sub-step can take it), from the blocks'
+  cell ranges;
 - tracers in a swirling, rising, time-varying flow that carries them across every seam: the
   record rank 0 keeps is bit for bit that of one process (no tracer lost or duplicated), also
   when the cloud is gathered for a checkpoint and handed back to the ranks in the middle (the
@@ -21,7 +23,7 @@ from mpi4py import MPI
 from fluidbed import _core
 from fluidbed.analysis.grid import Grid, interpolate
 from fluidbed.analysis.residence_time import TracerCloud
-from fluidbed.parallel.block_view import BlockView
+from fluidbed.parallel.block_view import BlockView, adjacent_ranks
 from fluidbed.parallel.ranks import Ranks
 
 comm = MPI.COMM_WORLD
@@ -41,6 +43,19 @@ for whole in (rng.random(cells), rng.random(cells + (3,))):
     padded = one.ghosted(whole)
     window = tuple(slice(f, f + n + 2 * g) for f, n, g in zip(view.first_cell, view.cells, view.ghost))
     np.testing.assert_array_equal(got, padded[window])
+
+# the adjacent blocks, from the cell ranges alone: along every axis the ranges meet or overlap
+# (through the periodic seam too), so a tracer that crosses at most half a cell reaches no other
+def touching(a, b, n, wraps):
+    (a0, a1), (b0, b1) = a, b
+    shifts = (-n, 0, n) if wraps else (0,)
+    return any(a0 <= b1 + s and b0 + s <= a1 for s in shifts)
+
+
+mine_range = decomposition.cell_range(rank)
+expected = sorted(r for r in range(comm.Get_size()) if r != rank and all(
+    touching(mine_range[a], decomposition.cell_range(r)[a], cells[a], periodic[a]) for a in range(3)))
+assert adjacent_ranks(decomposition, rank, periodic) == expected, (adjacent_ranks(decomposition, rank, periodic), expected)
 
 # interpolation and ownership
 scalar, vector = rng.random(cells), rng.random(cells + (3,))

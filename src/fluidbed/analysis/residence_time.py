@@ -164,8 +164,8 @@ class TracerCloud:
             self.live["integral"] = self.live["integral"] + 0.5 * h * (e0 + e1)
             self.live["position"] = g.wrap(x_new)
             self._retire()
-            if view.several:
-                self.live = view.to_owners(self.live, view.owner(self.live["position"]))
+            if view.several:  # within half a cell: into an adjacent block at most
+                self.live = view.to_neighbours(self.live, view.owner(self.live["position"]))
         self._record(view, crossings)
 
     def _crossings(self, z0, z1, tau0, h, e0, e1) -> dict:

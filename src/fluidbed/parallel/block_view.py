@@ -180,6 +180,32 @@ class BlockView:
         parts = [{k: v[mine] for k, v in rows.items()}] + [p for p in arrived if p is not None]
         return {k: np.concatenate([p[k] for p in parts]) for k in rows}
 
+    def to_neighbours(self, rows: dict, owner: np.ndarray) -> dict:
+        """to_owners for rows that move at most into an adjacent block (a tracer over one
+        sub-step, which crosses at most half a cell, and every block is a cell wide or more):
+        one exchange with the ranks of the adjacent blocks only, over a distributed-graph
+        communicator, so that its cost does not grow with the rank count. Collective."""
+        if not self.several:
+            return rows
+        graph, neighbours = self._neighbourhood()
+        mine = owner == self.ranks.rank
+        far = ~mine & ~np.isin(owner, neighbours)
+        if far.any():  # cannot happen within half a cell: a bug, not a run's state
+            raise RuntimeError(f"rank {self.ranks.rank}: {int(far.sum())} rows moved beyond the adjacent blocks "
+                               f"(to ranks {sorted(set(owner[far].tolist()))[:5]})")
+        arrived = graph.neighbor_alltoall([{k: v[owner == r] for k, v in rows.items()} for r in neighbours])
+        parts = [{k: v[mine] for k, v in rows.items()}] + list(arrived)
+        return {k: np.concatenate([p[k] for p in parts]) for k in rows}
+
+    def _neighbourhood(self):
+        """(a graph communicator over the ranks of the blocks adjacent to this one, through
+        faces, edges and corners and across periodic seams; those ranks in increasing order)."""
+        if getattr(self, "_graph", None) is None:
+            neighbours = adjacent_ranks(self.decomposition, self.ranks.rank, self.grid.periodic)
+            graph = self.ranks.comm.Create_dist_graph_adjacent(neighbours, neighbours, reorder=False)
+            self._graph = (graph, neighbours)
+        return self._graph
+
     # reductions -----------------------------------------------------------------------------
     def sum_on_root(self, values):
         return sum_on_root(self.ranks, values)
@@ -225,6 +251,22 @@ def _pad(values: np.ndarray, axis: int, periodic: bool) -> np.ndarray:
     low = np.take(values, [n - 1 if periodic else 0], axis=axis)
     high = np.take(values, [0 if periodic else n - 1], axis=axis)
     return np.concatenate([low, values, high], axis=axis)
+
+
+def adjacent_ranks(decomposition, rank: int, periodic) -> list[int]:
+    """The ranks of the blocks that share a face, an edge or a corner with the rank's block
+    (periodic axes wrap), itself left out; in increasing order."""
+    _, table = _owner_table(decomposition)
+    coords = np.asarray(decomposition.coordinates(rank))
+    blocks = np.asarray(table.shape)
+    found = set()
+    for offset in np.ndindex(3, 3, 3):
+        c = coords + np.asarray(offset) - 1
+        inside = [(c[a] % blocks[a]) if periodic[a] else c[a] for a in range(3)]
+        if all(0 <= inside[a] < blocks[a] for a in range(3)):
+            found.add(int(table[tuple(inside)]))
+    found.discard(rank)
+    return sorted(found)
 
 
 def _owner_table(decomposition):
