@@ -6,7 +6,8 @@ analyses' files and the run's time series at a modest rate, without snapshots or
 CASE: a run of validation/runs/ (its name, or a case file as given to run.sh). Writes
 validation/results/CASE/: case.toml, analysis/ (bed height, profiles, tracers, bubbles and their
 tracks), coupling.csv and diagnostics.csv with every N-th row (default 20), and version.txt (the
-fluidbed version and commit that ran it, the time reached). The case is the one the latest
+fluidbed version and commit of the tree that collected it, the time reached; the code of each
+stretch of a run is told in validation/README.md). The case is the one the latest
 checkpoint holds: the run's own settings with every restart's overrides. `fluidbed report` and
 validation/compare.py read the folder as they read a run directory.
 """
@@ -71,12 +72,12 @@ def collect(name: str, every: int) -> Path:
     last = ""
     for series in ("coupling.csv", "diagnostics.csv"):
         if (run / series).is_file():
-            thinned(run / series, staging / series, every)
-            last = last or (staging / series).read_text().splitlines()[-1].split(",")[1]
+            if thinned(run / series, staging / series, every) and not last:
+                last = (staging / series).read_text().splitlines()[-1].split(",")[1]
     from fluidbed import __version__
 
     (staging / "version.txt").write_text(
-        f"fluidbed {__version__}, commit {commit()}; statistics of {name} to t = {last} s, "
+        f"fluidbed {__version__}, commit {commit()}; statistics of {name} to t = {last or '?'} s, "
         f"collected {datetime.now(timezone.utc):%Y-%m-%dT%H:%MZ}\n")
     shutil.rmtree(out, ignore_errors=True)  # the folder is replaced whole, never half-written
     staging.rename(out)

@@ -13,14 +13,15 @@
 #   L_x / U_in of R3 (0.27 s each), what the paper needed in 2-D; statistics from 1 s on;
 # - 3 sub-iterations of the gas step (gas.sub_iterations; the paper's 2 let noise in fast gas
 #   grow from a CFL of about 0.35, docs/gas.md), and the case's 5 particle steps per gas step
-#   with the gas CFL held below 0.8, the default with 3 (time.gas_cfl_limit). R3 started from
-#   its lattice lifts as a plug, and the gas in the gap below it reaches 3.6 m/s at t = 0.2 s.
-#   At a fixed gas step of 5 substeps
-#   that is a gas CFL of 0.97, and the gas step blew up at t = 0.21 s. The control takes fewer
+#   with the gas CFL held below 0.8 in 2-D and 0.53 in 3-D, the defaults with 3
+#   (time.gas_cfl_limit). R3 started from its lattice lifts as a plug, and the gas in the gap
+#   below it reaches 3.6 m/s at t = 0.2 s. At a fixed gas step of 5 substeps that is a gas
+#   CFL of 0.97, and the gas step blew up at t = 0.21 s. The control takes fewer
 #   substeps while the gas is that fast. (In the 2 H0 box of Table 2 the plug still reaches the
 #   top wall at t = 0.24 s: the start of R3 is an open question, see validation/README.md);
 # - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
-# Extra --set options (and END_TIME=...) override them; give the same ones at every call.
+# Extra --set options (and END_TIME=...) override them. A restart keeps the run's own settings
+# (its checkpoint's case): these apply when a run starts, --set given to a restart changes it.
 # Where runs/CASE holds no checkpoint but state/CASE does (validation/keep.sh), the run continues
 # from that kept state (remove state/CASE too to start the run afresh).
 set -euo pipefail

@@ -92,9 +92,8 @@ def test_a_kept_tracer_hook_from_before_the_start_time_emits_from_zero(tmp_path)
     """A hook pickled before it had a start time (a checkpoint's) goes on emitting as it did."""
     import pickle
 
-    hook = ResidenceTimeHook(1)
-    state = dict(hook.__dict__)
+    state = dict(ResidenceTimeHook(1, start_time=1.0).__dict__)
     del state["start_time"]
     old = ResidenceTimeHook.__new__(ResidenceTimeHook)
-    old.__setstate__(state)
+    old.__dict__.update(state)  # as the older build pickled it
     assert pickle.loads(pickle.dumps(old)).start_time == 0.0

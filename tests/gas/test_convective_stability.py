@@ -1,7 +1,8 @@
 """The gas step's explicit convection and its sub-iterations: a fixed-point iteration of
-Crank-Nicolson whose Jacobian holds no convection is, after K sub-iterations, the Taylor series
-of exp(z) to order K for an advected Fourier mode z = i lambda (lambda = CFL sin(k dx) per
-direction). With K = 2 it is Heun's scheme, |G|^2 = 1 + lambda^4 / 4: central convection grows
+Crank-Nicolson whose Jacobian holds no convection is, after K sub-iterations, Crank-Nicolson's
+amplification (1 + z/2) / (1 - z/2) = 1 + z + z^2/2 + z^3/4 + ... cut after z^K, for an advected
+Fourier mode z = i lambda (lambda = CFL sin(k dx) summed over directions). With K = 2 it is
+Heun's scheme, |G|^2 = 1 + lambda^4 / 4: central convection grows
 at any CFL unless viscosity damps it. With K = 3, |G|^2 = 1 - lambda^4 / 4 + lambda^6 / 16 <= 1
 up to lambda = 2. A nearly inviscid uniform flow carrying noise shows both (docs/gas.md)."""
 import numpy as np

@@ -28,6 +28,7 @@ def test_the_gas_cfl_is_at_least_that_of_the_inlet_flow_and_warns_above_its_limi
 def test_the_default_gas_cfl_limit_is_the_range_the_sub_iterations_keep_stable():
     assert Case.load("demo-2d").time.gas_cfl_limit == 0.5  # 2 sub-iterations
     assert Case.load("demo-2d", ["gas.sub_iterations=3"]).time.gas_cfl_limit == 0.8
+    assert abs(Case.load("demo-3d", ["gas.sub_iterations=3"]).time.gas_cfl_limit - 1.6 / 3) < 1e-12
     assert Case.load("demo-2d", ["gas.sub_iterations=3", "time.gas_cfl_limit=0.5"]).time.gas_cfl_limit == 0.5
 
 

@@ -25,14 +25,15 @@ PARTICLE_FILE_SUFFIXES = (".npz", ".csv", ".h5", ".hdf5")
 MIN_COLLISION_TIME_RATIO = 3.0
 
 
-def default_gas_cfl_limit(sub_iterations: int) -> float:
+def default_gas_cfl_limit(sub_iterations: int, dimension: int = 3) -> float:
     """The gas CFL the gas step is held below unless the case says (time.gas_cfl_limit), from
     the range its explicit convection, iterated `sub_iterations` times, stays stable in
     (tests/gas/test_convective_stability.py, docs/gas.md). Two make Heun's scheme: noise in a
     gas-only flow outgrows the paper's grid viscosity from a CFL of about 0.35, while in a bed
-    the drag damps it and runs went on at up to 0.54 (validation/README.md): 0.5. Three damp
-    the noise up to 1.0 for equal speeds along two directions: 0.8."""
-    return 0.5 if sub_iterations <= 2 else 0.8
+    the drag damps it and runs went on at up to 0.54 (validation/README.md): 0.5. Three are
+    stable while the CFLs summed over the directions stay below 2: 0.8 of that bound shared by
+    the active directions, 0.8 in 2-D and 0.53 in 3-D (the limit applies to the largest)."""
+    return 0.5 if sub_iterations <= 2 else 1.6 / dimension
 
 
 def lattice_spacing(diameter: float, solid_fraction: float) -> float:
@@ -310,7 +311,7 @@ def resolve(sections: dict, base_dir: Path | None = None) -> dict:
         init["file"] = str(path.resolve())
 
     if time["gas_cfl_limit"] is None:
-        time["gas_cfl_limit"] = default_gas_cfl_limit(gas["sub_iterations"])
+        time["gas_cfl_limit"] = default_gas_cfl_limit(gas["sub_iterations"], sections["domain"]["dimension"])
     _require(time["integrator"] in ("rk2", "verlet"), "time.integrator", time["integrator"], "must be 'rk2' or 'verlet'")
     _require(time["particle_substeps"] >= 1, "time.particle_substeps", time["particle_substeps"], "must be >= 1")
     _require(0.0 <= time["gas_cfl_limit"] < 1.0, "time.gas_cfl_limit", time["gas_cfl_limit"],

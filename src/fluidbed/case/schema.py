@@ -94,7 +94,7 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "particle_substeps": Key("int", 5, "particle steps per gas step (the gas step is particle_substeps * time_step)"),
         "gas_cfl_limit": Key("float", None, "largest gas CFL |u_g| dt_gas / dx: above it the run takes fewer particle "
                              "steps per gas step, and gives them back once the gas is slower; 0 keeps the gas step fixed; "
-                             "default the range gas.sub_iterations hold stable: 0.5 with 2, 0.8 with 3 or more"),
+                             "default the range gas.sub_iterations hold stable: 0.5 with 2; 0.8 in 2-D and 0.53 in 3-D with 3 or more"),
         "integrator": Key("str", "rk2", "'rk2' (the paper's 2nd-order Runge-Kutta, midpoint) or 'verlet' (velocity Verlet)"),
     },
     "physics": {

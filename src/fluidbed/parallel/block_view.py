@@ -190,9 +190,12 @@ class BlockView:
         graph, neighbours = self._neighbourhood()
         mine = owner == self.ranks.rank
         far = ~mine & ~np.isin(owner, neighbours)
-        if far.any():  # cannot happen within half a cell: a bug, not a run's state
-            raise RuntimeError(f"rank {self.ranks.rank}: {int(far.sum())} rows moved beyond the adjacent blocks "
-                               f"(to ranks {sorted(set(owner[far].tolist()))[:5]})")
+        if far.any():  # cannot happen within half a cell: a bug, and the other ranks would wait
+            import sys
+
+            print(f"fluidbed: internal error: rank {self.ranks.rank}: {int(far.sum())} rows moved beyond the "
+                  f"adjacent blocks (to ranks {sorted(set(owner[far].tolist()))[:5]})", file=sys.stderr, flush=True)
+            self.ranks.comm.Abort(70)
         arrived = graph.neighbor_alltoall([{k: v[owner == r] for k, v in rows.items()} for r in neighbours])
         parts = [{k: v[mine] for k, v in rows.items()}] + list(arrived)
         return {k: np.concatenate([p[k] for p in parts]) for k in rows}

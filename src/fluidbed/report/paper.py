@@ -24,6 +24,7 @@ from .run_data import read_case
 from .summary import summarise
 
 R_CASES = ("R1", "R2", "R3", "R4", "R5")
+NAN = float("nan")
 P_CASES = ("P1", "P2", "P3", "P4", "P5")
 
 
@@ -89,6 +90,10 @@ def _pm(value: float, error: float, digits: int = 3) -> str:
     return text + (f" ± {error:.2g}" if np.isfinite(error) else "")
 
 
+def _num(value: float, digits: int = 2) -> str:
+    return _pm(value, NAN, digits)
+
+
 def _verdict(cases: dict, needed, holds: bool | None) -> str:
     """The verdict on a statement that needs the runs ``needed``; holds: on the runs at hand
     (None: nothing to judge yet)."""
@@ -114,23 +119,23 @@ def _increasing(values) -> bool | None:
 
 def statement_widths(cases):
     """1. P1, P2 differ from P5; P3, P4 agree with it (mean eps_f profiles below the bed)."""
-    if "P5" not in cases:
-        return "needs P5 as the reference", _verdict(cases, P_CASES, None)
-    x5, m5, e5 = pm.volume_fraction_profile(cases["P5"].run)
-    bed = cases["P5"].height[0]
-    inside = x5 <= bed
+    reference = pm.volume_fraction_profile(cases["P5"].run) if "P5" in cases else None
+    if reference is None:
+        return "needs P5's profiles as the reference", _verdict(cases, P_CASES, None)
+    x5, m5, e5 = reference
+    inside = x5 <= cases["P5"].height[0]
     ratios = {}
     for name in P_CASES[:-1]:
-        if name in cases:
-            x, m, e = pm.volume_fraction_profile(cases[name].run)
+        profile = pm.volume_fraction_profile(cases[name].run) if name in cases else None
+        if profile is not None and inside.any():
+            x, m, e = profile
             d = np.interp(x5[inside], x, m) - m5[inside]
             sigma = np.sqrt(np.interp(x5[inside], x, e) ** 2 + e5[inside] ** 2)
             ratios[name] = float(np.sqrt(np.mean(d ** 2)) / np.sqrt(np.mean(sigma ** 2)))
     value = ("rms difference of mean eps_f to P5 below its bed height, in sampling errors: "
-             + (", ".join(f"{n} {r:.2g}" for n, r in ratios.items()) or "no other width yet"))
-    holds = None
-    if ratios:
-        holds = all((r > 3.0) == (n in ("P1", "P2")) for n, r in ratios.items())
+             + (", ".join(f"{n} {_pm(r, NAN, 2)}" for n, r in ratios.items()) or "no other width yet"))
+    known = {n: r for n, r in ratios.items() if np.isfinite(r)}
+    holds = all((r > 3.0) == (n in ("P1", "P2")) for n, r in known.items()) if known else None
     return value, _verdict(cases, P_CASES, holds)
 
 
@@ -138,9 +143,10 @@ def statement_packing(cases):
     """2. 1 - <eps_f> in the bed falls from near 0.52 (U_mf) to about 0.25 at 9 U_mf."""
     value = _listing(cases, R_CASES, lambda e: _pm(*e.packing))
     packs = [cases[n].packing[0] for n in R_CASES if n in cases]
+    falling = _increasing(packs[::-1])
     holds = None
-    if "R1" in cases and "R5" in cases:
-        holds = bool(_increasing(packs[::-1]) and abs(cases["R5"].packing[0] - 0.25) <= 0.05
+    if "R1" in cases and "R5" in cases and falling is not None:
+        holds = bool(falling and abs(cases["R5"].packing[0] - 0.25) <= 0.05
                      and abs(cases["R1"].packing[0] - 0.52) <= 0.07)
     return value, _verdict(cases, R_CASES, holds)
 
@@ -149,12 +155,12 @@ def statement_height(cases):
     """3. The bed height and its min-max range grow with U_in (Fig. 9); the 3-D bed is about
     10 % lower than 2-D R3 and varies less."""
     value = _listing(cases, R_CASES + ("3D",),
-                     lambda e: f"H/H0 {_pm(*e.height)}, range {_pm(e.height_range, float('nan'), 2)}")
+                     lambda e: f"H/H0 {_pm(*e.height)}, range {_num(e.height_range)}")
     parts = [_increasing([cases[n].height[0] for n in R_CASES if n in cases]),
              _increasing([cases[n].height_range for n in R_CASES if n in cases])]
     if "3D" in cases and "R3" in cases:
         lower = 1.0 - cases["3D"].height[0] / cases["R3"].height[0]
-        value += f"; 3-D {lower:.0%} lower than R3"
+        value += f"; 3-D {_num(100 * lower)} % lower than R3"
         parts += [0.05 <= lower <= 0.15, cases["3D"].height_range < cases["R3"].height_range]
     known = [p for p in parts if p is not None]
     return value, _verdict(cases, R_CASES + ("3D",), all(known) if known else None)
@@ -164,11 +170,11 @@ def statement_quiet(cases):
     """4. Below 4 U_mf the bed is quiet, with small bubbles near the top; bubbles form lower and
     grow larger as U_in rises."""
     have = [n for n in R_CASES if n in cases and cases[n].bubbles]
-    value = _listing(cases, have, lambda e: f"tracks start at {e.bubbles['birth_height']:.2g} H, "
-                     f"mean D_e/H0 {e.bubbles['mean']:.2g}")
-    births = [cases[n].bubbles["birth_height"] for n in have]
-    sizes = [cases[n].bubbles["mean"] for n in have]
-    holds = None if len(have) < 2 else bool(_increasing(births[::-1]) and _increasing(sizes))
+    value = _listing(cases, have, lambda e: f"tracks start at {_num(e.bubbles['birth_height'])} H, "
+                     f"mean D_e/H0 {_num(e.bubbles['mean'])}")
+    lower = _increasing([cases[n].bubbles["birth_height"] for n in have][::-1])
+    larger = _increasing([cases[n].bubbles["mean"] for n in have])
+    holds = None if lower is None or larger is None else bool(lower and larger)
     return value, _verdict(cases, R_CASES, holds)
 
 
@@ -177,7 +183,8 @@ def statement_bubble_count(cases):
     keep growing; the largest at 9 U_mf reach about 3 times those at 3.75 U_mf."""
     have = [n for n in R_CASES if n in cases and cases[n].summary["bubbles"] and cases[n].bubbles]
     value = _listing(cases, have, lambda e: f"{_pm(e.summary['bubbles']['mean_count'], e.summary['bubbles']['count_error'])} "
-                     f"at once, D_e/H0 {e.bubbles['mean']:.2g} (std {e.bubbles['std']:.2g}, 95 % {e.bubbles['p95']:.2g})")
+                     f"at once, D_e/H0 {_num(e.bubbles['mean'])} (std {_num(e.bubbles['std'])}, "
+                     f"95 % {_num(e.bubbles['p95'])})")
     holds = None
     if all(n in have for n in ("R1", "R4", "R5")):
         b4, b5 = cases["R4"].summary["bubbles"], cases["R5"].summary["bubbles"]
@@ -185,7 +192,7 @@ def statement_bubble_count(cases):
         growing = (cases["R5"].bubbles["mean"] > cases["R4"].bubbles["mean"]
                    and cases["R5"].bubbles["std"] > cases["R4"].bubbles["std"])
         largest = cases["R5"].bubbles["p95"] / cases["R1"].bubbles["p95"]
-        value += f"; 95th-percentile D_e of R5 over R1: {largest:.2g}"
+        value += f"; 95th-percentile D_e of R5 over R1: {_num(largest)}"
         holds = bool(plateau and growing and 2.0 <= largest <= 4.0)
     return value, _verdict(cases, R_CASES, holds)
 
@@ -194,8 +201,8 @@ def statement_lognormal(cases):
     """6. D_e distributions are roughly log-normal (Kolmogorov-Smirnov distance of the fit
     below 0.1), with a variance that grows with U_in."""
     have = [n for n in R_CASES if n in cases and cases[n].bubbles]
-    value = _listing(cases, have, lambda e: f"sigma {e.bubbles['lognormal_sigma']:.2g}, "
-                     f"KS distance {e.bubbles['lognormal_distance']:.2g}")
+    value = _listing(cases, have, lambda e: f"sigma {_num(e.bubbles['lognormal_sigma'])}, "
+                     f"KS distance {_num(e.bubbles['lognormal_distance'])}")
     holds = None
     if have:
         fits = all(cases[n].bubbles["lognormal_distance"] < 0.1 for n in have)
@@ -207,7 +214,7 @@ def statement_lognormal(cases):
 def statement_aspect(cases):
     """7. Horizontally elongated bubbles at low U_in (aspect ratio above 1), rounder at high U_in."""
     have = [n for n in R_CASES if n in cases and cases[n].bubbles]
-    value = _listing(cases, have, lambda e: f"median aspect ratio {e.bubbles['aspect_median']:.3g}")
+    value = _listing(cases, have, lambda e: f"median aspect ratio {_num(e.bubbles['aspect_median'], 3)}")
     holds = None
     if "R1" in have and "R5" in have:
         a1, a5 = cases["R1"].bubbles["aspect_median"], cases["R5"].bubbles["aspect_median"]
@@ -235,7 +242,7 @@ def statement_darton(cases):
     """9. Mean D_e against height: 2-D below Darton's correlation (Eq. 34) at low U_in, 3-D
     close to it (the mean ratio of D_e to D_b between 0.2 and 0.8 of the bed height)."""
     have = [n for n in R_CASES + ("3D",) if n in cases and np.isfinite(cases[n].darton)]
-    value = _listing(cases, have, lambda e: f"D_e / D_b {e.darton:.2g}")
+    value = _listing(cases, have, lambda e: f"D_e / D_b {_num(e.darton)}")
     checks = [(0.8 <= cases[n].darton <= 1.25) if n == "3D" else cases[n].darton < 1.0
               for n in have if n in ("R1", "R2", "R3", "3D")]
     return value, _verdict(cases, ("R1", "R2", "R3", "3D"), all(checks) if checks else None)
@@ -245,8 +252,8 @@ def statement_residence(cases):
     """10. Gas residence times spread widely, and tracers that crossed more dilute regions reach
     the bed height sooner (Fig. 13: a negative rank correlation of t_res with <eps>_t)."""
     have = [n for n in R_CASES + ("3D",) if n in cases and cases[n].residence]
-    value = _listing(cases, have, lambda e: f"t_res/t_bulk 10-90 % {e.residence['p10']:.2g}-"
-                     f"{e.residence['p90']:.2g}, Spearman {e.residence['spearman']:.2g} "
+    value = _listing(cases, have, lambda e: f"t_res/t_bulk 10-90 % {_num(e.residence['p10'])}-"
+                     f"{_num(e.residence['p90'])}, Spearman {_num(e.residence['spearman'])} "
                      f"({e.residence['tracers']} tracers)")
     checks = [cases[n].residence["p90"] > 2.0 * cases[n].residence["p10"]
               and cases[n].residence["spearman"] < 0.0 for n in have]
@@ -284,7 +291,7 @@ def paper_table(run_dirs, start_time: float | None = None) -> str:
     for e in entries:
         c = e.convergence
         lines.append(f"| {e.name} | {', '.join(pm.paper_cases(e.run)) or '–'} | {c['duration']:.3g} | "
-                     f"{c['flow_throughs']:.3g} ({c['needed']:.0f}) | {_pm(c['lag1'], float('nan'), 2)} | "
+                     f"{_num(c['flow_throughs'], 3)} ({c['needed']:.0f}) | {_num(c['lag1'])} | "
                      f"{'yes' if c['converged'] else 'no'} |")
     lines += ["", "| # | the paper (§5) | fluidbed | verdict |", "|---|---|---|---|"]
     for statement in STATEMENTS:

@@ -21,8 +21,11 @@ TABLE_2 = {"P1": (5.0, 0.05), "P2": (5.0, 0.0625), "P3": (5.0, 0.075), "P4": (5.
 #: Flow-through times L_x / U_in the paper needed for converged statistics (§5.2).
 PAPER_FLOW_THROUGHS = {2: 25.0, 3: 8.0}
 
-#: Batch means farther apart than this lag-one correlation are taken as dependent.
-INDEPENDENT_BATCHES = 0.3
+
+def independent_batches(lag1: float, batches: int) -> bool:
+    """Whether batch means look independent: a lag-one correlation within two of its standard
+    errors of zero (1 / sqrt(batches) for independent means), the usual check of batch means."""
+    return bool(np.isfinite(lag1) and abs(lag1) < 2.0 / np.sqrt(batches))
 
 
 def paper_cases(run) -> list[str]:
@@ -36,9 +39,9 @@ def paper_cases(run) -> list[str]:
 
 
 def convergence(run) -> dict:
-    """Flow-through times L_x / U_in of statistics, the bed height's batch-means error and the
-    lag-one correlation of its batch means; converged when the paper's count is reached and the
-    batches are independent."""
+    """Flow-through times L_x / U_in of statistics and the lag-one correlation of the bed
+    height's batch means; converged when the paper's count is reached and the batches are
+    independent (``independent_batches``)."""
     t = np.asarray(run.bed_height.times, dtype=float)
     h = np.asarray(run.bed_height.heights, dtype=float)
     kept = t >= run.start_time
@@ -47,7 +50,7 @@ def convergence(run) -> dict:
     flows = duration * run.params.inlet_velocity / length
     batches = batch_mean(h[kept])
     needed = PAPER_FLOW_THROUGHS[run.dimension]
-    independent = abs(batches["lag1"]) < INDEPENDENT_BATCHES if np.isfinite(batches["lag1"]) else False
+    independent = independent_batches(batches["lag1"], max(batches["batches"], 1))
     return {"duration": duration, "flow_throughs": flows, "needed": needed, "lag1": batches["lag1"],
             "converged": bool(flows >= needed and independent)}
 
@@ -134,17 +137,14 @@ def residence_measures(run, summary) -> dict | None:
 
 
 def volume_fraction_profile(run) -> tuple | None:
-    """(x / H0, mean eps_f, its batch-means error) from the gas profiles (NaN errors without
-    their block means)."""
+    """(x / H0, mean eps_f, its batch-means error) from the gas profiles (their own
+    ``volume_fraction_mean_error``: NaN where too few blocks were completed)."""
     g = run.gas_profiles
     if g is None:
         return None
     x = np.asarray(g["height"]) / run.params.initial_bed_height
-    mean = np.asarray(g["volume_fraction_mean"])
-    blocks = np.asarray(g.get("block_volume_fraction", np.zeros((0, len(x)))))
-    error = (blocks.std(axis=0, ddof=1) / np.sqrt(len(blocks)) if len(blocks) >= 2
-             else np.full(len(x), np.nan))
-    return x, mean, error
+    error = np.asarray(g.get("volume_fraction_mean_error", np.full(len(x), np.nan)), dtype=float)
+    return x, np.asarray(g["volume_fraction_mean"]), error
 
 
 def prolate_share(run) -> float | None:

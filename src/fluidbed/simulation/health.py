@@ -85,24 +85,27 @@ def _non_finite_cell(sim, _value) -> str:
     return "a sum over the gas cells became non-finite"
 
 
-#: The gas steps before the failure that are looked at: a gas CFL (max |u_g| dt_gas / dx) above
-#: the range that gas.sub_iterations hold stable (case.resolve.default_gas_cfl_limit) names the
-#: gas step as the cause.
+#: A gas CFL (max |u_g| dt_gas / dx) in the gas steps before a failure above GAS_CFL_BLAME times the larger of the run's limit and the range that its sub-iterations hold
+#: stable (case.resolve.default_gas_cfl_limit) names the gas step as the cause. The control
+#: itself lets the CFL pass its limit by up to about 20 % before it cuts the gas step.
+GAS_CFL_BLAME = 1.5
+#: The gas steps before the failure that are looked at.
 RECENT_GAS_STEPS = 50
 
 
 def likely_cause(sim, issue: str = "") -> str:
     """The usual suspects, with their numbers: the gas CFL measured in the gas steps before the
-    failure (first when it exceeded the stable range of the gas step's sub-iterations: the
-    particles' speeds then follow from the gas), the time step against the collision time (Eq. 21), the particles' CFL (Eq. 20), the
-    gas CFL of the inlet flow."""
+    failure (first when it exceeded the stable range of the gas step by far: the particles'
+    speeds then follow from the gas), the time step against the collision time (Eq. 21), the
+    particles' CFL (Eq. 20), the gas CFL of the inlet flow."""
     case = sim.case
     causes = []
-    recent, stable = _recent_gas_cfl(sim), default_gas_cfl_limit(case.gas.sub_iterations)
-    if recent > stable:
+    stable = default_gas_cfl_limit(case.gas.sub_iterations, case.domain.dimension)
+    recent = _recent_gas_cfl(sim)
+    if recent > GAS_CFL_BLAME * max(stable, case.time.gas_cfl_limit):
         more = " or raise gas.sub_iterations to 3" if case.gas.sub_iterations <= 2 else ""
         causes.append(f"the gas crossed up to {recent:.3g} cells per gas step in the gas steps before (gas CFL, "
-                      f"coupling.csv; {case.gas.sub_iterations} sub-iterations hold it stable below {stable:g}), and "
+                      f"coupling.csv; {case.gas.sub_iterations} sub-iterations hold it stable below {stable:.2g}), and "
                       f"the particles' speeds follow from the gas: lower time.particle_substeps (now "
                       f"{case.time.particle_substeps}) or time.time_step{more}")
     ratio = case.collision_time / sim.time_step

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _core
 from ..case import Case, CaseError
-from ..case.resolve import particle_mass, default_gas_cfl_limit
+from ..case.resolve import default_gas_cfl_limit, particle_mass
 from ..case.run_target import check_run_target
 from ..errors import RunFailure
 from ..io import CsvSeries, latest_valid_checkpoint, list_snapshots, write_checkpoint
@@ -764,7 +764,7 @@ class Simulation:
         cannot cut the gas step further (one particle step per gas step, or the control off)."""
         if self._gas_cfl_warned:
             return
-        stable = default_gas_cfl_limit(self.case.gas.sub_iterations)
+        stable = default_gas_cfl_limit(self.case.gas.sub_iterations, self.case.domain.dimension)
         control = self.case.time.gas_cfl_limit > 0
         for time, cfl, substeps in zip(records["time"], records["gas_cfl"], records["substeps"]):
             if cfl > stable and (substeps == 1 or not control):
@@ -782,7 +782,8 @@ class Simulation:
             remedies.append(f"lower time.particle_substeps (now {t.particle_substeps}) or set time.gas_cfl_limit "
                             "(now 0: the gas step is fixed)")
         if self.case.gas.sub_iterations <= 2:
-            remedies.append(f"raise gas.sub_iterations to 3 (stable to {default_gas_cfl_limit(3):g})")
+            remedies.append(f"raise gas.sub_iterations to 3 (stable to "
+                            f"{default_gas_cfl_limit(3, self.case.domain.dimension):.2g})")
         remedies.append("lower time.time_step")
         return ", or ".join(remedies)
 
