@@ -97,3 +97,18 @@ def test_a_kept_tracer_hook_from_before_the_start_time_emits_from_zero(tmp_path)
     old = ResidenceTimeHook.__new__(ResidenceTimeHook)
     old.__dict__.update(state)  # as the older build pickled it
     assert pickle.loads(pickle.dumps(old)).start_time == 0.0
+
+
+def test_a_long_run_spreads_its_tracers_over_its_statistics(tmp_path):
+    """50,000 tracers at 20 per call last 2,500 calls: a run with more calls from its statistics'
+    start to its end releases fewer per call, so that they span the whole window."""
+    from fluidbed import Case, Simulation
+    from fluidbed.analysis.hooks import spread_tracers
+
+    assert spread_tracers(2500) == 20 and spread_tracers(100) == 20 and spread_tracers(10 ** 7) == 1
+    case = Case.load("demo-2d", ["time.end_time=8.0", "analysis.start_time=1.0", "analysis.every_steps=50"])
+    sim = Simulation(case, run_dir=tmp_path / "run")
+    hook = next(h for h in sim._analysis if isinstance(h, ResidenceTimeHook))
+    calls = (8.0 - 1.0) / (50 * case.time.time_step)  # 6,667 calls
+    assert hook.tracers_per_call == 50_000 // int(calls) == 7
+    assert hook.tracers_per_call * calls <= 50_000 < (hook.tracers_per_call + 1) * calls

@@ -29,6 +29,10 @@ from .statistics import (DEFAULT_HIGH_THRESHOLD, DEFAULT_LOW_THRESHOLD, GasProfi
 from .tracking import DEFAULT_DISTANCE_FACTOR, BubbleTracker, tracks_to_arrays
 
 
+#: Tracers released per call, unless a run spreads its budget more thinly (spread_tracers).
+DEFAULT_TRACERS_PER_CALL = 20
+
+
 def _lookup(obj, *keys):
     for k in keys:
         if obj is None:
@@ -219,7 +223,7 @@ class ResidenceTimeHook(_AnalysisHook):
     the velocity and eps_f fields).
     """
 
-    def __init__(self, every_steps: int = 10, tracers_per_call: int = 20, levels=None,
+    def __init__(self, every_steps: int = 10, tracers_per_call: int = DEFAULT_TRACERS_PER_CALL, levels=None,
                  seed: int = 0, max_tracers: int = DEFAULT_MAX_TRACERS,
                  time_interpolation: bool = True, write_every: int = 100, start_time: float = 0.0):
         super().__init__(every_steps, write_every)
@@ -356,7 +360,16 @@ class BubbleHook(_AnalysisHook):
                           ((e.time, e.kind, e.track, e.other) for e in self.tracker.events))
 
 
-def standard_hooks(every_steps: int = 10, start_time: float = 0.0) -> list:
+def standard_hooks(every_steps: int = 10, start_time: float = 0.0,
+                   tracers_per_call: int = DEFAULT_TRACERS_PER_CALL) -> list:
     """All the paper's on-the-fly analyses with their defaults."""
     return [BedHeightHook(every_steps), ProfileStatisticsHook(every_steps, start_time),
-            ResidenceTimeHook(every_steps, start_time=start_time), BubbleHook(every_steps)]
+            ResidenceTimeHook(every_steps, tracers_per_call, start_time=start_time), BubbleHook(every_steps)]
+
+
+def spread_tracers(calls: float, budget: int = DEFAULT_MAX_TRACERS,
+                   most: int = DEFAULT_TRACERS_PER_CALL) -> int:
+    """Tracers per call that spread the budget over a run's calls from the statistics' start to
+    its end (at least 1, at most the default): a long run then samples its whole stationary
+    state, not only its first seconds."""
+    return int(min(most, max(1, budget // max(int(calls), 1))))

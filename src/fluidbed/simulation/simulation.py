@@ -182,9 +182,11 @@ class Simulation:
         self._analysis = []
         if not a.enabled or self.run_dir is None:
             return []
-        from ..analysis.hooks import standard_hooks
+        from ..analysis.hooks import spread_tracers, standard_hooks
 
-        hooks = resumed or standard_hooks(every_steps=a.every_steps, start_time=a.start_time)
+        calls = (self.case.time.end_time - a.start_time) / (a.every_steps * self.case.time.time_step)
+        hooks = resumed or standard_hooks(every_steps=a.every_steps, start_time=a.start_time,
+                                          tracers_per_call=spread_tracers(calls))
         self._analysis = hooks  # on several ranks each rank holds its share (analysis/hooks.py)
         return hooks
 
