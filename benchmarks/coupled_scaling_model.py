@@ -20,7 +20,7 @@ Counted from the code (cpp/gas/gas_solver.cpp, coupling/block_mollifier.cpp, per
 with 2 sub-iterations): FILLS one-layer ghost fills of a field, LINE_SWEEPS redistributions of a
 face field along each cut direction (the semi-implicit viscous lines, there and back), 2
 pressure solves, 5 mollified fields folded over MARGIN layers, REDUCTIONS allreduces.
-Assumed network (the issue's example): latency 2 us per message, 10 GB/s per rank; a reduction
+Assumed network (a typical cluster's): latency 2 us per message, 10 GB/s per rank; a reduction
 takes 2 log2(P) latencies; an all-to-all among m ranks m latencies plus its volume.
 
     python benchmarks/coupled_scaling_model.py

@@ -12,7 +12,7 @@ Measured inputs (benchmarks/README.md, 2026-12-16, 2-core AMD EPYC):
                   reach = 2 r + force range + skin = 1.23 lattice spacings (measured: one
                   lattice layer per face, 40,000 ghosts on two ranks with two seams each
                   through a 100 x 100-site face; a face between layers takes one or two)
-Assumed network (the issue's example): latency 2 us per message, 10 GB/s per rank; a
+Assumed network (a typical cluster's): latency 2 us per message, 10 GB/s per rank; a
 reduction takes 2 log2(P) latencies.
 
     python benchmarks/particle_scaling_model.py
