@@ -70,7 +70,7 @@ def evaluate_run(run_dir, start_time: float | None = None) -> Entry:
     return Entry(name=Path(run_dir).name, run=run, summary=summary,
                  convergence=pm.convergence(run), bubbles=pm.bubble_measures(run),
                  rise=pm.rise_measures(summary["rise"], run.params.gravity),
-                 residence=pm.residence_measures(run, summary),
+                 residence=pm.residence_measures(summary),
                  darton=pm.darton_ratio(run, summary["bed_height"]["mean"]))
 
 

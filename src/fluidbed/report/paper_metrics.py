@@ -11,7 +11,6 @@ from ..analysis.batch_means import batch_mean
 from ..analysis.correlations import darton_bubble_diameter
 from ..analysis.residence_time import conditional_mean
 from .run_data import default_catchment_area
-from .summary import residence_time_sample
 
 #: Table 2: the 2-D cases by (U_in / U_mf, L_y [m]); R3 is P4.
 TABLE_2 = {"P1": (5.0, 0.05), "P2": (5.0, 0.0625), "P3": (5.0, 0.075), "P4": (5.0, 0.15),
@@ -123,17 +122,13 @@ def darton_ratio(run, bed_height: float) -> float:
     return float(np.mean(mean[ok] / reference))
 
 
-def residence_measures(run, summary) -> dict | None:
+def residence_measures(summary) -> dict | None:
     """Residence times to the mean bed height over t_bulk (spread: 10th and 90th percentiles)
     and the Spearman correlation of t_res with the path-averaged eps_f (Fig. 13: negative when
-    tracers through dilute regions arrive sooner)."""
-    sample = residence_time_sample(run, summary)
-    if sample is None or len(sample["bed"]) < 20:
-        return None
-    r = sample["bed"] / sample["bulk_time"]
-    rho = stats.spearmanr(sample["path_eps"], r).statistic
-    return {"tracers": int(len(r)), "p10": float(np.percentile(r, 10)),
-            "p90": float(np.percentile(r, 90)), "spearman": float(rho)}
+    tracers through dilute regions arrive sooner), from the run's summary; None with fewer than
+    20 tracers."""
+    residence = summary["residence"]
+    return residence if residence is not None and residence["tracers"] >= 20 else None
 
 
 def volume_fraction_profile(run) -> tuple | None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from scipy import stats
 
 from ..analysis.batch_means import batch_mean, batch_mean_in_time
 from ..analysis.correlations import bulk_residence_time
@@ -58,6 +59,14 @@ def residence_time_sample(run, summary) -> dict | None:
             "censored": last is not None}
 
 
+def _rank_correlation(path_eps, residence) -> float:
+    """Spearman's correlation of t_res with <eps>_t (Fig. 13's trend: negative when tracers
+    through dilute regions arrive sooner); NaN when either does not vary."""
+    if len(residence) < 3 or np.ptp(path_eps) == 0 or np.ptp(residence) == 0:
+        return float("nan")
+    return float(stats.spearmanr(path_eps, residence).statistic)
+
+
 def summarise(run) -> dict:
     """The headline numbers; "error" entries are batch-means standard errors of the means
     (fluidbed.analysis.batch_means), NaN where a run is too short for them."""
@@ -73,7 +82,8 @@ def summarise(run) -> dict:
         r = rt["bed"] / rt["bulk_time"]
         out["residence"] = {"tracers": int(len(r)), "mean": float(r.mean()), "std": float(r.std()),
                             "p10": float(np.percentile(r, 10)), "p90": float(np.percentile(r, 90)),
-                            "bulk_time": rt["bulk_time"]}
+                            "bulk_time": rt["bulk_time"],
+                            "spearman": _rank_correlation(rt["path_eps"], r)}
     out["bubbles"] = None
     out["rise"] = None
     b = run.bubbles
