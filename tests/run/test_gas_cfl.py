@@ -25,6 +25,16 @@ def test_the_gas_cfl_is_at_least_that_of_the_inlet_flow_and_warns_above_its_limi
     assert "raise gas.sub_iterations to 3" in caplog.text
 
 
+def test_a_limit_beyond_the_stable_range_is_warned_of(caplog):
+    with caplog.at_level(logging.WARNING, logger="fluidbed"):
+        Simulation(Case.load("demo-2d", ["time.gas_cfl_limit=0.7", "analysis.enabled=false"]))
+    assert "time.gas_cfl_limit = 0.7 is above the 0.5" in caplog.text and "raise gas.sub_iterations" in caplog.text
+    caplog.clear()
+    with caplog.at_level(logging.WARNING, logger="fluidbed"):
+        Simulation(Case.load("demo-2d", ["time.gas_cfl_limit=0.7", "gas.sub_iterations=3", "analysis.enabled=false"]))
+    assert "gas_cfl_limit" not in caplog.text
+
+
 def test_the_default_gas_cfl_limit_is_the_range_the_sub_iterations_keep_stable():
     assert Case.load("demo-2d").time.gas_cfl_limit == 0.5  # 2 sub-iterations
     assert Case.load("demo-2d", ["gas.sub_iterations=3"]).time.gas_cfl_limit == 0.8

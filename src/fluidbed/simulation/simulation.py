@@ -276,12 +276,27 @@ class Simulation:
             log.info("friction mu = %g (walls %g), tangential k_t = %.6g N/m, e_t = %g; rolling resistance mu_r = %g "
                      "(walls %g); the particles rotate", p.friction, p.wall_friction, p.tangential_stiffness,
                      p.tangential_restitution, p.rolling_friction, p.wall_rolling_friction)
+        self._log_gas_step(c)
         log.info("memory %.1f bytes per particle", self.memory_bytes / max(1, self.particles.count))
         if per_rank is not None:
             self._log_decomposition(per_rank)
         elif c.numerics.decomposition is not None:
             log.info("numerics.decomposition = %s applies under mpirun; this run is one process",
                      list(c.numerics.decomposition))
+
+    @staticmethod
+    def _log_gas_step(c) -> None:
+        """The gas step's sub-iterations and CFL limit, with a warning when the limit lies
+        beyond the range the sub-iterations hold stable (docs/gas.md)."""
+        if not c.gas.enabled:
+            return
+        stable = default_gas_cfl_limit(c.gas.sub_iterations, c.dimension)
+        log.info("gas step: %d particle steps, %d sub-iterations, gas CFL held below %s", c.time.particle_substeps,
+                 c.gas.sub_iterations, f"{c.time.gas_cfl_limit:.3g}" if c.time.gas_cfl_limit > 0 else "nothing (fixed)")
+        if c.time.gas_cfl_limit > stable:
+            log.warning("time.gas_cfl_limit = %g is above the %.2g that gas.sub_iterations = %d hold stable "
+                        "(docs/gas.md)%s", c.time.gas_cfl_limit, stable, c.gas.sub_iterations,
+                        ": raise gas.sub_iterations to 3" if c.gas.sub_iterations <= 2 else "")
 
     def _log_decomposition(self, per_rank: list) -> None:
         dim, dec = self.case.dimension, self.decomposition
