@@ -58,21 +58,25 @@ def bubble_measures(run) -> dict | None:
     """Bubble sizes after the start: D_e / H0 mean, spread and 95th percentile, a log-normal fit
     (shape sigma and the Kolmogorov-Smirnov distance of the fit), the median aspect ratio and
     the median height of the tracks' first positions over the mean bed height."""
-    b = run.bubbles
-    if b is None:
+    if run.bubbles is None:
         return None
-    kept = np.asarray(b["time"]) >= run.start_time
-    d = np.asarray(b["equivalent_diameter"])[kept] / run.params.initial_bed_height
+    d, aspect = _bubbles_after_start(run, "equivalent_diameter", "aspect_ratio")
+    d = d / run.params.initial_bed_height
     if d.size < 5:
         return None
     shape, _, scale = stats.lognorm.fit(d, floc=0.0)
     distance = stats.kstest(d, "lognorm", args=(shape, 0.0, scale)).statistic
-    aspect = np.asarray(b["aspect_ratio"])[kept]
     return {"count": int(d.size), "mean": float(d.mean()), "std": float(d.std()),
             "p95": float(np.percentile(d, 95)), "lognormal_sigma": float(shape),
             "lognormal_distance": float(distance),
             "aspect_median": float(np.nanmedian(aspect)) if np.isfinite(aspect).any() else float("nan"),
             "birth_height": _birth_height(run)}
+
+
+def _bubbles_after_start(run, *columns) -> list[np.ndarray]:
+    """The bubbles' columns, for the bubbles found from the statistics' start on."""
+    kept = np.asarray(run.bubbles["time"]) >= run.start_time
+    return [np.asarray(run.bubbles[name])[kept] for name in columns]
 
 
 def _birth_height(run) -> float:
@@ -106,12 +110,10 @@ def darton_ratio(run, bed_height: float) -> float:
     """The mean over height bins inside the bed (between 0.2 and 0.8 of its mean height) of the
     number-averaged D_e over Darton's D_b at the same height (Eq. 34): below 1 when the
     bubbles are smaller than the correlation's."""
-    b = run.bubbles
-    if b is None or not np.isfinite(bed_height):
+    if run.bubbles is None or not np.isfinite(bed_height):
         return float("nan")
-    kept = np.asarray(b["time"]) >= run.start_time
-    h = np.asarray(b["centre"])[kept, 0] - (run.grid.lo[0] if run.grid is not None else 0.0)
-    d = np.asarray(b["equivalent_diameter"])[kept]
+    centres, d = _bubbles_after_start(run, "centre", "equivalent_diameter")
+    h = centres[:, 0] - (run.grid.lo[0] if run.grid is not None else 0.0)
     centre, mean, count = conditional_mean(h, d, bins=10, value_range=(0.2 * bed_height, 0.8 * bed_height))
     p = run.params
     ok = count >= 5
@@ -146,12 +148,9 @@ def prolate_share(run) -> float | None:
     """The share of 3-D bubbles (after the start) whose middle axis b is nearer the shortest c
     than the longest a, from Eqs. 31-32 (b/a = sqrt(1 - ecc_e^2), c/a = sqrt(1 - ecc_m^2)):
     tubular and prolate shapes, against oblate ones."""
-    b = run.bubbles
-    if b is None or run.dimension != 3:
+    if run.bubbles is None or run.dimension != 3:
         return None
-    kept = np.asarray(b["time"]) >= run.start_time
-    e_m = np.asarray(b["eccentricity_meridional"])[kept]
-    e_e = np.asarray(b["eccentricity_equatorial"])[kept]
+    e_m, e_e = _bubbles_after_start(run, "eccentricity_meridional", "eccentricity_equatorial")
     ok = np.isfinite(e_m) & np.isfinite(e_e)
     if ok.sum() < 5:
         return None

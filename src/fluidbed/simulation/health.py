@@ -85,9 +85,10 @@ def _non_finite_cell(sim, _value) -> str:
     return "a sum over the gas cells became non-finite"
 
 
-#: A gas CFL (max |u_g| dt_gas / dx) in the gas steps before a failure above GAS_CFL_BLAME times the larger of the run's limit and the range that its sub-iterations hold
-#: stable (case.resolve.default_gas_cfl_limit) names the gas step as the cause. The control
-#: itself lets the CFL pass its limit by up to about 20 % before it cuts the gas step.
+#: A gas CFL (max |u_g| dt_gas / dx) in the gas steps before a failure above GAS_CFL_BLAME
+#: times the larger of the run's limit and the range its sub-iterations hold stable
+#: (case.resolve.default_gas_cfl_limit) names the gas step as the cause. The control itself
+#: lets the CFL pass its limit by up to about 20 % before it cuts the gas step.
 GAS_CFL_BLAME = 1.5
 #: The gas steps before the failure that are looked at.
 RECENT_GAS_STEPS = 50
