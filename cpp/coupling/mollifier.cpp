@@ -745,8 +745,9 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
           double f;
           locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
           double* w = d == inner ? w_inner : weight[m][d];
-          if (d != inner) first[m][d] = tensor_first_cell(f, radius[d]);
-          norm *= tensor_cell_weights<window>(f, -reach[d], delta_per_cell[d], window, w);
+          const int first_cell = tensor_first_cell(f, radius[d]);
+          if (d != inner) first[m][d] = first_cell;
+          norm *= tensor_window_weights(f, reach[d], first_cell + reach[d], delta_per_cell[d], w);
         }
         const double inverse_norm = 1.0 / norm;  // Eq. 19: the weights sum to one exactly
         for (int comp = 0; comp < Components; ++comp) {
