@@ -658,10 +658,12 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   // particle's line along the contiguous direction (y where z holds a single cell, else z) is
   // one run of line * Components doubles: the products q_comp w_c are formed once per particle
   // and each row of the other directions adds its weight times them, in whole vector lanes.
-  // This is the general case: lines of slot[d] cells from each particle's first (the default
-  // kernel's window is deposit_window, below).
-  auto deposit_tensor = [&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first_member,
+  auto deposit_tensor = [&](auto window_cells, std::int32_t i, std::int32_t j, std::int32_t k, index_t first_member,
                             index_t last_member, double* buffer, const std::int32_t origin[3]) {
+    // window > 0: each line spans the 8 cells from -3 (the default kernel on cubic or square
+    // cells, reach 3), the same addresses for every particle of a cell; 0: the general case,
+    // lines of slot[d] cells from each particle's first.
+    constexpr int window = decltype(window_cells)::value;
     const int inner = folded[2] ? 1 : 2;  // the contiguous direction
     // buffer cell of the particle's own cell: (c_d - origin_d) + reach_d along every direction
     const index_t own = (index_t(i - origin[0] + reach[0]) * extent[1] + (j - origin[1] + reach[1])) * extent[2] +
@@ -680,22 +682,26 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         double f;
         locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
         first[d] = tensor_first_cell(f, radius[d]);
-        norm *= tensor_cell_weights(f, first[d], delta_per_cell[d], slot[d], weight[d]);
+        if constexpr (window > 0)  // the window from -reach
+          norm *= tensor_cell_weights<window>(f, -reach[d], delta_per_cell[d], window, weight[d]);
+        else
+          norm *= tensor_cell_weights(f, first[d], delta_per_cell[d], slot[d], weight[d]);
       }
       const double inverse_norm = 1.0 / norm;  // Eq. 19: the weights sum to one exactly
       double q[Components];
       for (int comp = 0; comp < Components; ++comp) q[comp] = quantity[comp * stride + p] * inverse_norm;
       // the line along the contiguous direction, q_comp w_c, and where it starts
-      const int line_cells = slot[inner];
-      const int line_start = first[inner];
+      const int line_cells = window > 0 ? window : slot[inner];
+      const int line_start = window > 0 ? -reach[inner] : first[inner];
       const double* w_inner = weight[inner];
       double line[tensor_max_line * Components];
       for (int c = 0; c < line_cells; ++c)
         for (int comp = 0; comp < Components; ++comp) line[c * Components + comp] = q[comp] * w_inner[c];
       const int run = line_cells * Components;
-      // rows: the cells the support meets along x (and y in 3-D), from the first of them
-      const int rows0 = slot[0];
-      const double* w0 = weight[0];
+      // rows: the cells the support meets along x (and y in 3-D), from the first of them (6 on the
+      // window's path, written as a constant so that the loops unroll)
+      const int rows0 = window > 0 ? 6 : slot[0];
+      const double* w0 = weight[0] + (window > 0 ? first[0] + reach[0] : 0);
       if (folded[2]) {  // 2-D: rows along x, the line along y
         double* const corner = buffer + (own + index_t(first[0]) * extent[1] + line_start) * Components;
         for (int a = 0; a < rows0; ++a) {
@@ -705,93 +711,14 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
         }
         continue;
       }
-      const int rows1 = slot[1];
-      const double* w1 = weight[1];
+      const int rows1 = window > 0 ? 6 : slot[1];
+      const double* w1 = weight[1] + (window > 0 ? first[1] + reach[1] : 0);
       double* const corner = buffer + (own + (index_t(first[0]) * extent[1] + first[1]) * extent[2] + line_start) * Components;
       for (int a = 0; a < rows0; ++a)
         for (int b = 0; b < rows1; ++b) {
           double* __restrict__ row = corner + (index_t(a) * extent[1] + b) * extent[2] * Components;
           const double wab = w0[a] * w1[b];
           for (int r = 0; r < run; ++r) row[r] += wab * line[r];
-        }
-    }
-  };
-  // The default kernel's window (below): every particle of a cell has the same 8-cell line along
-  // the contiguous direction, from -reach, and its 6 rows along each other direction start at -3
-  // or -2 (the weights outside the support are exactly 0, so rows beyond it are skipped). A batch
-  // of the cell's particles is deposited row by row: each row of the union of their rows is read
-  // into registers once, receives the products of the particles that meet it, in their order, and
-  // is stored once, instead of once per particle. Every buffer value receives the same products in
-  // the same order as one particle at a time, so the sums keep their bits.
-  auto deposit_window = [&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first_member,
-                            index_t last_member, double* buffer, const std::int32_t origin[3]) {
-    constexpr int window = 8, rows = 6, batch = 8, run = window * Components;
-    const bool planar = folded[2];  // 2-D: rows along x, the line along y
-    const int inner = planar ? 1 : 2;
-    const index_t own = (index_t(i - origin[0] + reach[0]) * extent[1] + (j - origin[1] + reach[1])) * extent[2] +
-                        (k - origin[2] + reach[2]);
-    for (index_t begin = first_member; begin < last_member; begin += batch) {
-      const int members_here = static_cast<int>(std::min<index_t>(batch, last_member - begin));
-      double line[batch][run];           // q_comp w_c along the contiguous direction
-      double weight[batch][2][window];   // the window's weights along x and y, from -reach
-      int first[batch][2];               // the first row each particle meets along x and y
-      int row_lo[2] = {rows, rows}, row_hi[2] = {-rows, -rows};
-      for (int m = 0; m < members_here; ++m) {
-        const index_t p = members[begin + m];
-        double w_inner[window];
-        double norm = 1.0;
-        for (int d = 0; d < 3; ++d) {
-          if (folded[d]) continue;
-          double f;
-          locate(position[d * stride + p], lo[d], inverse_h[d], n[d], periodic[d], f);
-          double* w = d == inner ? w_inner : weight[m][d];
-          const int first_cell = tensor_first_cell(f, radius[d]);
-          if (d != inner) first[m][d] = first_cell;
-          norm *= tensor_window_weights(f, reach[d], first_cell + reach[d], delta_per_cell[d], w);
-        }
-        const double inverse_norm = 1.0 / norm;  // Eq. 19: the weights sum to one exactly
-        for (int comp = 0; comp < Components; ++comp) {
-          const double q = quantity[comp * stride + p] * inverse_norm;
-          for (int c = 0; c < window; ++c) line[m][c * Components + comp] = q * w_inner[c];
-        }
-        const int along = planar ? 1 : 2;
-        for (int d = 0; d < along; ++d) {
-          row_lo[d] = std::min(row_lo[d], first[m][d]);
-          row_hi[d] = std::max(row_hi[d], first[m][d] + rows);
-        }
-      }
-      if (planar) {
-        row_lo[1] = 0;
-        row_hi[1] = 1;
-      }
-      for (int u = row_lo[0]; u < row_hi[0]; ++u)
-        for (int v = row_lo[1]; v < row_hi[1]; ++v) {
-          double* __restrict__ row =
-              buffer + (own + (planar ? index_t(u) * extent[1] : (index_t(u) * extent[1] + v) * extent[2]) - reach[inner]) *
-                           Components;
-          // the particles that meet this row, and their weights on it
-          double row_weight[batch];
-          const double* row_line[batch];
-          int meeting = 0;
-          for (int m = 0; m < members_here; ++m) {
-            if (u < first[m][0] || u >= first[m][0] + rows) continue;
-            if (!planar && (v < first[m][1] || v >= first[m][1] + rows)) continue;
-            row_weight[meeting] = planar ? weight[m][0][u + reach[0]] : weight[m][0][u + reach[0]] * weight[m][1][v + reach[1]];
-            row_line[meeting++] = line[m];
-          }
-          // the row read and written once, its run held in vector registers (independent sums:
-          // the particles' products follow each other in every one)
-          double sum[run];
-#pragma GCC unroll 64
-          for (int r = 0; r < run; ++r) sum[r] = row[r];
-          for (int a = 0; a < meeting; ++a) {
-            const double w = row_weight[a];
-            const double* from = row_line[a];
-#pragma GCC unroll 64
-            for (int r = 0; r < run; ++r) sum[r] += w * from[r];
-          }
-#pragma GCC unroll 64
-          for (int r = 0; r < run; ++r) row[r] = sum[r];
         }
     }
   };
@@ -856,10 +783,14 @@ void Mollifier::scatter_components(index_t count, const double* position, index_
   };
   if (tensor() && window_of_8)
     over_tiles([&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first, index_t last, double*, double* buffer,
-                   const std::int32_t origin[3]) { deposit_window(i, j, k, first, last, buffer, origin); });
+                   const std::int32_t origin[3]) {
+      deposit_tensor(std::integral_constant<int, 8>{}, i, j, k, first, last, buffer, origin);
+    });
   else if (tensor())
     over_tiles([&](std::int32_t i, std::int32_t j, std::int32_t k, index_t first, index_t last, double*, double* buffer,
-                   const std::int32_t origin[3]) { deposit_tensor(i, j, k, first, last, buffer, origin); });
+                   const std::int32_t origin[3]) {
+      deposit_tensor(std::integral_constant<int, 0>{}, i, j, k, first, last, buffer, origin);
+    });
   else
     over_tiles(deposit_radial);
 

@@ -75,24 +75,4 @@ FLUIDBED_INLINE double tensor_cell_weights(double f, int start, double delta_per
   return sum;
 }
 
-// The default kernel's window: 8 cells from -reach along a direction, of which a particle's support
-// meets the 6 from `shift` = first + reach (0 or 1). Only those 7 edges are evaluated (two vector
-// lanes, not the three of tensor_cell_weights<8>); the other cells weigh exactly 0. The edges are
-// the window's own, lowest + (shift + k) spacing, so the weights and their sum (the zeros only add
-// exact zeros to it) keep the bits of tensor_cell_weights<8>(f, -reach, ...).
-FLUIDBED_INLINE double tensor_window_weights(double f, int reach, int shift, double delta_per_cell, double* weight) {
-  constexpr int window = 8, cells = 6;
-  const double lowest_edge = (-reach - f) * delta_per_cell;
-  double cumulative[cells + 2];
-  for (int k = 0; k < cells + 2; ++k) cumulative[k] = spline_cumulative(lowest_edge + (k + shift) * delta_per_cell);
-  for (int c = 0; c < window; ++c) weight[c] = 0.0;
-  double sum = 0.0;
-  for (int k = 0; k < cells; ++k) {
-    const double w = cumulative[k + 1] - cumulative[k];
-    weight[shift + k] = w;
-    sum += w;
-  }
-  return sum;
-}
-
 }  // namespace fluidbed
