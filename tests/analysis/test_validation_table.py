@@ -129,3 +129,39 @@ def test_the_table_follows_the_statistics(tmp_path):
     series.write_text("\n".join(lines[:1] + [f"{float(t) + 1.0},{float(h) * 1.5}" for t, h in
                                               (line.split(",") for line in lines[1:])]) + "\n")
     assert paper.paper_table([copy]) != paper.paper_table([run])
+
+
+def test_the_smallest_voids_are_left_out_of_the_bubble_measures():
+    """resolved_bubbles keeps the bubbles of D_e at least the given size, and the tracks whose
+    median D_e is: the sizes of a synthetic set decide which."""
+    from fluidbed.analysis.tracking import Track
+    from fluidbed.report.compute import RunAnalysis, resolved_bubbles
+
+    diameters = np.array([0.5e-3, 1.0e-3, 1.5e-3, 4.0e-3])
+    bubbles = {"time": np.array([1.0, 1.0, 2.0, 2.0]), "equivalent_diameter": diameters,
+               "centre": np.arange(12.0).reshape(4, 3)}
+    small, large = Track(id=0), Track(id=1)
+    for k, d in enumerate((0.5e-3, 0.5e-3, 3e-3)):  # median 0.5 mm
+        small._append(k, (k, 0, 0), 1.0, d)
+    for k, d in enumerate((3e-3, 0.5e-3, 3e-3)):  # median 3 mm
+        large._append(k, (k, 0, 0), 1.0, d)
+    run = RunAnalysis(params=None, grid=None, snapshot_times=np.zeros(0), start_time=0.0,
+                      bed_height=BedHeightSeries(), bubbles=bubbles, tracks=[small, large])
+    kept = resolved_bubbles(run, 1.0e-3)
+    assert list(kept.bubbles["equivalent_diameter"]) == [1.0e-3, 1.5e-3, 4.0e-3]
+    assert kept.bubbles["centre"].tolist() == bubbles["centre"][1:].tolist()
+    assert [t.id for t in kept.tracks] == [1]
+    assert resolved_bubbles(run, 0.0) is run
+    assert len(run.bubbles["time"]) == 4  # the run itself is left as it was
+
+
+def test_leaving_the_smallest_voids_out_moves_the_kept_measures():
+    """On the kept statistics: without the voids of a few cells fewer bubbles are found at once
+    and they are larger on average (each row of the sensitivity table counts a subset)."""
+    compare = _compare_script()
+    entry = paper.evaluate_run(compare.result_dirs()[0])
+    h = float(entry.run.grid.spacing[0])
+    resolved = paper.evaluate_run(compare.result_dirs()[0], min_bubble_diameter=3 * h)
+    assert resolved.summary["bubbles"]["mean_count"] < entry.summary["bubbles"]["mean_count"]
+    assert resolved.bubbles["mean"] > entry.bubbles["mean"]
+    assert resolved.bubbles["count"] < entry.bubbles["count"]

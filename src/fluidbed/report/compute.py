@@ -3,7 +3,7 @@ from the snapshots (one snapshot in memory at a time)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -39,6 +39,22 @@ class RunAnalysis:
     @property
     def dimension(self) -> int:
         return 3 if self.grid is None else self.grid.dimension
+
+
+def resolved_bubbles(run: RunAnalysis, min_diameter: float) -> RunAnalysis:
+    """The run with only the bubbles of equivalent diameter D_e >= min_diameter [m], and the
+    tracks whose median D_e is that large: the voids of one or two cells, narrower than the
+    width over which the mollification spreads a particle, left out (docs/validation.md).
+    min_diameter <= 0: the run as it is, every bubble the cut-off of Eq. 24 finds."""
+    if min_diameter <= 0 or run.bubbles is None:
+        return run
+    diameter = np.asarray(run.bubbles["equivalent_diameter"])
+    keep = diameter >= min_diameter
+    bubbles = {k: (np.asarray(v)[keep] if np.ndim(v) and len(v) == len(keep) else v)
+               for k, v in run.bubbles.items()}
+    tracks = [t for t in run.tracks if len(t) and np.median(t.diameters) >= min_diameter]
+    note = f"Bubbles and tracks of D_e below {min_diameter:.3g} m left out."
+    return replace(run, bubbles=bubbles, tracks=tracks, notes=[*run.notes, note])
 
 
 def _unprefix(arrays: dict, prefix: str) -> dict | None:

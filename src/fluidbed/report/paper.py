@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from . import paper_metrics as pm
-from .compute import analyse_run
+from .compute import analyse_run, resolved_bubbles
 from .run_data import read_case
 from .summary import summarise
 
@@ -62,12 +62,18 @@ def statistics_start(run_dir) -> float:
     return float(read_case(run_dir).get("analysis", {}).get("start_time", 0.0))
 
 
-def evaluate_run(run_dir, start_time: float | None = None) -> Entry:
-    """A run's measures, its statistics taken from start_time (default: its case's)."""
+def evaluate_run(run_dir, start_time: float | None = None, min_bubble_diameter: float = 0.0) -> Entry:
+    """A run's measures, its statistics taken from start_time (default: its case's), of the
+    bubbles at least min_bubble_diameter [m] across (0: all, as the paper identifies them)."""
     start = statistics_start(run_dir) if start_time is None else start_time
     run = analyse_run(run_dir, start_time=start)
+    return measured(Path(run_dir).name, resolved_bubbles(run, min_bubble_diameter))
+
+
+def measured(name: str, run) -> Entry:
+    """The measures the statements read, of an analysed run."""
     summary = summarise(run)
-    return Entry(name=Path(run_dir).name, run=run, summary=summary,
+    return Entry(name=name, run=run, summary=summary,
                  convergence=pm.convergence(run), bubbles=pm.bubble_measures(run),
                  rise=pm.rise_measures(summary["rise"], run.params.gravity),
                  residence=pm.residence_measures(summary),
@@ -298,4 +304,28 @@ def paper_table(run_dirs, start_time: float | None = None) -> str:
         number, text = _statement_text(statement)
         value, verdict = statement(cases)
         lines.append(f"| {number} | {_cell(text)} | {_cell(value)} | {_cell(verdict)} |")
+    return "\n".join(lines) + "\n\n" + bubble_size_table(entries)
+
+
+#: The smallest bubbles counted in the sensitivity table, in cells (D_e over the vertical spacing).
+SMALLEST_BUBBLES = (0, 2, 3, 4, 6)
+
+
+def bubble_size_table(entries: list[Entry], cells=SMALLEST_BUBBLES) -> str:
+    """How the bubble measures of statements 5-9 move when the smallest voids are left out
+    (compute.resolved_bubbles), in Markdown: one row per run and smallest D_e counted."""
+    lines = ["| run | smallest D_e counted: cells (mm) | bubbles at once | mean D_e/H0 | log-normal sigma | "
+             "KS distance | median aspect ratio | D_e/D_b (Darton) | c of U_B = c sqrt(g D_e) | b of U_B ~ D_e^b |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for e in entries:
+        if e.run.bubbles is None or e.run.grid is None:
+            continue
+        h = float(e.run.grid.spacing[0])
+        for n in cells:
+            m = measured(e.name, resolved_bubbles(e.run, n * h)) if n else e
+            b, r, s = m.bubbles or {}, m.rise or {}, m.summary["bubbles"] or {}
+            lines.append(f"| {e.name} | {n} ({n * h * 1e3:.2f}) | {_num(s.get('mean_count', NAN), 3)} | "
+                         f"{_num(b.get('mean', NAN))} | {_num(b.get('lognormal_sigma', NAN))} | "
+                         f"{_num(b.get('lognormal_distance', NAN))} | {_num(b.get('aspect_median', NAN))} | "
+                         f"{_num(m.darton)} | {_num(r.get('coefficient', NAN))} | {_num(r.get('exponent', NAN))} |")
     return "\n".join(lines) + "\n"
