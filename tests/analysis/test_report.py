@@ -160,3 +160,17 @@ def test_compare_refuses_a_missing_or_repeated_run(tmp_path):
         main(["--compare", str(run), str(run)])
     with pytest.raises(SystemExit):
         main([str(run), str(run)])  # several without --compare
+
+
+def test_report_leaves_the_smallest_bubbles_out_on_request(tmp_path, capsys):
+    run = make_run(tmp_path / "run")
+    assert main([str(run), "-o", str(tmp_path / "all")]) == 0
+    assert main([str(run), "-o", str(tmp_path / "large"), "--min-bubble-diameter", "1e9"]) == 0
+    _, every = figures_in(tmp_path / "all" / "index.html")
+    _, none = figures_in(tmp_path / "large" / "index.html")
+    assert "D_e below 1e+09 m left out" in none and "left out" not in every
+    found = lambda text: text.split("bubbles found / fields searched</th><td>")[1].split(" /")[0]
+    assert int(found(every)) > 0 and int(found(none)) == 0
+    with pytest.raises(SystemExit):
+        main([str(run), "--min-bubble-diameter", "-1"])
+    assert "--min-bubble-diameter: -1.0 m; must be 0 or more" in capsys.readouterr().err

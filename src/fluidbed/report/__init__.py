@@ -1,10 +1,12 @@
 """The paper's figures (Section 5) and headline numbers from a run directory, as an HTML page.
 
-``build_report(run_dir, out_dir=None, start_time=0.0) -> Path`` writes ``index.html`` and the
-PNG figures into ``out_dir`` (default ``RUN_DIR/report``) and returns the page's path;
-``compare_runs(run_dirs, out_dir, start_time=0.0) -> Path`` draws several runs on common axes
-with a table of their headline numbers (``compare``); ``main(argv)`` is the command line
-(``fluidbed report RUN_DIR``, ``fluidbed report --compare RUN_DIR ...``).
+``build_report(run_dir, out_dir=None, start_time=0.0, min_bubble_diameter=0.0) -> Path`` writes
+``index.html`` and the PNG figures into ``out_dir`` (default ``RUN_DIR/report``) and returns the
+page's path; ``compare_runs(run_dirs, out_dir, start_time=0.0, min_bubble_diameter=0.0) -> Path``
+draws several runs on common axes with a table of their headline numbers (``compare``);
+``main(argv)`` is the command line (``fluidbed report RUN_DIR``, ``fluidbed report --compare
+RUN_DIR ...``). min_bubble_diameter [m] leaves the smaller bubbles and tracks out of the bubble
+statistics (``compute.resolved_bubbles``; 0: every region of Eq. 24, as the paper counts them).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import html
 from pathlib import Path
 
 from .compare import compare_runs
-from .compute import analyse_run
+from .compute import analyse_run, resolved_bubbles
 from .figures import draw_all
 from .summary import summarise
 
@@ -65,13 +67,13 @@ def _table(run, summary) -> list[tuple[str, str]]:
     return rows
 
 
-def build_report(run_dir, out_dir=None, start_time: float = 0.0) -> Path:
+def build_report(run_dir, out_dir=None, start_time: float = 0.0, min_bubble_diameter: float = 0.0) -> Path:
     run_dir = Path(run_dir)
     if not run_dir.is_dir():
         raise FileNotFoundError(f"report: run directory {run_dir} does not exist")
     out_dir = Path(out_dir) if out_dir is not None else run_dir / "report"
     out_dir.mkdir(parents=True, exist_ok=True)
-    run = analyse_run(run_dir, start_time=start_time)
+    run = resolved_bubbles(analyse_run(run_dir, start_time=start_time), min_bubble_diameter)
     summary = summarise(run)
     figures = draw_all(run, out_dir, summary)
     parts = ["<!DOCTYPE html>", "<html><head><meta charset='utf-8'>",
@@ -116,14 +118,20 @@ def main(argv=None) -> int:
                         help="output folder (default RUN_DIR/report; with --compare: ./comparison)")
     parser.add_argument("--start-time", type=float, default=0.0,
                         help="simulated time [s] from which statistics are accumulated (default 0)")
+    parser.add_argument("--min-bubble-diameter", type=float, default=0.0, metavar="D",
+                        help="leave bubbles (and tracks, by their median) of equivalent diameter below D [m] out "
+                             "of the bubble statistics (default 0: every region of eps_f above the cut-off)")
     args = parser.parse_args(argv)
+    if not args.min_bubble_diameter >= 0.0:
+        parser.error(f"--min-bubble-diameter: {args.min_bubble_diameter} m; must be 0 or more")
     if not args.compare and len(args.run_dir) > 1:
         parser.error(f"run_dir: {len(args.run_dir)} given; one, or several with --compare")
     try:
         if args.compare:
-            page = compare_runs(args.run_dir, args.output or "comparison", args.start_time)
+            page = compare_runs(args.run_dir, args.output or "comparison", args.start_time,
+                                args.min_bubble_diameter)
         else:
-            page = build_report(args.run_dir[0], args.output, args.start_time)
+            page = build_report(args.run_dir[0], args.output, args.start_time, args.min_bubble_diameter)
     except (FileNotFoundError, ValueError) as exc:
         parser.error(str(exc))
     print(page)

@@ -15,7 +15,7 @@ import html
 import io
 from pathlib import Path
 
-from .compute import analyse_run
+from .compute import analyse_run, resolved_bubbles
 from .summary import summarise
 
 #: The table's columns: key, heading.
@@ -57,7 +57,7 @@ def headline(run_dir: Path, run, summary) -> dict:
     }
 
 
-def compare_runs(run_dirs, out_dir, start_time: float = 0.0) -> Path:
+def compare_runs(run_dirs, out_dir, start_time: float = 0.0, min_bubble_diameter: float = 0.0) -> Path:
     run_dirs = [Path(d) for d in run_dirs]
     for d in run_dirs:
         if not d.is_dir():
@@ -68,7 +68,7 @@ def compare_runs(run_dirs, out_dir, start_time: float = 0.0) -> Path:
     out_dir.mkdir(parents=True, exist_ok=True)
     runs = []
     for d in run_dirs:
-        run = analyse_run(d, start_time=start_time)
+        run = resolved_bubbles(analyse_run(d, start_time=start_time), min_bubble_diameter)
         summary = summarise(run)
         runs.append((run, summary, headline(d, run, summary)))
     runs.sort(key=lambda r: (r[2]["dimension"], r[2]["inlet_factor"]))
