@@ -23,12 +23,12 @@ def _compare_script():
     return module
 
 
-def _fake_run(factor=5.0, width=0.15, height=0.3, dimension=2, times=(), heights=(), start=1.0):
+def _fake_run(factor=5.0, width=0.15, height=0.3, dimension=2, times=(), heights=(), start=1.0, friction=0.0):
     u_mf = 0.111
     cells = (768, 384, 1) if dimension == 2 else (384, 192, 192)
     grid = Grid(lo=(0, 0, 0), length=(height, width, 2.3e-4 if dimension == 2 else width), cells=cells)
     params = SimpleNamespace(inlet_velocity=factor * u_mf, minimum_fluidization_velocity=u_mf,
-                             initial_bed_height=0.075, gravity=9.81)
+                             initial_bed_height=0.075, gravity=9.81, friction=friction)
     bed = BedHeightSeries()
     bed.times, bed.heights = list(times), list(heights)
     return SimpleNamespace(params=params, grid=grid, dimension=dimension, bed_height=bed,
@@ -41,6 +41,7 @@ def test_a_run_is_named_by_the_paper_case_it_is():
     assert pm.paper_cases(_fake_run(width=0.05)) == ["P1"]
     assert pm.paper_cases(_fake_run(factor=6.0)) == []
     assert pm.paper_cases(_fake_run(dimension=3, width=0.075)) == ["3D"]
+    assert pm.paper_cases(_fake_run(friction=0.3)) == []  # the paper's spheres are frictionless
 
 
 def test_convergence_counts_flow_through_times_and_wants_independent_batches():

@@ -292,13 +292,15 @@ def paper_table(run_dirs, start_time: float | None = None) -> str:
     start_time (default: each run's analysis.start_time)."""
     entries = [evaluate_run(d, start_time) for d in run_dirs]
     cases = by_case(entries)
-    lines = ["| run | the paper's case | statistics [s] | flow-through times L_x/U_in (paper) | "
-             "lag-one correlation of batch means | converged |", "|---|---|---|---|---|---|"]
+    lines = ["| run | the paper's case | sliding friction | statistics [s] | flow-through times L_x/U_in (paper) | "
+             "lag-one correlation of batch means | converged | H/H0 | 1 - eps_bulk |",
+             "|---|---|---|---|---|---|---|---|---|"]
     for e in entries:
-        c = e.convergence
-        lines.append(f"| {e.name} | {', '.join(pm.paper_cases(e.run)) or '–'} | {c['duration']:.3g} | "
+        c, mu = e.convergence, e.run.params.friction
+        lines.append(f"| {e.name} | {', '.join(pm.paper_cases(e.run)) or '–'} | "
+                     f"{f'mu = {mu:g}' if mu > 0 else 'none'} | {c['duration']:.3g} | "
                      f"{_num(c['flow_throughs'], 3)} ({c['needed']:.0f}) | {_num(c['lag1'])} | "
-                     f"{'yes' if c['converged'] else 'no'} |")
+                     f"{'yes' if c['converged'] else 'no'} | {_pm(*e.height)} | {_pm(*e.packing)} |")
     lines += ["", "| # | the paper (§5) | fluidbed | verdict |", "|---|---|---|---|"]
     for statement in STATEMENTS:
         number, text = _statement_text(statement)

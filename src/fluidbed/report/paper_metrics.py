@@ -28,7 +28,10 @@ def independent_batches(lag1: float, batches: int) -> bool:
 
 
 def paper_cases(run) -> list[str]:
-    """The paper's cases a run is (by dimension, U_in / U_mf and width): e.g. ["P4", "R3"]."""
+    """The paper's cases a run is (by dimension, U_in / U_mf and width): e.g. ["P4", "R3"];
+    none for a run of frictional particles (the paper's are frictionless)."""
+    if run.params.friction > 0.0:
+        return []
     factor = run.params.inlet_velocity / run.params.minimum_fluidization_velocity
     if run.dimension == 3:
         return ["3D"] if np.isclose(factor, 5.0, rtol=1e-3) else []

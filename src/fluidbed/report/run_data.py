@@ -30,6 +30,7 @@ class CaseParameters:
     minimum_fluidization_velocity: float
     catchment_area: float | None  # None: one cell's area (set once the grid is known)
     periodic: tuple | None
+    friction: float = 0.0  # sliding friction of particle pairs (0: the paper's frictionless spheres)
 
 
 def _get(table: dict, path: str, default):
@@ -59,7 +60,8 @@ def case_parameters(case: dict) -> CaseParameters:
         initial_bed_height=float(_get(case, "particles.initial.height", 0.075)),
         inlet_velocity=float(u_in), minimum_fluidization_velocity=u_mf,
         catchment_area=None if a0 is None else float(a0),
-        periodic=None if periodic is None else tuple(bool(p) for p in periodic))
+        periodic=None if periodic is None else tuple(bool(p) for p in periodic),
+        friction=float(_get(case, "particles.friction", 0.0)))
 
 
 @dataclass
