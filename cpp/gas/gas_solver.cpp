@@ -35,6 +35,8 @@ Halo tangential_rule(GasBoundary b) {
 
 // body(q) over the storage indices of the index box [begin, end), with the contiguous
 // direction (z in 3-D, y in 2-D where z holds one cell) innermost so that the loop vectorises.
+// Every body writes its outputs at q alone and reads them only there: the iterations are
+// independent (ivdep), which the compiler cannot prove for a stencil over a dozen arrays.
 template <class Body>
 inline void for_each_range(const Layout& L, const std::array<index_t, 3>& begin,
                            const std::array<index_t, 3>& end, Body&& body) {
@@ -43,12 +45,14 @@ inline void for_each_range(const Layout& L, const std::array<index_t, 3>& begin,
     const index_t k0 = begin[2], k1 = end[2];
     for_each_run((end[0] - begin[0]) * nj, k1 - k0, [=](index_t line) {
       const index_t base = L.at(begin[0] + line / nj, begin[1] + line % nj, 0);
+#pragma GCC ivdep
       for (index_t k = k0; k < k1; ++k) body(base + k);
     });
   } else {
     const index_t j0 = begin[1], j1 = end[1];
     for_each_run(end[0] - begin[0], j1 - j0, [=](index_t line) {
       const index_t base = L.at(begin[0] + line, 0, 0);
+#pragma GCC ivdep
       for (index_t j = j0; j < j1; ++j) body(base + j);  // the y stride is 1 when nz = 1
     });
   }
@@ -506,15 +510,27 @@ void GasSolver::implicit_solve(int c, int d, double* x) {
   const double* z = f.z.data();
   const int inner = L.n[2] > 1 ? 2 : 1;  // the contiguous direction (stride 1)
   if (d == inner || (a != inner && b != inner)) {
-    for_each_run(na * nb, n, [=](index_t line) {
-      double* v = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
-      v[0] *= inv[0];
-      for (index_t i = 1; i < n; ++i) v[i * sd] = (v[i * sd] - off * v[(i - 1) * sd]) * inv[i];
-      for (index_t i = n - 2; i >= 0; --i) v[i * sd] -= cp[i] * v[(i + 1) * sd];
-      if (cyclic) {
-        const double s = (v[0] + ratio * v[(n - 1) * sd]) * correction;
-        for (index_t i = 0; i < n; ++i) v[i * sd] -= s * z[i];
+    // Each line's recurrences wait on their last value: a group of lines is swept together, so
+    // that the core overlaps their independent chains (the same operations on every line).
+    constexpr index_t group = 8;
+    const index_t lines = na * nb;
+    for_each_run((lines + group - 1) / group, n * group, [=](index_t task) {
+      const index_t first_line = task * group, w = std::min<index_t>(group, lines - first_line);
+      double* v[group];
+      for (index_t l = 0; l < w; ++l) {
+        const index_t line = first_line + l;
+        v[l] = x + L.offset + (ba + line / nb) * sa + (bb + line % nb) * sb + first * sd;
       }
+      for (index_t l = 0; l < w; ++l) v[l][0] *= inv[0];
+      for (index_t i = 1; i < n; ++i)
+        for (index_t l = 0; l < w; ++l) v[l][i * sd] = (v[l][i * sd] - off * v[l][(i - 1) * sd]) * inv[i];
+      for (index_t i = n - 2; i >= 0; --i)
+        for (index_t l = 0; l < w; ++l) v[l][i * sd] -= cp[i] * v[l][(i + 1) * sd];
+      if (cyclic)
+        for (index_t l = 0; l < w; ++l) {
+          const double s = (v[l][0] + ratio * v[l][(n - 1) * sd]) * correction;
+          for (index_t i = 0; i < n; ++i) v[l][i * sd] -= s * z[i];
+        }
     });
     return;
   }
