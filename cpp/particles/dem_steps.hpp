@@ -72,14 +72,16 @@ FLUIDBED_INLINE double acceleration_of(double force, double inverse_mass, double
 // order (the sums then do not depend on the vector width).
 struct LaneSpeeds {
   double travel2[sweep_batch], frame2[sweep_batch], v2[sweep_batch];
-  void reduce_into(StepReduction& acc, index_t first, int n, bool travel, bool frame, const ParticleView& p,
+  void reduce_into(StepReduction& into, index_t first, int n, bool travel, bool frame, const ParticleView& p,
                    const Uniformity& same) const {
+    StepReduction acc = into;  // a local copy: its sums stay in registers, not in memory the stores may alias
     for (int k = 0; k < n; ++k) {
       if (!p.owned(first + k)) continue;  // a ghost: its owner counts it
       if (travel) acc.travel_speed2 = max_of(acc.travel_speed2, travel2[k]);
       if (frame) acc.frame_speed2 = max_of(acc.frame_speed2, frame2[k]);
       finish_particle(first + k, v2[k], p, same, acc);
     }
+    into = acc;
   }
 };
 

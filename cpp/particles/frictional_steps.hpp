@@ -33,8 +33,9 @@ FLUIDBED_INLINE void finish_rotating(index_t i, double v2, double w2, const Part
 // particle order (the sums then do not depend on the vector width).
 struct RotatingLanes {
   double travel2[sweep_batch], frame2[sweep_batch], v2[sweep_batch], w2[sweep_batch];
-  void reduce_into(StepReduction& acc, index_t first, int n, bool travel, bool frame, const ParticleView& p,
+  void reduce_into(StepReduction& into, index_t first, int n, bool travel, bool frame, const ParticleView& p,
                    const Uniformity& same) const {
+    StepReduction acc = into;  // a local copy: its sums stay in registers, not in memory the stores may alias
     for (int k = 0; k < n; ++k) {
       if (p.owned(first + k)) {  // a ghost: its owner counts it
         if (travel) acc.travel_speed2 = max_of(acc.travel_speed2, travel2[k]);
@@ -42,6 +43,7 @@ struct RotatingLanes {
       }
       finish_rotating(first + k, v2[k], w2[k], p, same, acc);
     }
+    into = acc;
   }
 };
 
