@@ -19,6 +19,9 @@
 #   CFL of 0.97, and the gas step blew up at t = 0.21 s. The control takes fewer
 #   substeps while the gas is that fast. (In the 2 H0 box of Table 2 the plug still reaches the
 #   top wall at t = 0.24 s: the start of R3 is an open question, see validation/README.md);
+# - a neighbour-list skin of 0.6 d_p: bubbles throw particles at CFL_p 0.2 and more, and the
+#   default 0.3 d_p then rebuilds the list on every step (docs/particles.md: 25-30 % of R3's
+#   step); a continued run takes it with `--set numerics.neighbor_skin=0.6`;
 # - a snapshot every 0.05 s and a checkpoint every 0.02 s (a few minutes of computing).
 # Extra --set options (and END_TIME=...) override them. A restart keeps the run's own settings
 # (its checkpoint's case): these apply when a run starts, --set given to a restart changes it.
@@ -30,7 +33,8 @@ shift
 here=$(cd "$(dirname "$0")" && pwd)
 dir="$here/runs/$(basename "$case" .toml)"
 end_time=${END_TIME:-8.0}
-settings=(--set "time.integrator='verlet'" --set gas.sub_iterations=3 --set output.snapshot_interval=0.05
+settings=(--set "time.integrator='verlet'" --set gas.sub_iterations=3 --set numerics.neighbor_skin=0.6
+          --set output.snapshot_interval=0.05
           --set output.checkpoint_interval=0.02 --set analysis.start_time=1.0 "$@")
 python=${PYTHON:-python}
 if ! compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null && [ -d "$here/state/$(basename "$dir")" ]; then

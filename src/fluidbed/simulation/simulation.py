@@ -30,6 +30,7 @@ from ..parallel.fields import block_of
 from .coupling import TwoWayCoupling
 from .health import failure_message
 from .initial import initial_particles
+from .list_rebuilds import RebuildWatch
 from .particles import ParticleArrays
 from .preflight import preflight
 from .progress import Progress
@@ -733,6 +734,18 @@ class Simulation:
                         rec["max_cfl"].max(), self.case.time.particle_cfl, self.time, self.case.time.velocity_scale)
         self.cfl_exceeded_steps += exceeded
         self._warn_of_large_overlaps(rec)
+        self._watch_list_rebuilds(n, rec)
+
+    def _watch_list_rebuilds(self, steps: int, rec: dict) -> None:
+        """Warn once when the neighbour list is rebuilt on most steps (list_rebuilds.py)."""
+        builds = getattr(self._core, "list_builds", None)
+        if builds is None or not steps or not self.ranks.root:
+            return
+        watch = getattr(self, "_rebuilds", None)
+        if watch is None:  # the first chunk of a run or of a restart: count from here
+            self._rebuilds = RebuildWatch(self.case.numerics.neighbor_skin, builds)
+            return
+        watch.update(steps, builds, float(np.max(rec["max_cfl"])), self.time)
 
     def _warn_of_large_overlaps(self, rec: dict) -> None:
         """Once per run, when a compression passes half of where the health check stops the run:
