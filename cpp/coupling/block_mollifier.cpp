@@ -46,8 +46,8 @@ BlockMollifier::BlockMollifier(const Mollifier& whole, const GridBlock& block) :
 
 void BlockMollifier::scatter(int components, index_t count, const double* position, index_t stride,
                              const double* quantity, const std::uint8_t* ghost, double* out) {
-  if (components != 1 && components != 3 && components != 5 && components != 6)
-    throw std::invalid_argument("BlockMollifier: 1, 3, 5 or 6 components");
+  if (components != 1 && (components < 3 || components > 6))
+    throw std::invalid_argument("BlockMollifier: 1, 3, 4, 5 or 6 components");
   const double* q = quantity;
   if (ghost != nullptr) {  // ghost rows carry nothing: their owners deposit them
     masked_.assign(quantity, quantity + static_cast<std::size_t>(components) * stride);
@@ -67,6 +67,7 @@ void BlockMollifier::scatter(int components, index_t count, const double* positi
   }
   if (components == 1) mollifier.scatter(count, position, stride, q, target);
   if (components == 3) mollifier.scatter3(count, position, stride, q, target);
+  if (components == 4) mollifier.scatter4(count, position, stride, q, target);
   if (components == 5) mollifier.scatter5(count, position, stride, q, target);
   if (components == 6) mollifier.scatter6(count, position, stride, q, target);
   if (!own_) return;

@@ -127,6 +127,9 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
   double* out_u = particles.fluid.velocity.data();
   double* out_eps = particles.fluid.volume_fraction.data();
   double* out_stress = particles.fluid.stress_force.data();
+  // A 2-D gas (one cell along z) never solves u_z nor div(tau)_z: both stay zero, as do the
+  // samples, without the two interpolations.
+  const int sampled = L.active(2) ? 3 : 2;
   for_each(s, [=](index_t i) {
     if (ghost != nullptr && ghost[i]) {  // a ghost row: its owner samples it; a quiet gas here
       for (int c = 0; c < 3; ++c) out_u[c * s + i] = out_stress[c * s + i] = 0.0;
@@ -141,7 +144,8 @@ void sample_gas(const GasSolver& gas, ParticleStore& particles) {
       at_interior_face[d] = bracket(x[d], interior_face[d]);
     }
     const double volume = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
-    for (int c = 0; c < 3; ++c) {
+    for (int c = sampled; c < 3; ++c) out_u[c * s + i] = out_stress[c * s + i] = 0.0;
+    for (int c = 0; c < sampled; ++c) {
       const Bracket& bx = c == 0 ? at_face[0] : at_centre[0];
       const Bracket& by = c == 1 ? at_face[1] : at_centre[1];
       const Bracket& bz = c == 2 ? at_face[2] : at_centre[2];

@@ -808,6 +808,11 @@ void Mollifier::scatter3(index_t count, const double* position, index_t stride,
   scatter_components<3>(count, position, stride, quantity, out);
 }
 
+void Mollifier::scatter4(index_t count, const double* position, index_t stride,
+                         const double* quantity, double* out) const {
+  scatter_components<4>(count, position, stride, quantity, out);
+}
+
 void Mollifier::scatter5(index_t count, const double* position, index_t stride,
                          const double* quantity, double* out) const {
   scatter_components<5>(count, position, stride, quantity, out);

@@ -74,7 +74,10 @@ class Mollifier {
   // Three components at once: quantity and out are component-major (q[d*stride + p],
   // out[d*cells + c]).
   // Five components in one pass (the coupled step's solid volume, drag coefficient and the
-  // three components of the explicit force share the weights).
+  // three components of the explicit force share the weights); four in 2-D (two force
+  // components).
+  void scatter4(index_t count, const double* position, index_t stride, const double* quantity,
+                double* out) const;
   void scatter5(index_t count, const double* position, index_t stride, const double* quantity,
                 double* out) const;
   void scatter3(index_t count, const double* position, index_t stride, const double* quantity,

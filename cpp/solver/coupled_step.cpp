@@ -108,7 +108,11 @@ struct ExchangeSums {
 void CoupledStep::exchange_to_gas() {
   ParticleStore& p = particles_.particles();
   const index_t n = p.count;
-  const int components = settings_.polydisperse ? 6 : 5;
+  // Deposited: the solid volume, beta, the explicit force along each solved direction (a 2-D
+  // gas never solves z, whose force it would not read) and, polydisperse, the surface.
+  const int forces = gas_.layout().active(2) ? 3 : 2;
+  const int surface_row = 2 + forces;
+  const int components = surface_row + (settings_.polydisperse ? 1 : 0);
   quantity_.resize(static_cast<std::size_t>(components * n));
   double* q = quantity_.data();
   const double* exchange = p.fluid.exchange_force.data();
@@ -124,13 +128,13 @@ void CoupledStep::exchange_to_gas() {
       return;
     }
     q[i] = 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];  // solid volume
-    if (components == 6) q[5 * n + i] = 2.0 / 3.0 * M_PI * radius[i] * radius[i];  // pi d^2 / 6
+    if (components > surface_row) q[surface_row * n + i] = 2.0 / 3.0 * M_PI * radius[i] * radius[i];  // pi d^2 / 6
     q[n + i] = beta;
     acc.coefficient += beta;
     for (int d = 0; d < 3; ++d) {
       const double f = exchange[d * n + i] / settings.substeps;
       const double s = f - beta * u_f[d * n + i];
-      q[(2 + d) * n + i] = s;
+      if (d < forces) q[(2 + d) * n + i] = s;
       acc.exchange[d] += f;
       acc.explicit_part[d] += s;
     }
@@ -150,7 +154,7 @@ void CoupledStep::exchange_to_gas() {
   const index_t cells = L.interior_count();
   fields_.resize(static_cast<std::size_t>(components * cells));
   mollifier_.scatter(components, n, p.position.data(), n, q, nullptr, fields_.data());
-  if (components == 6) keep_sauter_fields(fields_.data(), fields_.data() + 5 * cells);
+  if (components > surface_row) keep_sauter_fields(fields_.data(), fields_.data() + surface_row * cells);
   eps_.resize(static_cast<std::size_t>(cells));
   for (index_t c = 0; c < cells; ++c) eps_[static_cast<std::size_t>(c)] = 1.0 - fields_[static_cast<std::size_t>(c)];
   bound_volume_fraction(eps_);
@@ -162,7 +166,7 @@ void CoupledStep::exchange_to_gas() {
   });
   to_ghosted(fields_.data() + cells, ghosted_);  // the drag coefficient, moved to every component's faces
   for (int c = 0; c < 3; ++c) ghosted_to_faces(gas_.interphase_coefficient[static_cast<std::size_t>(c)], c);
-  for (int c = 0; c < 3; ++c) {
+  for (int c = 0; c < forces; ++c) {  // a 2-D gas's z force stays zero
     to_ghosted(fields_.data() + (2 + c) * cells, ghosted_);
     ghosted_to_faces(gas_.interphase_force[static_cast<std::size_t>(c)], c);
   }
