@@ -11,6 +11,10 @@ using index_t = std::int64_t;
 
 // Kernel helpers called per particle or per pair: always inlined into the loop body.
 #define FLUIDBED_INLINE inline __attribute__((always_inline))
+// The same for a lambda handed to a loop construct, so that its body is compiled into the loop
+// as if written there (a call would reach every captured view through the closure, reloading it
+// after each store that might alias it).
+#define FLUIDBED_LAMBDA_INLINE __attribute__((always_inline))
 
 // max without the NaN rules of std::fmax, which keep it from being inlined.
 FLUIDBED_INLINE double max_of(double a, double b) { return a > b ? a : b; }
@@ -22,6 +26,7 @@ inline constexpr index_t parallel_threshold = 4096;
 int max_threads();
 void set_threads(int n);
 int thread_index();  // the calling thread's index in [0, max_threads()) inside a loop, 0 outside
+int team_size();     // the threads running the calling loop (1 outside)
 
 // Whether a loop of this much work goes to the threads. Otherwise it runs as a plain loop, not
 // as a one-thread OpenMP region: entering one costs about a microsecond, 4 % of a small bed's
@@ -111,6 +116,49 @@ inline void for_each_uneven(index_t n, bool parallel, Body&& body) {
   }
 #pragma omp parallel for schedule(dynamic, 1)
   for (index_t i = 0; i < n; ++i) body(i, thread_index());
+}
+
+// body(k) for k in [0, n): a short run of particles (a batch of a sweep) as vector lanes when
+// Simd, the lanes independent (the body must then be free of calls that cannot be vectorized,
+// such as a drag law's).
+template <bool Simd, class Body>
+FLUIDBED_INLINE void for_batch(int n, Body&& body) {
+  if constexpr (Simd) {
+#pragma omp simd
+    for (int k = 0; k < n; ++k) body(k);
+  } else {
+    for (int k = 0; k < n; ++k) body(k);
+  }
+}
+
+// Blocks of rows dealt to `threads` threads in turn (block b on thread b mod threads, in
+// ascending order on each), for work whose results are kept per block, so that they do not
+// depend on the thread count (the neighbour list's rows, the contact sweeps' partial sums).
+// One thread: the blocks in order on the calling thread.
+template <class Body>
+inline void for_each_block(int blocks, int threads, Body&& body) {
+  if (threads <= 1) {
+    for (int b = 0; b < blocks; ++b) body(b);
+    return;
+  }
+#pragma omp parallel num_threads(threads)
+  for (int b = thread_index(); b < blocks; b += team_size()) body(b);
+}
+
+// The same in two passes: first(b) for every block, then, once all of them are done, second(b)
+// for every block (the sweeps: the pairs that reach into a later block, then the rows).
+// One thread runs the same region (not plain loops): the sweeps' bodies are then compiled once,
+// in the region's own function, whose codegen measured faster than the body inlined into the
+// caller (the R3 layer on one thread, about 10 %).
+template <class First, class Second>
+inline void for_each_block_twice(int blocks, int threads, First&& first, Second&& second) {
+#pragma omp parallel num_threads(threads) if (threads > 1)
+  {
+    const int team = team_size();
+    for (int b = thread_index(); b < blocks; b += team) first(b);
+#pragma omp barrier
+    for (int b = thread_index(); b < blocks; b += team) second(b);
+  }
 }
 
 }  // namespace fluidbed

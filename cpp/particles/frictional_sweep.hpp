@@ -8,11 +8,10 @@
 // The sums on particle i, in this order: the contributions of rows j < i (ascending), then its
 // own row's partners (ascending), then its walls; the same for any number of threads or blocks.
 #pragma once
-#include <omp.h>
-
 #include <type_traits>
 #include <vector>
 
+#include "core/parallel.hpp"
 #include "core/reduce.hpp"
 #include "particles/contact_sweep.hpp"
 #include "particles/frictional_contacts.hpp"
@@ -56,106 +55,116 @@ Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, Cont
   std::uint8_t* touching = history.touching.data();
   const std::int32_t* rows = list.row_start.data();
   Acc* const partial = kept_block_records<Acc>(blocks);
-#pragma omp parallel num_threads(list.threads) if (list.threads > 1)
-  {
-    // Each thread's own copies: no store of the sweep (a byte may alias anything) can then
-    // change them, so the compiler keeps them in registers instead of reloading them per pair.
-    const RotatingView p = view;
-    const FrictionalLaws laws = given_laws;
-    const BoxView box = given_box;
-    const ShearPass pass = given_pass;
-    const SpringSet shear = given_shear, roll = given_roll;
-    const int team = omp_get_num_threads();
-    // Cross entries first: pairs whose partner is swept by a later block.
-    for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc acc{};
-      const std::uint8_t* image = list.block_image[b].data();
-      const std::int32_t base = list.block_entry_start(b);
-      for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
-        const std::int32_t m = list.cross_entry[k];
-        const RotatingBody a = RotatingBody::load<Mono>(p, list.cross_row[k]);
-        evaluate_entry<Mono>(a, p, list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear, roll,
-                             cv + static_cast<index_t>(width) * k, acc.overlap);
-      }
-      partial[b] = acc;
+  // Each block's own copies of the views and pointers (captured by value, then copied out): no
+  // store of the sweep (a byte may alias anything) can then change them, so the compiler keeps
+  // them in registers instead of reloading them per pair.
+  struct Copies {
+    RotatingView p;
+    FrictionalLaws laws;
+    BoxView box;
+    ShearPass pass;
+    SpringSet shear, roll;
+  };
+  const Copies given{view, given_laws, given_box, given_pass, given_shear, given_roll};
+  // Cross entries first: pairs whose partner is swept by a later block.
+  auto cross_entries = [&list, given, cv, touching, partial](int b) FLUIDBED_LAMBDA_INLINE {
+    const RotatingView p = given.p;
+    const FrictionalLaws laws = given.laws;
+    const BoxView box = given.box;
+    const ShearPass pass = given.pass;
+    const SpringSet shear = given.shear, roll = given.roll;
+    Acc acc{};
+    const std::uint8_t* image = list.block_image[b].data();
+    const std::int32_t base = list.block_entry_start(b);
+    for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
+      const std::int32_t m = list.cross_entry[k];
+      const RotatingBody a = RotatingBody::load<Mono>(p, list.cross_row[k]);
+      evaluate_entry<Mono>(a, p, list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear, roll,
+                           cv + static_cast<index_t>(width) * k, acc.overlap);
     }
-#pragma omp barrier
-    for (int b = omp_get_thread_num(); b < blocks; b += team) {
-      Acc acc = partial[b];
-      const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
-      // a partner's share of a contact: minus the force, the same n x F_t, minus the rolling torque
-      auto hand_to_partner = [&](std::int32_t j, const double* c) {
-        double* sum = partners.sum + static_cast<index_t>(width) * j;
-        partners.received[j] = 1;
+    partial[b] = acc;
+  };
+  auto rows_of = [&list, &finish, given, s, cv, touching, rows, partial, partners](int b) FLUIDBED_LAMBDA_INLINE {
+    const RotatingView p = given.p;
+    const FrictionalLaws laws = given.laws;
+    const BoxView box = given.box;
+    const ShearPass pass = given.pass;
+    const SpringSet shear = given.shear, roll = given.roll;
+    Acc acc = partial[b];
+    const std::int32_t first = list.block_start[b], end = list.block_start[b + 1];
+    // a partner's share of a contact: minus the force, the same n x F_t, minus the rolling torque
+    auto hand_to_partner = [&](std::int32_t j, const double* c) {
+      double* sum = partners.sum + static_cast<index_t>(width) * j;
+      partners.received[j] = 1;
+      for (int d = 0; d < 3; ++d) {
+        sum[d] -= c[d];
+        sum[3 + d] += c[3 + d];
+      }
+      if constexpr (Rolls)
+        for (int d = 0; d < 3; ++d) sum[6 + d] -= c[6 + d];
+    };
+    for (std::int32_t q = list.incoming_start[b]; q < list.incoming_start[b + 1]; ++q) {
+      const std::int32_t k = list.incoming[q];
+      if (touching[list.cross_entry[k]]) hand_to_partner(list.cross_partner[k], cv + static_cast<index_t>(width) * k);
+    }
+    std::int32_t next_cross = list.cross_start[b];
+    const std::int32_t* partner = list.block_partner[b].data();
+    const std::uint8_t* image = list.block_image[b].data();
+    const std::int32_t base = list.block_entry_start(b);
+    TorqueBatch batch;
+    for (std::int32_t i = first; i < end; ++i) {
+      const RotatingBody a = RotatingBody::load<Mono>(p, i);
+      double f[3] = {0.0, 0.0, 0.0}, w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
+      if (partners.received[i]) {
+        double* sum = partners.sum + static_cast<index_t>(width) * i;
         for (int d = 0; d < 3; ++d) {
-          sum[d] -= c[d];
-          sum[3 + d] += c[3 + d];
+          f[d] = sum[d];
+          w[d] = sum[3 + d];
         }
         if constexpr (Rolls)
-          for (int d = 0; d < 3; ++d) sum[6 + d] -= c[6 + d];
-      };
-      for (std::int32_t q = list.incoming_start[b]; q < list.incoming_start[b + 1]; ++q) {
-        const std::int32_t k = list.incoming[q];
-        if (touching[list.cross_entry[k]]) hand_to_partner(list.cross_partner[k], cv + static_cast<index_t>(width) * k);
+          for (int d = 0; d < 3; ++d) rolling[d] = sum[6 + d];
+        for (int c = 0; c < width; ++c) sum[c] = 0.0;
+        partners.received[i] = 0;
       }
-      std::int32_t next_cross = list.cross_start[b];
-      const std::int32_t* partner = list.block_partner[b].data();
-      const std::uint8_t* image = list.block_image[b].data();
-      const std::int32_t base = list.block_entry_start(b);
-      TorqueBatch batch;
-      for (std::int32_t i = first; i < end; ++i) {
-        const RotatingBody a = RotatingBody::load<Mono>(p, i);
-        double f[3] = {0.0, 0.0, 0.0}, w[3] = {0.0, 0.0, 0.0}, rolling[3] = {0.0, 0.0, 0.0};
-        if (partners.received[i]) {
-          double* sum = partners.sum + static_cast<index_t>(width) * i;
-          for (int d = 0; d < 3; ++d) {
-            f[d] = sum[d];
-            w[d] = sum[3 + d];
-          }
-          if constexpr (Rolls)
-            for (int d = 0; d < 3; ++d) rolling[d] = sum[6 + d];
-          for (int c = 0; c < width; ++c) sum[c] = 0.0;
-          partners.received[i] = 0;
-        }
-        auto add = [&](const double* c) {
-          for (int d = 0; d < 3; ++d) {
-            f[d] += c[d];
-            w[d] += c[3 + d];
-          }
-          if constexpr (Rolls)
-            for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
-        };
-        for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
-          const std::int32_t j = partner[m - base];
-          if (j >= end) {  // a cross entry (the row's last partners): already evaluated
-            if (touching[m]) add(cv + static_cast<index_t>(width) * next_cross);
-            ++next_cross;
-            continue;
-          }
-          double c[9];
-          if (!evaluate_entry<Mono>(a, p, j, image[m - base], m, touching, laws, box, pass, shear, roll, c, acc.overlap))
-            continue;
-          add(c);
-          hand_to_partner(j, c);
-        }
-        double torque[3];
-        for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - a.radius * w[d];  // both partners: -r (n x F_t) l / r
-        const std::uint8_t touched_before = p.wall_contacts[i];
-        if (touched_before != 0 || pass.advance_into_stage || near_a_wall(a, laws, box)) {
-          std::uint8_t touched = touched_before;
-          add_frictional_walls(a, i, s, touched, laws, box, pass, shear, roll, f, torque, acc.overlap);
-          if (touched != touched_before) p.wall_contacts[i] = touched;
-        }
-        const int lane = static_cast<int>((i - first) % sweep_batch);
+      auto add = [&](const double* c) {
         for (int d = 0; d < 3; ++d) {
-          batch.f[d][lane] = f[d];
-          batch.torque[d][lane] = torque[d];
+          f[d] += c[d];
+          w[d] += c[3 + d];
         }
-        if (lane == sweep_batch - 1 || i + 1 == end) finish(static_cast<index_t>(i - lane), lane + 1, batch, acc);
+        if constexpr (Rolls)
+          for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
+      };
+      for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
+        const std::int32_t j = partner[m - base];
+        if (j >= end) {  // a cross entry (the row's last partners): already evaluated
+          if (touching[m]) add(cv + static_cast<index_t>(width) * next_cross);
+          ++next_cross;
+          continue;
+        }
+        double c[9];
+        if (!evaluate_entry<Mono>(a, p, j, image[m - base], m, touching, laws, box, pass, shear, roll, c, acc.overlap))
+          continue;
+        add(c);
+        hand_to_partner(j, c);
       }
-      partial[b] = acc;
+      double torque[3];
+      for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - a.radius * w[d];  // both partners: -r (n x F_t) l / r
+      const std::uint8_t touched_before = p.wall_contacts[i];
+      if (touched_before != 0 || pass.advance_into_stage || near_a_wall(a, laws, box)) {
+        std::uint8_t touched = touched_before;
+        add_frictional_walls(a, i, s, touched, laws, box, pass, shear, roll, f, torque, acc.overlap);
+        if (touched != touched_before) p.wall_contacts[i] = touched;
+      }
+      const int lane = static_cast<int>((i - first) % sweep_batch);
+      for (int d = 0; d < 3; ++d) {
+        batch.f[d][lane] = f[d];
+        batch.torque[d][lane] = torque[d];
+      }
+      if (lane == sweep_batch - 1 || i + 1 == end) finish(static_cast<index_t>(i - lane), lane + 1, batch, acc);
     }
-  }
+    partial[b] = acc;
+  };
+  for_each_block_twice(blocks, list.threads, cross_entries, rows_of);
   Acc total{};
   for (int b = 0; b < blocks; ++b) total.merge(partial[b]);
   return total;

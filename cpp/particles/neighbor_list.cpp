@@ -1,8 +1,8 @@
 #include "particles/neighbor_list.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
+
+#include "core/parallel.hpp"
 
 namespace fluidbed {
 
@@ -138,8 +138,7 @@ void NeighborList::build(const double* position, const double* radius, index_t s
   row_start[0] = 0;
   std::int32_t* start = row_start.data();
   const Candidate c{position, position + stride, position + 2 * stride, radius, ghost};
-#pragma omp parallel num_threads(threads)
-  for (int b = omp_get_thread_num(); b < blocks; b += omp_get_num_threads()) {
+  for_each_block(blocks, threads, [&](int b) {
     // Work on local vectors: the vectors' own bookkeeping sits side by side in memory, and
     // appending through it from two threads would share a cache line on every push_back.
     std::vector<std::int32_t> partners = std::move(block_partner[static_cast<std::size_t>(b)]);
@@ -164,7 +163,7 @@ void NeighborList::build(const double* position, const double* radius, index_t s
     }
     block_partner[static_cast<std::size_t>(b)] = std::move(partners);
     block_image[static_cast<std::size_t>(b)] = std::move(images);
-  }
+  });
   for (index_t i = 0; i < count; ++i) start[i + 1] += start[i];
   find_cross_entries();
 }
