@@ -34,6 +34,7 @@ from .list_rebuilds import RebuildWatch
 from .particles import ParticleArrays
 from .preflight import preflight
 from .progress import Progress
+from .run_time import RunTime
 
 log = logging.getLogger("fluidbed")
 
@@ -841,6 +842,7 @@ class Simulation:
         """Advance to end_time (default: the case's) or by a number of steps (rounded up to
         whole gas steps when the gas phase is on)."""
         target = self._target_step(end_time, steps)
+        self._run_time = RunTime(self)
         bar = Progress(self.step, target, self.time_step, self.particle_count,
                        interval=self.case.output.progress_interval, enabled=progress and self.ranks.root)
         for hook in self.hooks:
@@ -930,6 +932,8 @@ class Simulation:
             log.warning("CFL_p exceeded its limit on %d steps", self.cfl_exceeded_steps)
         for name, seconds in self.hook_seconds.items():
             log.info("hook %s took %.3g s", name, seconds)
+        if getattr(self, "_run_time", None) is not None:
+            log.info("%s", self._run_time.summary(self))
         if len(self.diagnostics["time"]):
             log.info("t = %.6g s: kinetic energy %.6g J, max overlap %.4g d_p, max CFL_p %.4g",
                      self.time, self.diagnostics["kinetic_energy"][-1],
