@@ -67,7 +67,10 @@ Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, Cont
   };
   const Copies given{view, given_laws, given_box, given_pass, given_shear, given_roll};
   // Cross entries first: pairs whose partner is swept by a later block.
-  auto cross_entries = [&list, given, cv, touching, partial](int b) FLUIDBED_LAMBDA_INLINE {
+  auto cross_entries = [&list, given, cv_ = cv, touching_ = touching, partial_ = partial](int b) FLUIDBED_LAMBDA_INLINE {
+    double* const cv = cv_;
+    std::uint8_t* const touching = touching_;
+    Acc* const partial = partial_;
     const RotatingView p = given.p;
     const FrictionalLaws laws = given.laws;
     const BoxView box = given.box;
@@ -84,7 +87,14 @@ Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, Cont
     }
     partial[b] = acc;
   };
-  auto rows_of = [&list, &finish, given, s, cv, touching, rows, partial, partners](int b) FLUIDBED_LAMBDA_INLINE {
+  auto rows_of = [&list, &finish, given, s_ = s, cv_ = cv, touching_ = touching, rows_ = rows, partial_ = partial,
+                  partners_ = partners](int b) FLUIDBED_LAMBDA_INLINE {
+    const index_t s = s_;
+    double* const cv = cv_;
+    std::uint8_t* const touching = touching_;
+    const std::int32_t* const rows = rows_;
+    Acc* const partial = partial_;
+    const PartnerSums partners = partners_;
     const RotatingView p = given.p;
     const FrictionalLaws laws = given.laws;
     const BoxView box = given.box;
