@@ -89,7 +89,8 @@ def main(argv=None) -> None:
     parser.add_argument("case", help="a run of validation/runs (its name or its case file)")
     parser.add_argument("--every", type=int, default=20, help="keep every N-th row of the time series")
     args = parser.parse_args(argv)
-    print(collect(Path(args.case).stem, args.every))
+    name = Path(args.case).name
+    print(collect(name[:-len(".toml")] if name.endswith(".toml") else name, args.every))  # not .stem: names hold dots
 
 
 if __name__ == "__main__":

@@ -15,8 +15,9 @@ log = logging.getLogger("fluidbed")
 
 # Judged over this many steps at least, so that a start-up burst alone does not warn.
 WINDOW_STEPS = 200
-# The share of steps with a rebuild above which the warning is given.
-MOST_STEPS = 0.5
+# The share of steps with a rebuild above which the warning is given: a list that lasts two
+# steps (half of them rebuilt) is what the suggested skin aims for.
+MOST_STEPS = 0.75
 # The skin suggested: 2.5 times the fastest particle's travel per step, so that half of it
 # exceeds that travel with a margin (a list then lasts two steps or more).
 TRAVELS_PER_SKIN = 2.5
@@ -31,7 +32,7 @@ def suggested_skin(travel_per_step: float, skin: float) -> float:
 
 class RebuildWatch:
     """Counts steps and list builds from the run's start and warns once per run when the list
-    was rebuilt on most steps of the last WINDOW_STEPS or more."""
+    was rebuilt on more than three steps in four of the last WINDOW_STEPS or more."""
 
     def __init__(self, skin: float, builds: int):
         self.skin = skin
