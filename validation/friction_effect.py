@@ -17,24 +17,21 @@ import argparse
 import sys
 from pathlib import Path
 
-from fluidbed.report.paper import evaluate_run, statistics_start
-from fluidbed.report.run_data import read_case
-
-
-def cell_size(run_dir: Path) -> float:
-    """The grid spacing along x (the paper's square cells)."""
-    domain = read_case(run_dir)["domain"]
-    return float(domain["length"][0]) / int(domain["cells"][0])
+from fluidbed.report.compute import analyse_run, resolved_bubbles
+from fluidbed.report.paper import measured, statistics_start
 
 
 def row(run_dir: Path, min_cells: float) -> dict:
-    every = evaluate_run(run_dir)
-    resolved = evaluate_run(run_dir, min_bubble_diameter=min_cells * cell_size(run_dir))
-    friction = read_case(run_dir).get("particles", {}).get("friction", 0.0)
+    """One run's line: the run analysed once, its bubble measures of every void and of those at
+    least min_cells cells across (the vertical spacing)."""
+    start = statistics_start(run_dir)
+    run = analyse_run(run_dir, start_time=start)
+    name = Path(run_dir).name
+    every = measured(name, run)
+    resolved = measured(name, resolved_bubbles(run, min_cells * float(run.grid.spacing[0])))
     height, error = every.height
-    end = every.convergence["duration"] + statistics_start(run_dir)
     b, r = every.bubbles or {}, resolved.bubbles or {}
-    return {"run": Path(run_dir).name, "friction": friction, "window": (statistics_start(run_dir), end),
+    return {"run": name, "friction": run.params.friction, "window": (start, start + every.convergence["duration"]),
             "height": height, "error": error, "range": every.height_range, "packing": every.packing[0],
             "aspect_all": b.get("aspect_median", float("nan")), "aspect_resolved": r.get("aspect_median", float("nan")),
             "mean_all": b.get("mean", float("nan")), "mean_resolved": r.get("mean", float("nan"))}

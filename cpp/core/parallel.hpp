@@ -147,9 +147,8 @@ inline void for_each_block(int blocks, int threads, Body&& body) {
 
 // The same in two passes: first(b) for every block, then, once all of them are done, second(b)
 // for every block (the sweeps: the pairs that reach into a later block, then the rows).
-// One thread runs the same region (not plain loops): the sweeps' bodies are then compiled once,
-// in the region's own function, whose codegen measured faster than the body inlined into the
-// caller (the R3 layer on one thread, about 10 %).
+// One thread runs the same region (if-clause), as the sweeps ran before they used this loop, so
+// that their one-thread code is the region's function it was measured as (benchmarks/README.md).
 template <class First, class Second>
 inline void for_each_block_twice(int blocks, int threads, First&& first, Second&& second) {
 #pragma omp parallel num_threads(threads) if (threads > 1)

@@ -57,12 +57,7 @@ class RebuildWatch:
                         "particles travel up to %.3g d_p per step (CFL_p), more than half of numerics.neighbor_skin "
                         "= %g d_p, so that each step pays for a rebuild. numerics.neighbor_skin = %.2f would "
                         "keep each list for two steps or more (the physics does not depend on the skin, only the "
-                        "order of the sums and so their last bits; a restart may change it)", self.builds, self.steps, time, self.travel, self.skin,
-                        suggested_skin(self.travel, self.skin))
+                        "order of the sums and so their last bits; a restart may change it)",
+                        self.builds, self.steps, time, self.travel, self.skin, suggested_skin(self.travel, self.skin))
         self.steps = self.builds = 0
         self.travel = 0.0
-
-    @property
-    def share(self) -> float:
-        """Builds per step in the current window."""
-        return self.builds / self.steps if self.steps else 0.0
