@@ -144,29 +144,16 @@ FLUIDBED_INLINE double pair_separation(const RotatingBody& a, const RotatingView
 #endif
 }
 
-// The contact of a pair found touching (a the row's particle, b its partner, separation dx, d2
-// from pair_separation): its contribution c as evaluate_entry's. Not inlined: the sweep calls it
-// from two places (cross entries and rows), and each inlined copy could contract its
-// multiply-adds its own way; which entries are cross entries depends on the thread count, so
-// the results would too.
+// One listed pair's separation test (row particle a, partner j through image `code`, entry m):
+// false when apart (a contact that just ended releases its springs); else true, with the
+// separation dx and its square d2. touching[m] says which; it is written only when it changes: a
+// byte store may alias anything, and would make the compiler reload every pointer.
 template <bool Mono>
-__attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const RotatingBody& b, std::int32_t m,
-                                                const double dx[3], double d2, double range, const FrictionalLaws& laws,
-                                                const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
-                                                double c[9], double& overlap);
-
-// One listed pair (row particle a, partner j through image `code`, entry m): false when apart (a
-// contact that just ended releases its springs); else its contribution c: force on a (3),
-// n x F_t times l_a / r_a (3: torque -r w on each partner) and, with rolling resistance, the
-// rolling torque on a (3). touching[m] says which; it is written only when it changes: a byte
-// store may alias anything, and would make the compiler reload every pointer.
-template <bool Mono>
-FLUIDBED_INLINE bool evaluate_entry(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::uint8_t code,
-                                    std::int32_t m, std::uint8_t* touching, const FrictionalLaws& laws,
-                                    const BoxView& box, const ShearPass& pass, const SpringSet& shear,
-                                    const SpringSet& roll, double c[9], double& overlap) {
-  double dx[3];
-  const double d2 = pair_separation(a, p, j, code, box, dx);
+FLUIDBED_INLINE bool entry_touches(const RotatingBody& a, const RotatingView& p, std::int32_t j, std::uint8_t code,
+                                   std::int32_t m, std::uint8_t* touching, const FrictionalLaws& laws,
+                                   const BoxView& box, const SpringSet& shear, const SpringSet& roll, double dx[3],
+                                   double& d2) {
+  d2 = pair_separation(a, p, j, code, box, dx);
   const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
   if (!(d2 < range * range && d2 > 0.0)) {
     if (touching[m]) {
@@ -177,16 +164,34 @@ FLUIDBED_INLINE bool evaluate_entry(const RotatingBody& a, const RotatingView& p
     return false;
   }
   if (!touching[m]) touching[m] = 1;
-  const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
-  evaluate_contact<Mono>(a, b, m, dx, d2, range, laws, pass, shear, roll, c, overlap);
   return true;
 }
 
+// The touching partners of one row (or one cross entry), found by the separation test and
+// evaluated together afterwards: one call per row rather than one per contact, so that the test
+// loop keeps the row's values in registers (a call may clobber every vector register).
+struct FoundContacts {
+  static constexpr int capacity = 16;
+  int count = 0;
+  std::int32_t partner[capacity], entry[capacity];
+  double dx[capacity][3], d2[capacity];
+  FLUIDBED_INLINE void add(std::int32_t j, std::int32_t m, const double separation[3], double square) {
+    partner[count] = j;
+    entry[count] = m;
+    for (int d = 0; d < 3; ++d) dx[count][d] = separation[d];
+    d2[count] = square;
+    ++count;
+  }
+};
+
+// The contact of a pair found touching (a the row's particle, b its partner, separation dx, d2
+// from pair_separation, range the sum of the radii and the force range): its contribution c,
+// the force on a (3), n x F_t times l_a / r_a (3: torque -r w on each partner) and, with rolling
+// resistance, the rolling torque on a (3).
 template <bool Mono>
-__attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const RotatingBody& b, std::int32_t m,
-                                                const double dx[3], double d2, double range, const FrictionalLaws& laws,
-                                                const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
-                                                double c[9], double& overlap) {
+FLUIDBED_INLINE void evaluate_contact(const RotatingBody& a, const RotatingBody& b, std::int32_t m, const double dx[3],
+                                      double d2, double range, const FrictionalLaws& laws, const ShearPass& pass,
+                                      const SpringSet& shear, const SpringSet& roll, double c[9], double& overlap) {
   using namespace frictional_detail;
   const double dist = std::sqrt(d2);
   const double n[3] = {dx[0] / dist, dx[1] / dist, dx[2] / dist};
@@ -222,6 +227,23 @@ __attribute__((noinline)) void evaluate_contact(const RotatingBody& a, const Rot
                    effective_radius, inertia_a * inertia_b / (inertia_a + inertia_b), laws, c + 6);
   }
   overlap = max_of(overlap, (range - dist) / (a.radius + b.radius));
+}
+
+// The contributions c[k] of the found contacts of row particle a (evaluate_contact's). Not
+// inlined: the sweep calls it from two places (cross entries and rows), and each inlined copy
+// could contract its multiply-adds its own way; which entries are cross entries depends on the
+// thread count, so the results would too.
+template <bool Mono>
+__attribute__((noinline)) void evaluate_contacts(const RotatingBody& a, const RotatingView& p,
+                                                 const FoundContacts& found, const FrictionalLaws& laws,
+                                                 const ShearPass& pass, const SpringSet& shear, const SpringSet& roll,
+                                                 double (*c)[9], double& overlap) {
+  for (int k = 0; k < found.count; ++k) {
+    const std::int32_t j = found.partner[k];
+    const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;  // entry_touches'
+    const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
+    evaluate_contact<Mono>(a, b, found.entry[k], found.dx[k], found.d2[k], range, laws, pass, shear, roll, c[k], overlap);
+  }
 }
 
 // Whether a particle (state a) lies within the force range of a wall: when it does not, and

@@ -3,7 +3,8 @@
 // (contact_sweep.hpp): cross entries first, then every block's rows ascending, so that a
 // particle's sum is complete when its row is reached and the integrator's update of it runs in
 // the same pass. Each pair is evaluated once (frictional_contacts.hpp), its springs advanced in
-// its list entry.
+// its list entry; a row's partners are tested first and the touching ones then evaluated
+// together (FoundContacts).
 //
 // The sums on particle i, in this order: the contributions of rows j < i (ascending), then its
 // own row's partners (ascending), then its walls; the same for any number of threads or blocks.
@@ -82,8 +83,14 @@ Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, Cont
     for (std::int32_t k = list.cross_start[b]; k < list.cross_start[b + 1]; ++k) {
       const std::int32_t m = list.cross_entry[k];
       const RotatingBody a = RotatingBody::load<Mono>(p, list.cross_row[k]);
-      evaluate_entry<Mono>(a, p, list.cross_partner[k], image[m - base], m, touching, laws, box, pass, shear, roll,
-                           cv + static_cast<index_t>(width) * k, acc.overlap);
+      const std::int32_t j = list.cross_partner[k];
+      double dx[3], d2;
+      if (!entry_touches<Mono>(a, p, j, image[m - base], m, touching, laws, box, shear, roll, dx, d2)) continue;
+      FoundContacts one;
+      one.add(j, m, dx, d2);
+      double c[1][9];
+      evaluate_contacts<Mono>(a, p, one, laws, pass, shear, roll, c, acc.overlap);
+      for (int e = 0; e < width; ++e) cv[static_cast<index_t>(width) * k + e] = c[0][e];
     }
     partial[b] = acc;
   };
@@ -144,19 +151,31 @@ Acc sweep_frictional_as(const RotatingView& view, const NeighborList& list, Cont
         if constexpr (Rolls)
           for (int d = 0; d < 3; ++d) rolling[d] += c[6 + d];
       };
-      for (std::int32_t m = rows[i]; m < rows[i + 1]; ++m) {
-        const std::int32_t j = partner[m - base];
-        if (j >= end) {  // a cross entry (the row's last partners): already evaluated
-          if (touching[m]) add(cv + static_cast<index_t>(width) * next_cross);
-          ++next_cross;
-          continue;
+      // The row's partners in this block: tested first, the touching ones then evaluated together
+      // and summed in entry order.
+      FoundContacts found;
+      auto evaluate_found = [&]() {
+        if (found.count == 0) return;
+        double c[FoundContacts::capacity][9];
+        evaluate_contacts<Mono>(a, p, found, laws, pass, shear, roll, c, acc.overlap);
+        for (int k = 0; k < found.count; ++k) {
+          add(c[k]);
+          hand_to_partner(found.partner[k], c[k]);
         }
-        double c[9];
-        if (!evaluate_entry<Mono>(a, p, j, image[m - base], m, touching, laws, box, pass, shear, roll, c, acc.overlap))
-          continue;
-        add(c);
-        hand_to_partner(j, c);
+        found.count = 0;
+      };
+      std::int32_t m = rows[i];
+      for (; m < rows[i + 1]; ++m) {
+        const std::int32_t j = partner[m - base];
+        if (j >= end) break;  // the row's last partners are cross entries
+        double dx[3], d2;
+        if (!entry_touches<Mono>(a, p, j, image[m - base], m, touching, laws, box, shear, roll, dx, d2)) continue;
+        found.add(j, m, dx, d2);
+        if (found.count == FoundContacts::capacity) evaluate_found();
       }
+      evaluate_found();
+      for (; m < rows[i + 1]; ++m, ++next_cross)  // cross entries: already evaluated
+        if (touching[m]) add(cv + static_cast<index_t>(width) * next_cross);
       double torque[3];
       for (int d = 0; d < 3; ++d) torque[d] = rolling[d] - a.radius * w[d];  // both partners: -r (n x F_t) l / r
       const std::uint8_t touched_before = p.wall_contacts[i];
