@@ -146,17 +146,19 @@ inline void for_each_block(int blocks, int threads, Body&& body) {
 }
 
 // The same in two passes: first(b) for every block, then, once all of them are done, second(b)
-// for every block (the sweeps: the pairs that reach into a later block, then the rows).
+// for every block (the sweeps: the pairs that reach into a later block, then the rows). Here a
+// thread takes the next block when it is free: the blocks' contacts, and so their costs, differ
+// (a frictional bed's dense blocks cost most), and their results do not depend on the thread.
 // One thread runs the same region (if-clause), as the sweeps ran before they used this loop, so
 // that their one-thread code is the region's function it was measured as (benchmarks/README.md).
 template <class First, class Second>
 inline void for_each_block_twice(int blocks, int threads, First&& first, Second&& second) {
 #pragma omp parallel num_threads(threads) if (threads > 1)
   {
-    const int team = team_size();
-    for (int b = thread_index(); b < blocks; b += team) first(b);
-#pragma omp barrier
-    for (int b = thread_index(); b < blocks; b += team) second(b);
+#pragma omp for schedule(dynamic, 1)
+    for (int b = 0; b < blocks; ++b) first(b);
+#pragma omp for schedule(dynamic, 1) nowait
+    for (int b = 0; b < blocks; ++b) second(b);
   }
 }
 
