@@ -7,7 +7,8 @@
 # Prints one JSON object per run: particle-steps per second (particles x timed steps / the second
 # "Loop time"), and what was simulated, to set beside fluidbed's record: the neighbour-list
 # builds of the timed run, and the kinetic energy and overlaps at its last step (the input's
-# thermo columns: step atoms ke vzmean povmax wovfrac zmax cpu).
+# thermo columns: step atoms ke vzmean povmax wovfrac zmax cpu; the frictional input's: step
+# atoms ke cpu, so its overlaps read 0).
 set -euo pipefail
 input=${1:?path to dem-settle.lammps}
 repeats=${2:-3}
@@ -22,6 +23,7 @@ run() {  # label ranks nx ny nz nrun procs
     if [ "$ranks" -gt 1 ]; then cmd=(mpirun --allow-run-as-root -np "$ranks" "${cmd[@]}"); fi
     "${cmd[@]}" | awk -v label="$label" -v ranks="$ranks" -v cpu="$cpu" '
       $1 ~ /^[0-9]+$/ && NF == 8 { ke = $3; pov = $5; wov = $6 }
+      $1 ~ /^[0-9]+$/ && NF == 4 { ke = $3 }  # the frictional input: step atoms ke cpu
       /^Loop time/ { n++; if (n == 2) { seconds = $4; steps = $9; atoms = $(NF-1) } }
       /^Neighbor list builds/ && n == 2 { builds = $NF }
       END { printf "{\"code\": \"lammps\", \"cpu\": \"%s\", \"workload\": \"%s\", \"ranks\": %d, \"particles\": %d, \"steps\": %d, \"seconds\": %.3f, \"particle_steps_per_second\": %.4e, \"list_builds\": %d, \"final_kinetic_energy\": %.6e, \"final_pair_overlap_ratio\": %.6e, \"final_wall_overlap_ratio\": %.6e}\n",
