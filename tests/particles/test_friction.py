@@ -248,6 +248,33 @@ def test_a_contact_keeps_its_spring_across_rebuilds_and_storage_order(integrator
     assert np.abs(by_id(reference, "angular_velocity") - [[0.0, 0.0, 100.0], [50.0, 0.0, 0.0]]).max() > 1.0
 
 
+def sliders(integrator, skin):
+    """Spheres sliding on the floor in opposite directions along y, in lanes apart in z: wall
+    contacts that last while the spheres pass each other in storage (bin) order."""
+    k = 20.0
+    dt = math.pi / omega_n(k, MASS) / 50
+    position = [[R - 1e-3 * D, 0.004 + 2e-3 * (i % 2), 0.004 + 1.5e-3 * i] for i in range(4)]
+    velocity = [[0.0, 0.3 * (1 - 2 * (i % 2)), 0.01 * (i - 1.5)] for i in range(4)]
+    return solver(position, velocity, k=k, dt=dt, integrator=integrator, skin=skin, rolling=0.05)
+
+
+@pytest.mark.parametrize("integrator", ["rk2", "verlet"])
+def test_wall_springs_survive_rebuilds_and_re_sorts(integrator):
+    steps = 600
+    reference = sliders(integrator, skin=5.0 * D)  # one list and one order for most of the run
+    reference.advance(steps)
+    assert reference.list_builds <= 2
+    rebuilt = sliders(integrator, skin=1e-3 * D)  # a build and a re-sort every few steps
+    first_order = np.asarray(rebuilt.id).copy()
+    rebuilt.advance(steps)
+    assert rebuilt.list_builds > 20
+    assert not np.array_equal(np.asarray(rebuilt.id), first_order)  # the spheres changed places in storage
+    for name in ("position", "velocity", "angular_velocity"):
+        assert np.array_equal(by_id(rebuilt, name), by_id(reference, name))
+    # the floor's friction acted: the spheres spun up
+    assert np.abs(by_id(reference, "angular_velocity")).max() > 1.0
+
+
 def frictional_bed(integrator, rolling=0.0):
     return Case.load("demo-2d", [f"time.integrator='{integrator}'", "gas.enabled=false", "particles.friction=0.4",
                                  "particles.wall_friction=0.6", f"particles.rolling_friction={rolling}",
