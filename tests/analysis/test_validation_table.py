@@ -106,6 +106,28 @@ def test_a_verdict_is_final_only_with_every_run_converged():
     assert paper._verdict({"R1": _entry(), "R5": _entry()}, ("R1", "R5"), False) == "disagrees"
 
 
+def _width_entry(width, shift_in_errors, error=0.01):
+    """A width-study run whose mean eps_f profile lies shift_in_errors sampling errors above P4's."""
+    run = _fake_run(width=width)
+    height = np.linspace(0.0, 0.3, 61)
+    mean = 0.45 + 0.5 * height / 0.3 + shift_in_errors * np.sqrt(2.0) * error
+    run.gas_profiles = {"height": height, "volume_fraction_mean": mean,
+                        "volume_fraction_mean_error": np.full(height.size, error)}
+    summary = {"bed_height": {"mean": 0.15, "error": 0.0, "max": 0.15, "min": 0.15}}
+    return paper.Entry(name=f"w{width}", run=run, summary=summary, convergence={"converged": True}, bubbles=None,
+                       rise=None, residence=None, darton=np.nan)
+
+
+def test_without_p5_the_narrow_widths_are_set_against_p4():
+    p4, p3 = _width_entry(0.15, 0.0), _width_entry(0.075, 1.2)
+    value, verdict = paper.statement_widths({"P4": p4, "P1": _width_entry(0.05, 5.5), "P3": p3})
+    assert "to P4" in value and "P1 5.5" in value and "P3 1.2" in value
+    assert verdict == "open: needs P2, P5; so far it holds"
+    value, verdict = paper.statement_widths({"P4": p4, "P1": _width_entry(0.05, 1.0)})  # P1 as P4: not the paper's
+    assert verdict.endswith("so far it fails")
+    assert paper.statement_widths({"P4": p4})[0] == "needs P5's profiles as the reference"
+
+
 def test_the_committed_tables_are_those_of_the_committed_statistics(tmp_path):
     compare = _compare_script()
     runs = compare.result_dirs()

@@ -123,23 +123,38 @@ def _increasing(values) -> bool | None:
     return None if len(values) < 2 else bool(np.all(np.diff(values) > 0))
 
 
-def statement_widths(cases):
-    """1. P1, P2 differ from P5; P3, P4 agree with it (mean eps_f profiles below the bed)."""
-    reference = pm.volume_fraction_profile(cases["P5"].run) if "P5" in cases else None
-    if reference is None:
-        return "needs P5's profiles as the reference", _verdict(cases, P_CASES, None)
-    x5, m5, e5 = reference
-    inside = x5 <= cases["P5"].height[0]
+def _profile_distances(cases, reference: str) -> dict:
+    """Each other width's rms difference of the mean eps_f profile to the reference run's below
+    the reference's bed height, in their combined sampling errors."""
+    x0, m0, e0 = pm.volume_fraction_profile(cases[reference].run)
+    inside = x0 <= cases[reference].height[0]
     ratios = {}
-    for name in P_CASES[:-1]:
-        profile = pm.volume_fraction_profile(cases[name].run) if name in cases else None
+    for name in P_CASES:
+        profile = pm.volume_fraction_profile(cases[name].run) if name in cases and name != reference else None
         if profile is not None and inside.any():
             x, m, e = profile
-            d = np.interp(x5[inside], x, m) - m5[inside]
-            sigma = np.sqrt(np.interp(x5[inside], x, e) ** 2 + e5[inside] ** 2)
+            d = np.interp(x0[inside], x, m) - m0[inside]
+            sigma = np.sqrt(np.interp(x0[inside], x, e) ** 2 + e0[inside] ** 2)
             ratios[name] = float(np.sqrt(np.mean(d ** 2)) / np.sqrt(np.mean(sigma ** 2)))
-    value = ("rms difference of mean eps_f to P5 below its bed height, in sampling errors: "
-             + (", ".join(f"{n} {_pm(r, NAN, 2)}" for n, r in ratios.items()) or "no other width yet"))
+    return ratios
+
+
+def _has_profile(cases, name: str) -> bool:
+    return name in cases and pm.volume_fraction_profile(cases[name].run) is not None
+
+
+def statement_widths(cases):
+    """1. P1, P2 differ from P5; P3, P4 agree with it (mean eps_f profiles below the bed)."""
+    # Until P5 has run, the narrower widths are set against P4, which the paper finds as P5.
+    if _has_profile(cases, "P5"):
+        reference, lead = "P5", "rms difference of mean eps_f to P5 below its bed height, in sampling errors: "
+    elif _has_profile(cases, "P4") and any(n in cases for n in P_CASES[:3]):
+        reference, lead = "P4", ("P5 not run yet; rms difference of mean eps_f to P4 (as P5 in the paper) below its "
+                                 "bed height, in sampling errors: ")
+    else:
+        return "needs P5's profiles as the reference", _verdict(cases, P_CASES, None)
+    ratios = _profile_distances(cases, reference)
+    value = lead + (", ".join(f"{n} {_pm(r, NAN, 2)}" for n, r in ratios.items()) or "no other width yet")
     known = {n: r for n, r in ratios.items() if np.isfinite(r)}
     holds = all((r > 3.0) == (n in ("P1", "P2")) for n, r in known.items()) if known else None
     return value, _verdict(cases, P_CASES, holds)
