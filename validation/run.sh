@@ -9,8 +9,9 @@
 # validation/results/). The campaign's settings, the same for every run:
 # - velocity Verlet: the faster of the two second-order integrators (about 17 minutes per
 #   simulated second of R3 on 2 cores, against 19 for rk2, benchmarks/README.md);
-# - 8 s of simulated time: about 1 s of start-up transient, then 25 flow-through times
-#   L_x / U_in of R3 (0.27 s each), what the paper needed in 2-D; statistics from 1 s on;
+# - 1 s of start-up transient (statistics from 1 s on), then the flow-through times L_x / U_in
+#   the paper needed: 25 in 2-D, 8 in 3-D (validation/end_time.py; R3 in its 4 H0 box, 0.54 s
+#   each: 14.5 s in all);
 # - 3 sub-iterations of the gas step (gas.sub_iterations; the paper's 2 let noise in fast gas
 #   grow from a CFL of about 0.35, docs/gas.md), and the case's 5 particle steps per gas step
 #   with the gas CFL held below 0.8 in 2-D and 0.53 in 3-D, the defaults with 3
@@ -32,11 +33,11 @@ case=${1:?case name or file}
 shift
 here=$(cd "$(dirname "$0")" && pwd)
 dir="$here/runs/$(basename "$case" .toml)"
-end_time=${END_TIME:-8.0}
+python=${PYTHON:-python}
+end_time=${END_TIME:-$("$python" "$here/end_time.py" "$case")}
 settings=(--set "time.integrator='verlet'" --set gas.sub_iterations=3 --set numerics.neighbor_skin=0.6
           --set output.snapshot_interval=0.05
           --set output.checkpoint_interval=0.02 --set analysis.start_time=1.0 "$@")
-python=${PYTHON:-python}
 if ! compgen -G "$dir/checkpoints/checkpoint_*.h5" > /dev/null && [ -d "$here/state/$(basename "$dir")" ]; then
   "$here/keep.sh" --restore "$case"  # the state kept in the repository (keep.sh)
 fi
