@@ -1,3 +1,6 @@
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -29,3 +32,15 @@ def small_case():
 @pytest.fixture
 def rng():
     return np.random.default_rng(12345)
+
+
+@pytest.fixture
+def validation_script():
+    """Loads a script of validation/ (not part of the package) as a module: load("compare")."""
+    def load(name):
+        path = Path(__file__).resolve().parents[1] / "validation" / f"{name}.py"
+        spec = importlib.util.spec_from_file_location(f"validation_{name}", path)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        return module
+    return load

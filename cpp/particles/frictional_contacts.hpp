@@ -144,6 +144,14 @@ FLUIDBED_INLINE double pair_separation(const RotatingBody& a, const RotatingView
 #endif
 }
 
+// The centre distance within which row particle a and partner j touch: their radii and the
+// force range.
+template <bool Mono>
+FLUIDBED_INLINE double contact_range(const RotatingBody& a, const RotatingView& p, std::int32_t j,
+                                     const FrictionalLaws& laws) {
+  return a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
+}
+
 // One listed pair's separation test (row particle a, partner j through image `code`, entry m):
 // false when apart (a contact that just ended releases its springs); else true, with the
 // separation dx and its square d2. touching[m] says which; it is written only when it changes: a
@@ -154,7 +162,7 @@ FLUIDBED_INLINE bool entry_touches(const RotatingBody& a, const RotatingView& p,
                                    const BoxView& box, const SpringSet& shear, const SpringSet& roll, double dx[3],
                                    double& d2) {
   d2 = pair_separation(a, p, j, code, box, dx);
-  const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;
+  const double range = contact_range<Mono>(a, p, j, laws);
   if (!(d2 < range * range && d2 > 0.0)) {
     if (touching[m]) {
       release_contact(shear.of_pair(m));
@@ -240,7 +248,7 @@ __attribute__((noinline)) void evaluate_contacts(const RotatingBody& a, const Ro
                                                  double (*c)[9], double& overlap) {
   for (int k = 0; k < found.count; ++k) {
     const std::int32_t j = found.partner[k];
-    const double range = a.radius + (Mono ? a.radius : p.radius[j]) + laws.normal.force_range;  // entry_touches'
+    const double range = contact_range<Mono>(a, p, j, laws);
     const RotatingBody b = RotatingBody::motion_of<Mono>(p, j, a.inverse_mass);
     evaluate_contact<Mono>(a, b, found.entry[k], found.dx[k], found.d2[k], range, laws, pass, shear, roll, c[k], overlap);
   }

@@ -1,9 +1,7 @@
 """The comparison with the paper (docs/validation.md): its measures on synthetic data with known
 answers, its verdicts, and the committed tables rebuilt from the committed statistics."""
 
-import importlib.util
 import shutil
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -12,15 +10,6 @@ import pytest
 from fluidbed.analysis.bed_height import BedHeightSeries
 from fluidbed.analysis.grid import Grid
 from fluidbed.report import paper, paper_metrics as pm
-
-ROOT = Path(__file__).resolve().parents[2]
-
-
-def _compare_script():
-    spec = importlib.util.spec_from_file_location("validation_compare", ROOT / "validation" / "compare.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def _fake_run(factor=5.0, width=0.15, height=0.3, dimension=2, times=(), heights=(), start=1.0, friction=0.0):
@@ -128,8 +117,8 @@ def test_without_p5_the_narrow_widths_are_set_against_p4():
     assert paper.statement_widths({"P4": p4})[0] == "needs P5's profiles as the reference"
 
 
-def test_the_committed_tables_are_those_of_the_committed_statistics(tmp_path):
-    compare = _compare_script()
+def test_the_committed_tables_are_those_of_the_committed_statistics(tmp_path, validation_script):
+    compare = validation_script("compare")
     runs = compare.result_dirs()
     assert runs, "validation/results/ keeps no run"
     document = compare.DOC.read_text()
@@ -141,9 +130,9 @@ def test_the_committed_tables_are_those_of_the_committed_statistics(tmp_path):
     assert page.is_file() and (tmp_path / "comparison" / "comparison.csv").is_file()
 
 
-def test_the_table_follows_the_statistics(tmp_path):
+def test_the_table_follows_the_statistics(tmp_path, validation_script):
     """A kept run whose bed heights change gives another table: the test above can fail."""
-    compare = _compare_script()
+    compare = validation_script("compare")
     run = compare.result_dirs()[0]
     copy = tmp_path / run.name
     shutil.copytree(run, copy)
@@ -178,10 +167,10 @@ def test_the_smallest_voids_are_left_out_of_the_bubble_measures():
     assert len(run.bubbles["time"]) == 4  # the run itself is left as it was
 
 
-def test_leaving_the_smallest_voids_out_moves_the_kept_measures():
+def test_leaving_the_smallest_voids_out_moves_the_kept_measures(validation_script):
     """On the kept statistics: without the voids of a few cells fewer bubbles are found at once
     and they are larger on average (each row of the sensitivity table counts a subset)."""
-    compare = _compare_script()
+    compare = validation_script("compare")
     entry = paper.evaluate_run(compare.result_dirs()[0])
     h = float(entry.run.grid.spacing[0])
     resolved = paper.evaluate_run(compare.result_dirs()[0], min_bubble_diameter=3 * h)

@@ -123,37 +123,33 @@ def _increasing(values) -> bool | None:
     return None if len(values) < 2 else bool(np.all(np.diff(values) > 0))
 
 
-def _profile_distances(cases, reference: str) -> dict:
+def _profile_distances(profiles: dict, reference: str, bed_height: float) -> dict:
     """Each other width's rms difference of the mean eps_f profile to the reference run's below
-    the reference's bed height, in their combined sampling errors."""
-    x0, m0, e0 = pm.volume_fraction_profile(cases[reference].run)
-    inside = x0 <= cases[reference].height[0]
+    the reference's bed height (over H0), in their combined sampling errors."""
+    x0, m0, e0 = profiles[reference]
+    inside = x0 <= bed_height
     ratios = {}
-    for name in P_CASES:
-        profile = pm.volume_fraction_profile(cases[name].run) if name in cases and name != reference else None
-        if profile is not None and inside.any():
-            x, m, e = profile
+    for name, (x, m, e) in profiles.items():
+        if name != reference and inside.any():
             d = np.interp(x0[inside], x, m) - m0[inside]
             sigma = np.sqrt(np.interp(x0[inside], x, e) ** 2 + e0[inside] ** 2)
             ratios[name] = float(np.sqrt(np.mean(d ** 2)) / np.sqrt(np.mean(sigma ** 2)))
     return ratios
 
 
-def _has_profile(cases, name: str) -> bool:
-    return name in cases and pm.volume_fraction_profile(cases[name].run) is not None
-
-
 def statement_widths(cases):
     """1. P1, P2 differ from P5; P3, P4 agree with it (mean eps_f profiles below the bed)."""
+    profiles = {n: pm.volume_fraction_profile(cases[n].run) for n in P_CASES if n in cases}
+    profiles = {n: p for n, p in profiles.items() if p is not None}
     # Until P5 has run, the narrower widths are set against P4, which the paper finds as P5.
-    if _has_profile(cases, "P5"):
+    if "P5" in profiles:
         reference, lead = "P5", "rms difference of mean eps_f to P5 below its bed height, in sampling errors: "
-    elif _has_profile(cases, "P4") and any(n in cases for n in P_CASES[:3]):
+    elif "P4" in profiles and any(n in cases for n in P_CASES[:3]):
         reference, lead = "P4", ("P5 not run yet; rms difference of mean eps_f to P4 (as P5 in the paper) below its "
                                  "bed height, in sampling errors: ")
     else:
         return "needs P5's profiles as the reference", _verdict(cases, P_CASES, None)
-    ratios = _profile_distances(cases, reference)
+    ratios = _profile_distances(profiles, reference, cases[reference].height[0])
     value = lead + (", ".join(f"{n} {_pm(r, NAN, 2)}" for n, r in ratios.items()) or "no other width yet")
     known = {n: r for n, r in ratios.items() if np.isfinite(r)}
     holds = all((r > 3.0) == (n in ("P1", "P2")) for n, r in known.items()) if known else None
