@@ -52,6 +52,16 @@ def assert_touching_pairs_listed(core, length, periodic):
     return len(i)
 
 
+def resting_particles(position, radius, length, periodic, force_range, skin):
+    """Particles at rest in a box without gravity, their list built and sorted by bin."""
+    n = len(position)
+    return _core.DemSolver(
+        lo=[0, 0, 0], length=length.tolist(), periodic=periodic, gravity=[0, 0, 0], stiffness=1.0,
+        restitution=0.9, force_range=force_range, time_step=1e-6, skin=skin, integrator="rk2",
+        sort_interval=1, position=position, velocity=np.zeros((n, 3)), radius=radius,
+        inverse_mass=np.ones(n), id=np.arange(n))
+
+
 @pytest.mark.parametrize("periodic", [[False, True, True], [True, True, True], [False, False, True]])
 @pytest.mark.parametrize("polydisperse", [False, True])
 def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisperse):
@@ -60,11 +70,7 @@ def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisper
     radius = np.full(n, 1.05e-4) * (rng.uniform(0.6, 1.0, n) if polydisperse else 1.0)
     position = rng.uniform(0, 1, (n, 3)) * length
     force_range, skin = 1e-5, 2e-5
-    core = _core.DemSolver(
-        lo=[0, 0, 0], length=length.tolist(), periodic=periodic, gravity=[0, 0, 0], stiffness=1.0,
-        restitution=0.9, force_range=force_range, time_step=1e-6, skin=skin, integrator="rk2",
-        sort_interval=1, position=position, velocity=np.zeros((n, 3)), radius=radius,
-        inverse_mass=np.ones(n), id=np.arange(n))
+    core = resting_particles(position, radius, length, periodic, force_range, skin)
     stored = np.array(core.position)  # storage order after the initial sort by bin
     expected = brute_force_pairs(stored, np.array(core.radius), length, periodic, force_range + skin)
     assert len(expected) > 100
@@ -74,6 +80,23 @@ def test_cell_list_finds_exactly_the_brute_force_pairs(rng, periodic, polydisper
     half_stencil = [np.array(a) for a in core.neighbor_list()]
     core.refresh()
     assert all(np.array_equal(a, np.array(b)) for a, b in zip(half_stencil, core.neighbor_list()))
+
+
+@pytest.mark.parametrize("periodic", [[False, True, True], [True, True, False]])
+def test_a_bed_one_particle_thick_finds_exactly_the_brute_force_pairs(rng, periodic):
+    """A 2-D bed (one layer of spheres, one bin along z): the search takes each column's bins
+    that follow one another in storage as one range, which must leave no pair out and add none."""
+    n = 900
+    length = np.array([4e-3, 3e-3, 2.3e-4])
+    radius = np.full(n, 1.05e-4)
+    position = rng.uniform(0, 1, (n, 3)) * length
+    position[:, 2] = 0.5 * length[2]
+    force_range, skin = 1e-5, 1.26e-4
+    core = resting_particles(position, radius, length, periodic, force_range, skin)
+    stored = np.array(core.position)
+    expected = brute_force_pairs(stored, np.array(core.radius), length, periodic, force_range + skin)
+    assert len(expected) > 1000
+    assert listed_pairs(core, length, periodic) == expected
 
 
 def test_lists_are_rebuilt_before_a_pair_can_be_missed(rng):
