@@ -70,3 +70,13 @@ def test_other_analysis_settings_start_the_analyses_afresh(tmp_path, caplog):
     sim.close()
     with np.load(run_dir / "analysis" / "profiles.npz") as profiles:
         assert int(profiles["gas_samples"]) == 5  # steps 120 ... 200 only
+
+
+def test_a_checkpoint_without_its_analysis_state_starts_them_afresh_and_names_the_file(tmp_path, caplog):
+    run_dir = interrupted(tmp_path)
+    state = run_dir / "checkpoints" / "analysis_000000100.pkl"
+    state.unlink()  # copied without it
+    with caplog.at_level(logging.INFO, logger="fluidbed"):
+        sim = Simulation.restart(run_dir)
+    assert f"on-the-fly analyses start afresh at step 100: {state} is missing" in caplog.text
+    sim.close()

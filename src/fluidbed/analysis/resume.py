@@ -32,7 +32,8 @@ def save_hooks(path: Path, hooks: list, settings: dict) -> None:
 def load_hooks(path: Path, settings: dict) -> tuple[list | None, str]:
     """(the hooks, "") or (None, why they cannot be resumed)."""
     if not path.is_file():
-        return None, f"{path.name} is missing (a run from before analyses were kept with checkpoints)"
+        return None, (f"{path} is missing (written with each checkpoint since analyses carry on across restarts: "
+                      "an older run, or the checkpoint was copied without it)")
     try:
         payload = pickle.loads(path.read_bytes())
     except Exception as err:  # a torn or foreign file: the run goes on without it
