@@ -33,7 +33,8 @@ def copy_latest_state(run: Path, into: Path) -> None:
 
 def measure(run: Path, steps: int, threads: int, skin: float | None) -> dict:
     _core.set_threads(threads)
-    overrides = ["analysis.enabled=false", "output.snapshot_interval=1e9", "output.checkpoint_interval=1e9"]
+    overrides = ["analysis.enabled=false", "output.snapshot_interval=1e9", "output.checkpoint_interval=1e9",
+                 f"numerics.threads={threads}"]  # the run's own count would otherwise hold
     if skin is not None:
         overrides.append(f"numerics.neighbor_skin={skin}")
     with tempfile.TemporaryDirectory() as work:
